@@ -1,0 +1,41 @@
+cmake_minimum_required(VERSION 3.25)
+project(chutelab VERSION 0.1.0 DESCRIPTION "Granular chute flows: PIV, PTV, DEM" LANGUAGES C CXX)
+
+# Release unless the user asks otherwise: the whole toolkit is numerical hot loops.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(CHUTELAB_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(CHUTELAB_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(CHUTELAB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(ChutelabTargets)
+
+# Dependencies: all Debian packages (scripts/setup.sh installs them).
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Ceres REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C CXX)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(CLI11 REQUIRED)
+find_package(tomlplusplus REQUIRED)
+# Debian's FFTW ships no CMake config for both precisions; pkg-config has them.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+
+add_subdirectory(core)
+add_subdirectory(app)
+
+if(CHUTELAB_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+if(CHUTELAB_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

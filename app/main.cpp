@@ -1,0 +1,70 @@
+// chutelab: the table of sub-commands. Global flags (--threads, --quiet) may come before or
+// after the sub-command; every failure leaves through run_command's exit codes.
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "chutelab/core/command.hpp"
+#include "chutelab/core/run_context.hpp"
+#include "chutelab/core/version.hpp"
+#include "commands.hpp"
+
+namespace {
+
+struct CommandEntry {
+  const char* name;
+  const char* summary;
+  chutelab::app::Action (*add)(CLI::App&);
+};
+
+constexpr CommandEntry kCommands[] = {
+    {"info", "Show what an HDF5 file or image sequence holds", chutelab::app::add_info_command},
+};
+
+std::string quoted_command_line(int argc, char** argv) {
+  std::string line;
+  for (int k = 0; k < argc; ++k) {
+    std::string arg = argv[k];
+    if (arg.find_first_of(" \t'\"*?") != std::string::npos) arg = "'" + arg + "'";
+    line += (k ? " " : "") + arg;
+  }
+  return line;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"chutelab: measure and simulate granular flows down inclined, rotating chutes"};
+  app.name("chutelab");
+  app.set_version_flag("--version", chutelab::version_string());
+  app.require_subcommand(0, 1);
+  app.fallthrough();
+  chutelab::RunContext context;
+  app.add_option("--threads", context.threads, "OpenMP threads (default: all cores)")
+      ->check(CLI::PositiveNumber);
+  app.add_flag("--quiet", context.quiet, "No progress reports on stderr");
+
+  std::vector<std::pair<CLI::App*, chutelab::app::Action>> actions;
+  for (const auto& entry : kCommands) {
+    CLI::App* sub = app.add_subcommand(entry.name, entry.summary);
+    actions.emplace_back(sub, entry.add(*sub));
+  }
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    const auto parsed = app.get_subcommands();
+    const std::string name = parsed.empty() ? "" : " " + parsed.front()->get_name();
+    std::cerr << "chutelab" << name << ": error: " << e.what() << "\n";
+    return chutelab::kExitUserError;
+  }
+  context.command_line = quoted_command_line(argc, argv);
+  chutelab::set_run_context(context);
+
+  for (const auto& [sub, action] : actions) {
+    if (sub->parsed()) return chutelab::run_command(sub->get_name(), action, std::cerr);
+  }
+  std::cout << app.help();
+  return chutelab::kExitUserError;
+}

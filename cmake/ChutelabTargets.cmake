@@ -1,0 +1,34 @@
+# Per-target settings for chutelab's own code: C++20, strict warnings, optional sanitizers.
+function(chutelab_target_settings target)
+  target_compile_features(${target} PUBLIC cxx_std_20)
+  set_target_properties(${target} PROPERTIES CXX_EXTENSIONS OFF)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Werror)
+  if(CHUTELAB_SANITIZE)
+    target_compile_options(${target} PUBLIC -fsanitize=address,undefined -fno-omit-frame-pointer
+                                            -fno-sanitize-recover=undefined)
+    target_link_options(${target} PUBLIC -fsanitize=address,undefined)
+  endif()
+endfunction()
+
+# chutelab_add_library(<name> SOURCES ... DEPS ...): target chutelab_<name>, alias chutelab::<name>,
+# public headers in <name>/include.
+function(chutelab_add_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(chutelab_${name} STATIC ${ARG_SOURCES})
+  add_library(chutelab::${name} ALIAS chutelab_${name})
+  target_include_directories(chutelab_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(chutelab_${name} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+  chutelab_target_settings(chutelab_${name})
+endfunction()
+
+# chutelab_add_test(<name> SOURCES ... DEPS ... [LABELS ...]): one GoogleTest executable.
+function(chutelab_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main)
+  chutelab_target_settings(${name})
+  if(NOT ARG_LABELS)
+    set(ARG_LABELS unit)
+  endif()
+  gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}" DISCOVERY_TIMEOUT 60)
+endfunction()

@@ -1,0 +1,26 @@
+#pragma once
+// Process-wide settings that the program sets once from its command line: how many threads
+// (--threads, nowhere else: DESIGN.md), whether to report progress (--quiet), and the command
+// line itself, which every output file records.
+
+#include <string>
+
+namespace chutelab {
+
+struct RunContext {
+  int threads = 0;  // 0: all cores
+  bool quiet = false;
+  std::string command_line;
+};
+
+// Sets the context and applies the thread count to OpenMP.
+void set_run_context(RunContext context);
+const RunContext& run_context();
+
+// The number of OpenMP threads parallel regions will use.
+int thread_count();
+
+// Current UTC time as ISO 8601 ("2026-12-13T02:46:23Z"), for file provenance.
+std::string utc_timestamp();
+
+}  // namespace chutelab

@@ -1,0 +1,38 @@
+#include "chutelab/core/run_context.hpp"
+
+#include <omp.h>
+
+#include <chrono>
+#include <ctime>
+
+namespace chutelab {
+namespace {
+RunContext& mutable_context() {
+  static RunContext context;
+  return context;
+}
+}  // namespace
+
+void set_run_context(RunContext context) {
+  if (context.threads > 0) omp_set_num_threads(context.threads);
+  mutable_context() = std::move(context);
+}
+
+const RunContext& run_context() {
+  return mutable_context();
+}
+
+int thread_count() {
+  return omp_get_max_threads();
+}
+
+std::string utc_timestamp() {
+  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+}  // namespace chutelab

@@ -1,0 +1,10 @@
+chutelab_add_test(core_tests
+  SOURCES
+    case_file_test.cpp
+    command_test.cpp
+    grid_test.cpp
+    hdf5_test.cpp
+    image_io_test.cpp
+    progress_test.cpp
+  DEPS chutelab::core opencv_core opencv_imgcodecs
+)

@@ -1,0 +1,40 @@
+#include "chutelab/core/command.hpp"
+
+#include <gtest/gtest.h>
+
+#include <sstream>
+
+#include "chutelab/core/error.hpp"
+
+namespace chutelab {
+namespace {
+
+TEST(RunCommand, MapsOutcomesToExitCodesAndOneLine) {
+  std::ostringstream err;
+  EXPECT_EQ(run_command(
+                "piv", [] {}, err),
+            kExitOk);
+  EXPECT_EQ(err.str(), "");
+
+  EXPECT_EQ(run_command(
+                "piv", [] { throw UserError("no such file", "a.png"); }, err),
+            kExitUserError);
+  EXPECT_EQ(err.str(), "chutelab piv: error: no such file (a.png)\n");
+
+  err.str("");
+  EXPECT_EQ(run_command(
+                "dem", [] { CHUTELAB_ASSERT(1 + 1 == 3); }, err),
+            kExitInternalError);
+  const std::string message = err.str();
+  EXPECT_EQ(message.find("chutelab dem: internal error: assertion failed: 1 + 1 == 3 at "), 0u)
+      << message;
+  EXPECT_EQ(std::count(message.begin(), message.end(), '\n'), 1);
+
+  err.str("");
+  EXPECT_EQ(run_command(
+                "x", [] { throw 42; }, err),
+            kExitInternalError);
+}
+
+}  // namespace
+}  // namespace chutelab

@@ -1,0 +1,207 @@
+#include "chutelab/core/image_io.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "test_dir.hpp"
+
+namespace chutelab {
+namespace {
+
+using chutelab::testing::TempDir;
+
+// A pattern that uses the full range of the type, so truncation to 8 bits would show.
+cv::Mat gray_pattern(int type, int w, int h, int seed) {
+  cv::Mat m(h, w, type);
+  const double top = type == CV_16U ? 65535.0 : 255.0;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const double value = std::fmod((x * 31 + y * 17 + seed * 101) * 97.0, top + 1);
+      if (type == CV_16U) {
+        m.at<std::uint16_t>(y, x) = static_cast<std::uint16_t>(value);
+      } else {
+        m.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(value);
+      }
+    }
+  }
+  return m;
+}
+
+template <class T>
+void expect_same_pixels(const cv::Mat& expected, const Image& actual) {
+  ASSERT_EQ(actual.width(), expected.cols);
+  ASSERT_EQ(actual.height(), expected.rows);
+  ASSERT_EQ(actual.channels(), 1);
+  for (int y = 0; y < expected.rows; ++y) {
+    for (int x = 0; x < expected.cols; ++x) {
+      ASSERT_EQ(actual.at<T>(x, y), expected.at<T>(y, x)) << "pixel " << x << "," << y;
+    }
+  }
+}
+
+struct FormatCase {
+  const char* extension;
+  int cv_type;
+};
+
+class GrayRoundTrip : public ::testing::TestWithParam<FormatCase> {};
+
+TEST_P(GrayRoundTrip, OpenCvWrittenFileReadsBackPixelForPixel) {
+  TempDir dir;
+  const auto [ext, type] = GetParam();
+  const cv::Mat mat = gray_pattern(type, 37, 23, 1);
+  const auto path = dir / (std::string("img") + ext);
+  ASSERT_TRUE(cv::imwrite(path.string(), mat));
+  const Image image = read_image(path);
+  if (type == CV_16U) {
+    EXPECT_EQ(image.type(), PixelType::u16);
+    expect_same_pixels<std::uint16_t>(mat, image);
+  } else {
+    EXPECT_EQ(image.type(), PixelType::u8);
+    expect_same_pixels<std::uint8_t>(mat, image);
+  }
+}
+
+TEST_P(GrayRoundTrip, OurWrittenFileReadsBackInOpenCv) {
+  TempDir dir;
+  const auto [ext, type] = GetParam();
+  const cv::Mat mat = gray_pattern(type, 19, 11, 2);
+  const auto first = dir / (std::string("a") + ext);
+  ASSERT_TRUE(cv::imwrite(first.string(), mat));
+  const auto second = dir / (std::string("b") + ext);
+  write_image(second, read_image(first));
+  const cv::Mat back = cv::imread(second.string(), cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(back.type(), mat.type());
+  EXPECT_EQ(cv::norm(back, mat, cv::NORM_INF), 0.0);
+  EXPECT_FALSE(std::filesystem::exists(dir / (std::string("b") + ext + ".tmp")));
+}
+
+INSTANTIATE_TEST_SUITE_P(Formats, GrayRoundTrip,
+                         ::testing::Values(FormatCase{".png", CV_8U}, FormatCase{".png", CV_16U},
+                                           FormatCase{".tif", CV_8U}, FormatCase{".tif", CV_16U},
+                                           FormatCase{".bmp", CV_8U}),
+                         [](const ::testing::TestParamInfo<FormatCase>& info) {
+                           return std::string(info.param.extension + 1) +
+                                  (info.param.cv_type == CV_16U ? "16" : "8");
+                         });
+
+TEST(ImageIo, ColourIsStoredAsRgb) {
+  TempDir dir;
+  cv::Mat bgr(4, 5, CV_8UC3, cv::Scalar(10, 20, 30));  // OpenCV order: blue, green, red
+  const auto path = dir / "c.png";
+  ASSERT_TRUE(cv::imwrite(path.string(), bgr));
+  const Image image = read_image(path);
+  ASSERT_EQ(image.channels(), 3);
+  EXPECT_EQ(image.at<std::uint8_t>(2, 1, 0), 30);  // red
+  EXPECT_EQ(image.at<std::uint8_t>(2, 1, 1), 20);
+  EXPECT_EQ(image.at<std::uint8_t>(2, 1, 2), 10);  // blue
+  const Image gray = to_gray_f32(image);
+  EXPECT_NEAR(gray.at<float>(2, 1), 0.299f * 30 + 0.587f * 20 + 0.114f * 10, 1e-4);
+}
+
+TEST(ImageIo, JpegIsReadable) {
+  TempDir dir;
+  const cv::Mat mat(16, 16, CV_8U, cv::Scalar(128));
+  const auto path = dir / "flat.jpg";
+  ASSERT_TRUE(cv::imwrite(path.string(), mat));
+  const Image image = read_image(path);
+  EXPECT_NEAR(image.at<std::uint8_t>(8, 8), 128, 2);  // lossy, but a flat image stays flat
+}
+
+TEST(ImageSequence, MultiPageTiffPagesAreFramesInOrder) {
+  TempDir dir;
+  std::vector<cv::Mat> pages;
+  for (int p = 0; p < 5; ++p) pages.push_back(gray_pattern(CV_16U, 12, 7, p));
+  const auto path = dir / "run.tif";
+  ASSERT_TRUE(cv::imwritemulti(path.string(), pages));
+  const ImageSequence seq = ImageSequence::open(path.string());
+  ASSERT_EQ(seq.size(), 5u);
+  EXPECT_EQ(seq.width(), 12);
+  EXPECT_EQ(seq.height(), 7);
+  for (std::size_t p = 0; p < 5; ++p) expect_same_pixels<std::uint16_t>(pages[p], seq.read(p));
+  EXPECT_EQ(seq.frame_name(3), path.string() + "[3]");
+  EXPECT_EQ(read_image_pages(path).size(), 5u);
+}
+
+TEST(ImageSequence, OurMultiPageWriterRoundTrips) {
+  TempDir dir;
+  std::vector<Image> pages;
+  for (int p = 0; p < 3; ++p) {
+    Image page(6, 4, 1, PixelType::u8);
+    page.at<std::uint8_t>(1, 2) = static_cast<std::uint8_t>(p + 1);
+    pages.push_back(page);
+  }
+  write_tiff_pages(dir / "s.tif", pages);
+  EXPECT_EQ(read_image_pages(dir / "s.tif"), pages);
+}
+
+TEST(ImageSequence, DirectoryAndGlobAreInNaturalOrder) {
+  TempDir dir;
+  for (int k : {10, 2, 1, 33, 9}) {
+    cv::Mat m(3, 3, CV_8U, cv::Scalar(k));
+    ASSERT_TRUE(cv::imwrite((dir / ("frame" + std::to_string(k) + ".png")).string(), m));
+  }
+  std::ofstream(dir / "notes.txt") << "not an image";
+  for (const std::string& spec : {dir.path().string(), (dir / "frame*.png").string()}) {
+    const ImageSequence seq = ImageSequence::open(spec);
+    ASSERT_EQ(seq.size(), 5u) << spec;
+    const int expected[] = {1, 2, 9, 10, 33};
+    for (std::size_t k = 0; k < 5; ++k) EXPECT_EQ(seq.read(k).at<std::uint8_t>(0, 0), expected[k]);
+  }
+}
+
+TEST(ImageSequence, BadInputsAreUserErrorsNamingTheInput) {
+  TempDir dir;
+  const std::string empty_glob = (dir / "*.tif").string();
+  try {
+    ImageSequence::open(empty_glob);
+    FAIL() << "empty glob accepted";
+  } catch (const UserError& e) {
+    EXPECT_EQ(e.input(), empty_glob);
+    EXPECT_EQ(e.problem(), "no files match the pattern");
+  }
+  const auto garbage = dir / "bad.png";
+  std::ofstream(garbage) << "this is not a PNG";
+  try {
+    read_image(garbage);
+    FAIL() << "garbage accepted";
+  } catch (const UserError& e) {
+    EXPECT_EQ(e.input(), garbage.string());
+    EXPECT_EQ(e.problem(), "unreadable or empty image");
+  }
+  EXPECT_THROW(read_image(dir / "missing.png"), UserError);
+  EXPECT_THROW(ImageSequence::open(dir.path().string()), UserError);  // no images in it
+}
+
+TEST(ImageSequence, FrameOfAnotherSizeIsAnErrorNamingIt) {
+  TempDir dir;
+  ASSERT_TRUE(cv::imwrite((dir / "a1.png").string(), cv::Mat(8, 8, CV_8U, cv::Scalar(0))));
+  ASSERT_TRUE(cv::imwrite((dir / "a2.png").string(), cv::Mat(8, 9, CV_8U, cv::Scalar(0))));
+  const ImageSequence seq = ImageSequence::open((dir / "a*.png").string());
+  EXPECT_NO_THROW(seq.read(0));
+  try {
+    seq.read(1);
+    FAIL() << "size mismatch accepted";
+  } catch (const UserError& e) {
+    EXPECT_EQ(e.input(), (dir / "a2.png").string());
+    EXPECT_EQ(e.problem(), "image is 9x8 px but the sequence's first frame is 8x8");
+  }
+}
+
+TEST(NaturalLess, ComparesDigitRunsByValue) {
+  EXPECT_TRUE(natural_less("img2.tif", "img10.tif"));
+  EXPECT_FALSE(natural_less("img10.tif", "img2.tif"));
+  EXPECT_TRUE(natural_less("a", "b"));
+  EXPECT_TRUE(natural_less("run1/img9", "run2/img1"));
+  EXPECT_TRUE(natural_less("img007", "img8"));
+  EXPECT_FALSE(natural_less("x", "x"));
+  EXPECT_TRUE(natural_less("x", "x1"));
+  // Longer than any integer type: still compared by value.
+  EXPECT_TRUE(natural_less("f99999999999999999999999", "f100000000000000000000000"));
+}
+
+}  // namespace
+}  // namespace chutelab
