@@ -1,3 +1,4 @@
 include(GoogleTest)
 add_subdirectory(core)
 add_subdirectory(app)
+add_subdirectory(piv)

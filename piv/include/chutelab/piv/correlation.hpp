@@ -1,0 +1,96 @@
+#pragma once
+// FFT cross-correlation of interrogation windows (eq. 2.3, §2.2) with FFTW in single precision.
+// Plans are made once per window size and shared by all threads (FFTW's new-array execute is
+// thread-safe); every thread owns a Correlator with its own aligned buffers, so nothing is
+// allocated per window.
+
+#include <cstdint>
+#include <span>
+
+#include "chutelab/piv/options.hpp"
+
+namespace chutelab::piv {
+
+// Plans for windows of side N: circular (N×N) or linear (zero-padded to 2N×2N).
+class CorrelationPlan {
+ public:
+  CorrelationPlan(int window, CorrelationMode mode);
+  ~CorrelationPlan();
+  CorrelationPlan(const CorrelationPlan&) = delete;
+  CorrelationPlan& operator=(const CorrelationPlan&) = delete;
+
+  int window() const { return window_; }
+  int size() const { return size_; }  // side M of the FFT and of the correlation plane
+  CorrelationMode mode() const { return mode_; }
+
+ private:
+  friend class Correlator;
+  int window_;
+  int size_;
+  CorrelationMode mode_;
+  void* forward_ = nullptr;  // fftwf_plan
+  void* inverse_ = nullptr;  // fftwf_plan
+};
+
+// The raw correlation of one window pair: plane R(s) = Σ a'(x)·b'(x + s) of the mean-free
+// windows, stored M×M with s at index (s mod M), and the energies Σa'², Σb'² that normalise it.
+struct RawCorrelation {
+  std::span<const float> plane;
+  double energy_a = 0.0;
+  double energy_b = 0.0;
+};
+
+class Correlator {
+ public:
+  explicit Correlator(const CorrelationPlan& plan);
+  ~Correlator();
+  Correlator(const Correlator&) = delete;
+  Correlator& operator=(const Correlator&) = delete;
+
+  int window() const { return plan_->window(); }
+  int size() const { return plan_->size(); }
+  // N×N staging buffers the caller fills with the two windows, row-major.
+  std::span<float> window_a() { return {staging_a_, n2()}; }
+  std::span<float> window_b() { return {staging_b_, n2()}; }
+
+  // Subtracts each window's mean over its unmasked pixels (eq. 2.3), zeroes masked pixels
+  // (mask: N×N, nonzero = excluded, or empty) and correlates. The plane stays valid until the
+  // next call.
+  RawCorrelation correlate(std::span<const std::uint8_t> mask = {});
+
+ private:
+  std::size_t n2() const {
+    return static_cast<std::size_t>(window()) * static_cast<std::size_t>(window());
+  }
+  const CorrelationPlan* plan_;
+  float* staging_a_ = nullptr;
+  float* staging_b_ = nullptr;
+  float* real_a_ = nullptr;  // M×M FFT input
+  float* real_b_ = nullptr;
+  void* spectrum_a_ = nullptr;  // fftwf_complex, M×(M/2+1)
+  void* spectrum_b_ = nullptr;
+  float* plane_ = nullptr;  // M×M
+};
+
+// The highest correlation peak with its sub-pixel position and the second-highest peak.
+struct CorrelationPeak {
+  bool found = false;  // false: flat plane or peak on the plane border (never clamped)
+  double dx = 0.0;     // sub-pixel displacement, px
+  double dy = 0.0;
+  double height = 0.0;        // correlation coefficient of the highest peak
+  double second = 0.0;        // coefficient of the second-highest local maximum
+  double peak_ratio() const;  // height / second; infinite if there is no second peak
+};
+
+// Integer maximum, 3-point Gaussian fit in x and y (parabolic where a value is ≤ 0), and the
+// second peak outside the 5×5 neighbourhood of the first. norm scales the plane to
+// coefficients (1/√(Ea·Eb)). window is N: for circular planes displacements ±N/2 and for
+// linear planes ±(N−1) lie on the border.
+CorrelationPeak find_correlation_peak(std::span<const float> plane, int size, int window,
+                                      CorrelationMode mode, double norm);
+
+// Sub-pixel offset of a peak from three samples (left, centre, right): the 3-point Gaussian
+// estimator, or the parabolic one where a value is ≤ 0. In (−0.5, 0.5) for a true maximum.
+double subpixel_offset(double left, double centre, double right);
+
+}  // namespace chutelab::piv

@@ -1,0 +1,106 @@
+#pragma once
+// Options of the PIV method (§2.2, §4.5). Every field has a default and a comment with its unit
+// and trade-off; validate() names the field and the rule a bad value breaks.
+
+#include <limits>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace chutelab::piv {
+
+enum class CorrelationMode {
+  circular,  // N×N FFT: fastest; displacements must stay below N/2 (window shifting helps)
+  linear,    // zero-padded 2N×2N FFT: no wrap-around aliasing, about 4× the cost
+};
+enum class Interpolation {
+  bspline5,  // quintic B-spline with prefilter (6×6 stencil): least bias for 2–3 px particles
+  bspline3,  // cubic B-spline with prefilter (4×4): about half the cost, ~3× the bias of bspline5
+  bicubic,   // Keys cubic convolution (a = −0.5, 4×4): no prefilter, visibly biased for small
+             // particles
+};
+enum class Replacement {
+  median,            // median of the valid 3×3 neighbours
+  inverse_distance,  // inverse-distance weighted mean of the valid 3×3 neighbours
+};
+enum class DryMask {
+  off,
+  pair,      // decided for every pair from its own frames
+  sequence,  // decided once from the whole sequence (time-averaged texture)
+};
+
+std::string_view to_string(CorrelationMode v);
+std::string_view to_string(Interpolation v);
+std::string_view to_string(Replacement v);
+std::string_view to_string(DryMask v);
+std::optional<CorrelationMode> correlation_mode_from_string(std::string_view s);
+std::optional<Interpolation> interpolation_from_string(std::string_view s);
+std::optional<Replacement> replacement_from_string(std::string_view s);
+std::optional<DryMask> dry_mask_from_string(std::string_view s);
+
+struct PassOptions {
+  int window = 32;       // interrogation window side, px; even, ≥ 8
+  double overlap = 0.5;  // fraction of the window shared with the next one, [0, 1)
+};
+
+struct MedianTestOptions {
+  bool enabled = true;
+  double epsilon_px = 0.1;  // noise level ε of Westerweel & Scarano (2005), px
+  double threshold = 2.0;   // residual above which a vector is rejected
+};
+
+struct ValidationOptions {
+  MedianTestOptions median;
+  double min_peak_ratio = 1.0;   // highest / second peak; 1 disables (every ratio is ≥ 1)
+  double min_correlation = 0.0;  // correlation coefficient of the highest peak; 0 disables
+  // Global limits on the displacement, px; infinite disables.
+  double u_min_px = -std::numeric_limits<double>::infinity();
+  double u_max_px = std::numeric_limits<double>::infinity();
+  double v_min_px = -std::numeric_limits<double>::infinity();
+  double v_max_px = std::numeric_limits<double>::infinity();
+};
+
+struct ReplacementOptions {
+  Replacement method = Replacement::median;
+  int max_iterations = 20;  // sweeps into holes; each fills nodes next to a valid one
+};
+
+struct DryMaskOptions {
+  DryMask mode = DryMask::off;
+  // A window is dry when the standard deviation of its intensity is below this fraction of
+  // the full scale (255 or 65535): bare black base with stray particles has little texture.
+  double min_std_fraction = 0.05;
+};
+
+struct PreprocessOptions {
+  bool subtract_background = false;  // subtract the background image of the sequence
+  bool background_is_mean = false;   // background = minimum (default) or mean over frames
+  double highpass_sigma_px = 0.0;    // subtract a Gaussian blur of this σ; 0 disables
+  double cap_k = 0.0;                // cap intensities at mean + k·std (Shavit et al.); 0 disables
+  double clahe_clip = 0.0;           // OpenCV CLAHE clip limit; 0 disables
+  int clahe_tile_px = 64;            // CLAHE tile size, px
+};
+
+struct PivOptions {
+  std::vector<PassOptions> passes = {{32, 0.5}, {16, 0.5}};
+  // Repeats of the last pass with the updated predictor, until the largest change of a valid
+  // vector is below repeat_tolerance_px. Removes the residual bias of the last pass.
+  int final_repeats = 2;
+  double repeat_tolerance_px = 0.02;
+  bool deform = true;  // symmetric image deformation; false: integer window shifting
+  // Smooth the predictor (3×3 binomial) before each pass: keeps repeated deformation stable.
+  // Costs a little resolution of the predictor only, recovered by the next residual.
+  bool smooth_predictor = true;
+  Interpolation interpolation = Interpolation::bspline5;
+  CorrelationMode correlation = CorrelationMode::circular;
+  ValidationOptions validation;
+  ReplacementOptions replacement;
+  DryMaskOptions dry_mask;
+  PreprocessOptions preprocess;
+
+  // An empty result means valid; otherwise one line naming the field, value and rule.
+  std::optional<std::string> validate() const;
+};
+
+}  // namespace chutelab::piv

@@ -1,0 +1,210 @@
+#include "chutelab/piv/correlation.hpp"
+
+#include <fftw3.h>
+
+#include <cmath>
+#include <complex>
+#include <limits>
+#include <mutex>
+
+#include "chutelab/core/error.hpp"
+
+namespace chutelab::piv {
+namespace {
+
+// FFTW's planner is not thread-safe; execution of existing plans is.
+std::mutex& planner_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+float* alloc_floats(std::size_t n) {
+  auto* p = static_cast<float*>(fftwf_malloc(n * sizeof(float)));
+  if (p == nullptr) throw std::bad_alloc();
+  return p;
+}
+
+}  // namespace
+
+CorrelationPlan::CorrelationPlan(int window, CorrelationMode mode)
+    : window_(window), size_(mode == CorrelationMode::linear ? 2 * window : window), mode_(mode) {
+  CHUTELAB_ASSERT(window >= 4 && window % 2 == 0);
+  const std::size_t m2 = static_cast<std::size_t>(size_) * static_cast<std::size_t>(size_);
+  const std::size_t nc = static_cast<std::size_t>(size_) * static_cast<std::size_t>(size_ / 2 + 1);
+  float* real = alloc_floats(m2);
+  auto* spectrum = static_cast<fftwf_complex*>(fftwf_malloc(nc * sizeof(fftwf_complex)));
+  {
+    std::lock_guard lock(planner_mutex());
+    // MEASURE takes milliseconds for these sizes and is worth it: plans live for a whole run.
+    forward_ = fftwf_plan_dft_r2c_2d(size_, size_, real, spectrum, FFTW_MEASURE);
+    inverse_ = fftwf_plan_dft_c2r_2d(size_, size_, spectrum, real, FFTW_MEASURE);
+  }
+  fftwf_free(spectrum);
+  fftwf_free(real);
+  CHUTELAB_ASSERT(forward_ != nullptr && inverse_ != nullptr);
+}
+
+CorrelationPlan::~CorrelationPlan() {
+  std::lock_guard lock(planner_mutex());
+  fftwf_destroy_plan(static_cast<fftwf_plan>(forward_));
+  fftwf_destroy_plan(static_cast<fftwf_plan>(inverse_));
+}
+
+Correlator::Correlator(const CorrelationPlan& plan) : plan_(&plan) {
+  const std::size_t m = static_cast<std::size_t>(plan.size());
+  const std::size_t nc = m * (m / 2 + 1);
+  staging_a_ = alloc_floats(n2());
+  staging_b_ = alloc_floats(n2());
+  real_a_ = alloc_floats(m * m);
+  real_b_ = alloc_floats(m * m);
+  plane_ = alloc_floats(m * m);
+  spectrum_a_ = fftwf_malloc(nc * sizeof(fftwf_complex));
+  spectrum_b_ = fftwf_malloc(nc * sizeof(fftwf_complex));
+  if (!spectrum_a_ || !spectrum_b_) throw std::bad_alloc();
+  // The zero padding of linear correlation is written once and never touched again.
+  std::fill(real_a_, real_a_ + m * m, 0.0f);
+  std::fill(real_b_, real_b_ + m * m, 0.0f);
+}
+
+Correlator::~Correlator() {
+  for (void* p :
+       {static_cast<void*>(staging_a_), static_cast<void*>(staging_b_), static_cast<void*>(real_a_),
+        static_cast<void*>(real_b_), static_cast<void*>(plane_), spectrum_a_, spectrum_b_}) {
+    fftwf_free(p);
+  }
+}
+
+namespace {
+
+// Copies an N×N window into the top-left of the M×M FFT input, mean-free over unmasked
+// pixels, masked pixels zero. Returns the energy Σ a'².
+double load_mean_free(const float* window, std::span<const std::uint8_t> mask, int n, int m,
+                      float* out) {
+  double sum = 0.0;
+  std::size_t count = 0;
+  const std::size_t n2 = static_cast<std::size_t>(n) * static_cast<std::size_t>(n);
+  if (mask.empty()) {
+    for (std::size_t k = 0; k < n2; ++k) sum += window[k];
+    count = n2;
+  } else {
+    for (std::size_t k = 0; k < n2; ++k) {
+      if (mask[k] == 0) {
+        sum += window[k];
+        ++count;
+      }
+    }
+  }
+  if (count == 0) {
+    for (int y = 0; y < n; ++y) std::fill(out + y * m, out + y * m + n, 0.0f);
+    return 0.0;
+  }
+  const float mean = static_cast<float>(sum / static_cast<double>(count));
+  double energy = 0.0;
+  for (int y = 0; y < n; ++y) {
+    const float* src = window + static_cast<std::size_t>(y) * n;
+    float* dst = out + static_cast<std::size_t>(y) * m;
+    for (int x = 0; x < n; ++x) {
+      const bool excluded = !mask.empty() && mask[static_cast<std::size_t>(y) * n + x] != 0;
+      const float value = excluded ? 0.0f : src[x] - mean;
+      dst[x] = value;
+      energy += static_cast<double>(value) * value;
+    }
+  }
+  return energy;
+}
+
+}  // namespace
+
+RawCorrelation Correlator::correlate(std::span<const std::uint8_t> mask) {
+  const int n = window();
+  const int m = size();
+  RawCorrelation out;
+  out.energy_a = load_mean_free(staging_a_, mask, n, m, real_a_);
+  out.energy_b = load_mean_free(staging_b_, mask, n, m, real_b_);
+  auto* fa = static_cast<fftwf_complex*>(spectrum_a_);
+  auto* fb = static_cast<fftwf_complex*>(spectrum_b_);
+  fftwf_execute_dft_r2c(static_cast<fftwf_plan>(plan_->forward_), real_a_, fa);
+  fftwf_execute_dft_r2c(static_cast<fftwf_plan>(plan_->forward_), real_b_, fb);
+  // R(s) = Σ a(x) b(x + s)  ⇔  R̂ = conj(â)·b̂; FFTW leaves the factor M² to us.
+  const std::size_t nc = static_cast<std::size_t>(m) * static_cast<std::size_t>(m / 2 + 1);
+  const float scale = 1.0f / (static_cast<float>(m) * static_cast<float>(m));
+  for (std::size_t k = 0; k < nc; ++k) {
+    const float ar = fa[k][0], ai = fa[k][1], br = fb[k][0], bi = fb[k][1];
+    fa[k][0] = (ar * br + ai * bi) * scale;
+    fa[k][1] = (ar * bi - ai * br) * scale;
+  }
+  fftwf_execute_dft_c2r(static_cast<fftwf_plan>(plan_->inverse_), fa, plane_);
+  out.plane = {plane_, static_cast<std::size_t>(m) * static_cast<std::size_t>(m)};
+  return out;
+}
+
+double CorrelationPeak::peak_ratio() const {
+  if (second <= 0.0) return std::numeric_limits<double>::infinity();
+  return height / second;
+}
+
+double subpixel_offset(double left, double centre, double right) {
+  if (left > 0.0 && centre > 0.0 && right > 0.0) {
+    const double ll = std::log(left), lc = std::log(centre), lr = std::log(right);
+    const double denom = 2.0 * (ll - 2.0 * lc + lr);
+    if (denom < 0.0) return (ll - lr) / denom;
+  }
+  const double denom = 2.0 * (left - 2.0 * centre + right);
+  if (denom < 0.0) return (left - right) / denom;
+  return 0.0;  // flat: no curvature to fit, the integer position stands
+}
+
+CorrelationPeak find_correlation_peak(std::span<const float> plane, int size, int window,
+                                      CorrelationMode mode, double norm) {
+  const int m = size;
+  const auto at = [&](int sx, int sy) {  // s in any range, wrapped to the plane's storage
+    const int ix = ((sx % m) + m) % m;
+    const int iy = ((sy % m) + m) % m;
+    return static_cast<double>(plane[static_cast<std::size_t>(iy) * m + ix]);
+  };
+  const auto to_shift = [m](int index) { return index < m / 2 ? index : index - m; };
+  // Displacements |s| up to this bound are inside the plane; the bound itself is its border.
+  const int border = mode == CorrelationMode::linear ? window - 1 : window / 2;
+  CorrelationPeak peak;
+  int best_x = 0, best_y = 0;
+  double best = -std::numeric_limits<double>::infinity();
+  for (int iy = 0; iy < m; ++iy) {
+    for (int ix = 0; ix < m; ++ix) {
+      const double r = plane[static_cast<std::size_t>(iy) * m + ix];
+      if (r > best) {
+        best = r;
+        best_x = to_shift(ix);
+        best_y = to_shift(iy);
+      }
+    }
+  }
+  if (!(best > 0.0)) return peak;  // flat or anti-correlated window: nothing to fit
+  // Circular planes: index −N/2 is the border (and N/2 − 1 neighbours it across the wrap).
+  const bool on_border =
+      mode == CorrelationMode::circular
+          ? (best_x <= -border || best_x >= border - 1 || best_y <= -border || best_y >= border - 1)
+          : (std::abs(best_x) >= border || std::abs(best_y) >= border);
+  if (on_border) return peak;
+  peak.found = true;
+  peak.dx = best_x + subpixel_offset(at(best_x - 1, best_y), best, at(best_x + 1, best_y));
+  peak.dy = best_y + subpixel_offset(at(best_x, best_y - 1), best, at(best_x, best_y + 1));
+  peak.height = best * norm;
+  // Second peak: the highest local maximum outside the 5×5 neighbourhood of the first.
+  double second = 0.0;
+  for (int iy = 0; iy < m; ++iy) {
+    for (int ix = 0; ix < m; ++ix) {
+      const int sx = to_shift(ix), sy = to_shift(iy);
+      if (std::abs(sx - best_x) <= 2 && std::abs(sy - best_y) <= 2) continue;
+      const double r = plane[static_cast<std::size_t>(iy) * m + ix];
+      if (r <= second) continue;
+      if (r >= at(sx - 1, sy) && r >= at(sx + 1, sy) && r >= at(sx, sy - 1) &&
+          r >= at(sx, sy + 1)) {
+        second = r;
+      }
+    }
+  }
+  peak.second = second * norm;
+  return peak;
+}
+
+}  // namespace chutelab::piv

@@ -1,0 +1,408 @@
+#include "chutelab/piv/multipass.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "chutelab/core/error.hpp"
+#include "chutelab/core/progress.hpp"
+#include "chutelab/core/run_context.hpp"
+#include "chutelab/piv/correlation.hpp"
+#include "chutelab/piv/deform.hpp"
+#include "chutelab/piv/piv_grid.hpp"
+#include "chutelab/piv/status.hpp"
+#include "chutelab/piv/validation.hpp"
+
+namespace chutelab::piv {
+
+struct PivProcessor::Pass {
+  Grid2D grid;
+  int window = 0;
+  std::shared_ptr<CorrelationPlan> plan;  // shared by passes of equal window size
+};
+
+struct PivWorkspace::Impl {
+  std::vector<std::vector<std::unique_ptr<Correlator>>> correlators;  // [thread][pass]
+  std::vector<std::vector<std::uint8_t>> window_masks;                // [thread], N×N
+  ResamplingImage resample_a, resample_b;
+  std::vector<float> warped_a, warped_b;
+};
+
+PivWorkspace::PivWorkspace() : impl_(std::make_unique<Impl>()) {}
+PivWorkspace::~PivWorkspace() = default;
+PivWorkspace::PivWorkspace(PivWorkspace&&) noexcept = default;
+PivWorkspace& PivWorkspace::operator=(PivWorkspace&&) noexcept = default;
+
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+// Copies an n×n window with top-left (x0, y0), replicating edge pixels outside the frame
+// (only window shifting reaches outside).
+void fill_window(std::span<const float> image, int width, int height, int x0, int y0, int n,
+                 float* out) {
+  const bool inside = x0 >= 0 && y0 >= 0 && x0 + n <= width && y0 + n <= height;
+  for (int y = 0; y < n; ++y) {
+    const int sy = inside ? y0 + y : std::clamp(y0 + y, 0, height - 1);
+    const float* row = image.data() + static_cast<std::size_t>(sy) * width;
+    if (inside) {
+      std::copy(row + x0, row + x0 + n, out + static_cast<std::size_t>(y) * n);
+    } else {
+      for (int x = 0; x < n; ++x) out[y * n + x] = row[std::clamp(x0 + x, 0, width - 1)];
+    }
+  }
+}
+
+// Whether any pixel of the window is masked, and the window's pixel mask if so.
+bool fill_window_mask(const PixelMask& pixels, int width, int height, int x0, int y0, int n,
+                      std::uint8_t* out) {
+  if (pixels.empty()) return false;
+  bool any = false;
+  for (int y = 0; y < n; ++y) {
+    const int sy = std::clamp(y0 + y, 0, height - 1);
+    for (int x = 0; x < n; ++x) {
+      const std::uint8_t m =
+          pixels[static_cast<std::size_t>(sy) * width + std::clamp(x0 + x, 0, width - 1)];
+      out[y * n + x] = m;
+      any = any || m != 0;
+    }
+  }
+  return any;
+}
+
+// Where the two windows of a node sit and what displacement they already account for.
+struct WindowPlacement {
+  int ax = 0, ay = 0, bx = 0, by = 0;  // top-left corners in frames A and B
+  double base_u = 0.0, base_v = 0.0;   // displacement added to the correlation's residual
+};
+
+WindowPlacement place_windows(int x0, int y0, double pu, double pv, bool deformed) {
+  WindowPlacement p{x0, y0, x0, y0, pu, pv};
+  if (deformed) return p;  // the frames themselves were moved by the predictor
+  // Integer window shifting, split between the frames: A back by ⌊D/2⌋, B forward by ⌈D/2⌉.
+  const int du = static_cast<int>(std::lround(pu)), dv = static_cast<int>(std::lround(pv));
+  const int au = -static_cast<int>(std::floor(du / 2.0)),
+            av = -static_cast<int>(std::floor(dv / 2.0));
+  p.ax = x0 + au;
+  p.ay = y0 + av;
+  p.bx = x0 + du + au;
+  p.by = y0 + dv + av;
+  p.base_u = du;
+  p.base_v = dv;
+  return p;
+}
+
+double max_change(const VectorField2D& before, const VectorField2D& after) {
+  double change = 0.0;
+  for (std::size_t k = 0; k < after.size(); ++k) {
+    if (!is_valid(after.status[k]) || !has_value(before.status[k])) continue;
+    change =
+        std::max({change, std::abs(after.u[k] - before.u[k]), std::abs(after.v[k] - before.v[k])});
+  }
+  return change;
+}
+
+}  // namespace
+
+PivProcessor::PivProcessor(PivOptions options, int width, int height)
+    : options_(std::move(options)), width_(width), height_(height) {
+  if (auto error = options_.validate()) throw UserError(*error, "PIV options");
+  for (std::size_t p = 0; p < options_.passes.size(); ++p) {
+    const PassOptions& po = options_.passes[p];
+    if (po.window > width || po.window > height) {
+      throw UserError("window " + std::to_string(po.window) + " px is larger than the " +
+                          std::to_string(width) + "x" + std::to_string(height) + " px image",
+                      "--window");
+    }
+    Pass pass;
+    pass.window = po.window;
+    pass.grid = make_piv_grid(width, height, po.window, window_step(po.window, po.overlap));
+    for (const Pass& earlier : passes_) {
+      if (earlier.window == po.window) pass.plan = earlier.plan;
+    }
+    if (!pass.plan) pass.plan = std::make_shared<CorrelationPlan>(po.window, options_.correlation);
+    passes_.push_back(std::move(pass));
+  }
+}
+
+PivProcessor::~PivProcessor() = default;
+
+const Grid2D& PivProcessor::grid() const {
+  return passes_.back().grid;
+}
+
+void PivProcessor::set_static_mask(PixelMask mask) {
+  CHUTELAB_ASSERT(mask.empty() || mask.size() == static_cast<std::size_t>(width_) * height_);
+  static_mask_ = std::move(mask);
+}
+
+PivWorkspace PivProcessor::make_workspace() const {
+  PivWorkspace ws;
+  const int threads = omp_in_parallel() ? 1 : thread_count();
+  ws.impl_->correlators.resize(static_cast<std::size_t>(threads));
+  ws.impl_->window_masks.resize(static_cast<std::size_t>(threads));
+  int largest = 0;
+  for (const Pass& pass : passes_) largest = std::max(largest, pass.window);
+  for (int t = 0; t < threads; ++t) {
+    for (const Pass& pass : passes_) {
+      ws.impl_->correlators[t].push_back(std::make_unique<Correlator>(*pass.plan));
+    }
+    ws.impl_->window_masks[t].resize(static_cast<std::size_t>(largest) * largest);
+  }
+  const std::size_t pixels = static_cast<std::size_t>(width_) * height_;
+  ws.impl_->warped_a.resize(pixels);
+  ws.impl_->warped_b.resize(pixels);
+  return ws;
+}
+
+PivField PivProcessor::process_pair(std::span<const float> a, std::span<const float> b,
+                                    const PixelMask& dry) const {
+  PivWorkspace ws = make_workspace();
+  return process_pair(a, b, dry, ws);
+}
+
+namespace {
+
+// The per-node correlation of one pass, shared by instantaneous and ensemble processing.
+struct PassInput {
+  std::span<const float> a, b;  // frames (deformed if `deformed`)
+  bool deformed = false;
+  const VectorField2D* predictor = nullptr;  // dense, or null in the first pass
+  const PixelMask* pixels = nullptr;         // combined static + dry mask
+  const std::vector<std::uint8_t>* masked_nodes = nullptr;
+};
+
+}  // namespace
+
+PivField PivProcessor::process_pair(std::span<const float> a, std::span<const float> b,
+                                    const PixelMask& dry, PivWorkspace& workspace) const {
+  const std::size_t pixels = static_cast<std::size_t>(width_) * height_;
+  CHUTELAB_ASSERT(a.size() == pixels && b.size() == pixels);
+  PivWorkspace::Impl& ws = *workspace.impl_;
+  const PixelMask mask = combine_masks(static_mask_, dry);
+  const bool parallel = !omp_in_parallel() && ws.correlators.size() > 1;
+  const int threads = static_cast<int>(ws.correlators.size());
+
+  PivField result;
+  VectorField2D dense;  // predictor of the coming pass
+  bool have_predictor = false;
+  bool resampling_ready = false;
+  const std::size_t last = passes_.size() - 1;
+  const int total_passes = static_cast<int>(passes_.size()) + options_.final_repeats;
+
+  for (int run = 0; run < total_passes; ++run) {
+    const std::size_t p = std::min(static_cast<std::size_t>(run), last);
+    const Pass& pass = passes_[p];
+    const Grid2D& g = pass.grid;
+    const int n = pass.window;
+
+    std::span<const float> fa = a, fb = b;
+    const bool deformed = options_.deform && have_predictor;
+    if (deformed) {
+      if (!resampling_ready) {  // prefilter once per pair, reuse for every later pass
+        prepare_resampling(a, width_, height_, options_.interpolation, ws.resample_a);
+        prepare_resampling(b, width_, height_, options_.interpolation, ws.resample_b);
+        resampling_ready = true;
+      }
+      const PredictorField predictor(dense);
+#pragma omp parallel for schedule(static) if (parallel) num_threads(threads)
+      for (int y = 0; y < height_; ++y) {
+        const std::size_t row = static_cast<std::size_t>(y) * width_;
+        for (int x = 0; x < width_; ++x) {
+          double u = 0.0, v = 0.0;
+          predictor.at(x, y, u, v);
+          ws.warped_a[row + x] = ws.resample_a.sample(x - 0.5 * u, y - 0.5 * v);
+          ws.warped_b[row + x] = ws.resample_b.sample(x + 0.5 * u, y + 0.5 * v);
+        }
+      }
+      fa = ws.warped_a;
+      fb = ws.warped_b;
+    }
+
+    const std::vector<std::uint8_t> masked_nodes = node_mask(mask, width_, g, n);
+    VectorField2D field = VectorField2D::zeros(g);
+    std::vector<float> ratio(g.size(), kNaN), coefficient(g.size(), kNaN);
+    const PredictorField predictor(dense);
+
+#pragma omp parallel for schedule(dynamic, 16) if (parallel) num_threads(threads)
+    for (std::size_t k = 0; k < g.size(); ++k) {
+      const int t = parallel ? omp_get_thread_num() : 0;
+      Correlator& corr = *ws.correlators[t][p];
+      const int i = static_cast<int>(k % g.nx), j = static_cast<int>(k / g.nx);
+      double pu = 0.0, pv = 0.0;
+      if (have_predictor) predictor.at(g.x(i), g.y(j), pu, pv);
+      if (masked_nodes[k]) {
+        field.u[k] = field.v[k] = std::numeric_limits<double>::quiet_NaN();
+        field.status[k] = kMasked;
+        continue;
+      }
+      const WindowPlacement w =
+          place_windows(window_origin(g.x(i), n), window_origin(g.y(j), n), pu, pv, deformed);
+      fill_window(fa, width_, height_, w.ax, w.ay, n, corr.window_a().data());
+      fill_window(fb, width_, height_, w.bx, w.by, n, corr.window_b().data());
+      std::uint8_t* wm = ws.window_masks[t].data();
+      const bool partial = fill_window_mask(mask, width_, height_, w.ax, w.ay, n, wm);
+      const RawCorrelation raw = corr.correlate(
+          partial ? std::span<const std::uint8_t>(wm, static_cast<std::size_t>(n) * n)
+                  : std::span<const std::uint8_t>());
+      field.u[k] = w.base_u;
+      field.v[k] = w.base_v;
+      if (!(raw.energy_a > 0.0 && raw.energy_b > 0.0)) {
+        field.status[k] = kNoPeak;
+        continue;
+      }
+      const CorrelationPeak peak =
+          find_correlation_peak(raw.plane, corr.size(), n, options_.correlation,
+                                1.0 / std::sqrt(raw.energy_a * raw.energy_b));
+      if (!peak.found) {
+        field.status[k] = kNoPeak;
+        continue;
+      }
+      field.u[k] = w.base_u + peak.dx;
+      field.v[k] = w.base_v + peak.dy;
+      ratio[k] = static_cast<float>(peak.peak_ratio());
+      coefficient[k] = static_cast<float>(peak.height);
+    }
+
+    validate_vectors(field, ratio, coefficient, options_.validation);
+    replace_outliers(field, options_.replacement);
+    const bool repeating = run > static_cast<int>(last);
+    const double change = repeating ? max_change(result.field, field) : 0.0;
+    result.field = std::move(field);
+    result.peak_ratio = std::move(ratio);
+    result.correlation = std::move(coefficient);
+    result.passes_run = run + 1;
+    if (repeating && change < options_.repeat_tolerance_px) break;
+    dense = dense_predictor(result.field);
+    if (options_.smooth_predictor) dense = smooth_predictor(dense);
+    have_predictor = true;
+  }
+  return result;
+}
+
+PivField PivProcessor::process_ensemble(std::size_t pairs, const PairLoader& load,
+                                        const PixelMask& dry, Progress* progress) const {
+  CHUTELAB_ASSERT(pairs > 0);
+  const PixelMask mask = combine_masks(static_mask_, dry);
+  const int threads = thread_count();
+  PivField result;
+  VectorField2D dense;
+  bool have_predictor = false;
+  const std::size_t last = passes_.size() - 1;
+  const int total_passes = static_cast<int>(passes_.size()) + options_.final_repeats;
+
+  for (int run = 0; run < total_passes; ++run) {
+    const std::size_t p = std::min(static_cast<std::size_t>(run), last);
+    const Pass& pass = passes_[p];
+    const Grid2D& g = pass.grid;
+    const int n = pass.window;
+    const std::size_t plane_size = static_cast<std::size_t>(pass.plan->size()) * pass.plan->size();
+    const std::vector<std::uint8_t> masked_nodes = node_mask(mask, width_, g, n);
+    const bool deformed = options_.deform && have_predictor;
+    const PredictorField predictor(dense);
+
+    // Per-thread sums of planes and energies, reduced in thread order afterwards.
+    std::vector<std::vector<float>> plane_sums(static_cast<std::size_t>(threads));
+    std::vector<std::vector<double>> energy_sums(static_cast<std::size_t>(threads));
+#pragma omp parallel num_threads(threads)
+    {
+      const int t = omp_get_thread_num();
+      std::vector<float>& sums = plane_sums[t];
+      std::vector<double>& energies = energy_sums[t];
+      sums.assign(g.size() * plane_size, 0.0f);
+      energies.assign(2 * g.size(), 0.0);
+      Correlator corr(*pass.plan);
+      std::vector<std::uint8_t> wm(static_cast<std::size_t>(n) * n);
+      std::vector<float> a, b, warped_a, warped_b;
+      ResamplingImage ra, rb;
+#pragma omp for schedule(static)
+      for (std::size_t pair = 0; pair < pairs; ++pair) {
+        load(pair, a, b);
+        std::span<const float> fa = a, fb = b;
+        if (deformed) {
+          prepare_resampling(a, width_, height_, options_.interpolation, ra);
+          prepare_resampling(b, width_, height_, options_.interpolation, rb);
+          warped_a.resize(a.size());
+          warped_b.resize(b.size());
+          deform_symmetric(ra, rb, predictor, warped_a, warped_b);
+          fa = warped_a;
+          fb = warped_b;
+        }
+        for (std::size_t k = 0; k < g.size(); ++k) {
+          if (masked_nodes[k]) continue;
+          const int i = static_cast<int>(k % g.nx), j = static_cast<int>(k / g.nx);
+          double pu = 0.0, pv = 0.0;
+          if (have_predictor) predictor.at(g.x(i), g.y(j), pu, pv);
+          const WindowPlacement w =
+              place_windows(window_origin(g.x(i), n), window_origin(g.y(j), n), pu, pv, deformed);
+          fill_window(fa, width_, height_, w.ax, w.ay, n, corr.window_a().data());
+          fill_window(fb, width_, height_, w.bx, w.by, n, corr.window_b().data());
+          const bool partial = fill_window_mask(mask, width_, height_, w.ax, w.ay, n, wm.data());
+          const RawCorrelation raw = corr.correlate(partial ? std::span<const std::uint8_t>(wm)
+                                                            : std::span<const std::uint8_t>());
+          float* sum = sums.data() + k * plane_size;
+          for (std::size_t s = 0; s < plane_size; ++s) sum[s] += raw.plane[s];
+          energies[2 * k] += raw.energy_a;
+          energies[2 * k + 1] += raw.energy_b;
+        }
+        if (progress) progress->advance();
+      }
+    }
+
+    VectorField2D field = VectorField2D::zeros(g);
+    std::vector<float> ratio(g.size(), kNaN), coefficient(g.size(), kNaN);
+    std::vector<float> plane(plane_size);
+    for (std::size_t k = 0; k < g.size(); ++k) {
+      if (masked_nodes[k]) {
+        field.u[k] = field.v[k] = std::numeric_limits<double>::quiet_NaN();
+        field.status[k] = kMasked;
+        continue;
+      }
+      std::fill(plane.begin(), plane.end(), 0.0f);
+      double ea = 0.0, eb = 0.0;
+      for (int t = 0; t < threads; ++t) {
+        const float* sum = plane_sums[t].data() + k * plane_size;
+        for (std::size_t s = 0; s < plane_size; ++s) plane[s] += sum[s];
+        ea += energy_sums[t][2 * k];
+        eb += energy_sums[t][2 * k + 1];
+      }
+      const int i = static_cast<int>(k % g.nx), j = static_cast<int>(k / g.nx);
+      double pu = 0.0, pv = 0.0;
+      if (have_predictor) predictor.at(g.x(i), g.y(j), pu, pv);
+      const WindowPlacement w = place_windows(0, 0, pu, pv, deformed);
+      field.u[k] = w.base_u;
+      field.v[k] = w.base_v;
+      if (!(ea > 0.0 && eb > 0.0)) {
+        field.status[k] = kNoPeak;
+        continue;
+      }
+      const CorrelationPeak peak = find_correlation_peak(
+          plane, pass.plan->size(), n, options_.correlation, 1.0 / std::sqrt(ea * eb));
+      if (!peak.found) {
+        field.status[k] = kNoPeak;
+        continue;
+      }
+      field.u[k] = w.base_u + peak.dx;
+      field.v[k] = w.base_v + peak.dy;
+      ratio[k] = static_cast<float>(peak.peak_ratio());
+      coefficient[k] = static_cast<float>(peak.height);
+    }
+    validate_vectors(field, ratio, coefficient, options_.validation);
+    replace_outliers(field, options_.replacement);
+    const bool repeating = run > static_cast<int>(last);
+    const double change = repeating ? max_change(result.field, field) : 0.0;
+    result.field = std::move(field);
+    result.peak_ratio = std::move(ratio);
+    result.correlation = std::move(coefficient);
+    result.passes_run = run + 1;
+    if (repeating && change < options_.repeat_tolerance_px) break;
+    dense = dense_predictor(result.field);
+    if (options_.smooth_predictor) dense = smooth_predictor(dense);
+    have_predictor = true;
+  }
+  return result;
+}
+
+}  // namespace chutelab::piv

@@ -1,0 +1,236 @@
+#include "chutelab/piv/validation.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include "chutelab/piv/status.hpp"
+
+namespace chutelab::piv {
+namespace {
+
+// Median of the first n values (n ≤ 8), partially reordering them.
+double median_of(double* values, int n) {
+  std::sort(values, values + n);
+  return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
+template <class Take, class Visit>
+void for_each_neighbour(const Grid2D& g, int i, int j, Take take, Visit visit) {
+  for (int dj = -1; dj <= 1; ++dj) {
+    for (int di = -1; di <= 1; ++di) {
+      if (di == 0 && dj == 0) continue;
+      const int ni = i + di, nj = j + dj;
+      if (ni < 0 || nj < 0 || ni >= g.nx || nj >= g.ny) continue;
+      const std::size_t k = g.index(ni, nj);
+      if (take(k)) visit(k, di, dj);
+    }
+  }
+}
+
+double median_residual(double centre, double* values, int n, double epsilon) {
+  const double um = median_of(values, n);
+  double dev[8];
+  for (int k = 0; k < n; ++k) dev[k] = std::abs(values[k] - um);
+  const double rm = median_of(dev, n);
+  return std::abs(centre - um) / (rm + epsilon);
+}
+
+}  // namespace
+
+int normalized_median_test(VectorField2D& field, const MedianTestOptions& options) {
+  if (!options.enabled) return 0;
+  const Grid2D& g = field.grid;
+  std::vector<std::uint8_t> reject(g.size(), 0);
+  for (int j = 0; j < g.ny; ++j) {
+    for (int i = 0; i < g.nx; ++i) {
+      const std::size_t c = g.index(i, j);
+      if (!is_valid(field.status[c])) continue;
+      double us[8], vs[8];
+      int n = 0;
+      for_each_neighbour(
+          g, i, j, [&](std::size_t k) { return is_valid(field.status[k]); },
+          [&](std::size_t k, int, int) {
+            us[n] = field.u[k];
+            vs[n] = field.v[k];
+            ++n;
+          });
+      if (n < 3) continue;
+      const double ru = median_residual(field.u[c], us, n, options.epsilon_px);
+      const double rv = median_residual(field.v[c], vs, n, options.epsilon_px);
+      reject[c] = (ru > options.threshold || rv > options.threshold) ? 1 : 0;
+    }
+  }
+  int count = 0;
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    if (reject[k]) {
+      field.status[k] |= kFailedMedian;
+      ++count;
+    }
+  }
+  return count;
+}
+
+int peak_tests(VectorField2D& field, std::span<const float> peak_ratio,
+               std::span<const float> correlation, const ValidationOptions& options) {
+  int count = 0;
+  for (std::size_t k = 0; k < field.size(); ++k) {
+    if (!is_valid(field.status[k])) continue;
+    std::uint32_t bits = 0;
+    // NaN compares false: a missing value never passes a threshold that is switched on.
+    if (options.min_peak_ratio > 1.0 && !(peak_ratio[k] >= options.min_peak_ratio)) {
+      bits |= kFailedPeakRatio;
+    }
+    if (options.min_correlation > 0.0 && !(correlation[k] >= options.min_correlation)) {
+      bits |= kFailedCorrelation;
+    }
+    if (bits) {
+      field.status[k] |= bits;
+      ++count;
+    }
+  }
+  return count;
+}
+
+int displacement_limits_test(VectorField2D& field, const ValidationOptions& o) {
+  int count = 0;
+  for (std::size_t k = 0; k < field.size(); ++k) {
+    if (!is_valid(field.status[k])) continue;
+    const double u = field.u[k], v = field.v[k];
+    if (!(u >= o.u_min_px && u <= o.u_max_px && v >= o.v_min_px && v <= o.v_max_px)) {
+      field.status[k] |= kOutOfLimits;
+      ++count;
+    }
+  }
+  return count;
+}
+
+int validate_vectors(VectorField2D& field, std::span<const float> peak_ratio,
+                     std::span<const float> correlation, const ValidationOptions& options) {
+  return displacement_limits_test(field, options) +
+         peak_tests(field, peak_ratio, correlation, options) +
+         normalized_median_test(field, options.median);
+}
+
+int replace_outliers(VectorField2D& field, const ReplacementOptions& options) {
+  const Grid2D& g = field.grid;
+  const auto needs_value = [&](std::size_t k) {
+    return !is_masked(field.status[k]) && !has_value(field.status[k]);
+  };
+  int min_neighbours = 3;
+  for (int sweep = 0; sweep < options.max_iterations;) {
+    // Decide every fill of a sweep from the state at its start: order-independent.
+    const std::vector<std::uint32_t> before = field.status;
+    std::vector<std::pair<std::size_t, std::array<double, 2>>> fills;
+    for (int j = 0; j < g.ny; ++j) {
+      for (int i = 0; i < g.nx; ++i) {
+        const std::size_t c = g.index(i, j);
+        if (!needs_value(c)) continue;
+        double us[8], vs[8], ws[8];
+        int n = 0;
+        for_each_neighbour(
+            g, i, j, [&](std::size_t k) { return has_value(before[k]); },
+            [&](std::size_t k, int di, int dj) {
+              us[n] = field.u[k];
+              vs[n] = field.v[k];
+              ws[n] = (di != 0 && dj != 0) ? 1.0 / std::sqrt(2.0) : 1.0;
+              ++n;
+            });
+        if (n < min_neighbours) continue;
+        std::array<double, 2> value{};
+        if (options.method == Replacement::median) {
+          value = {median_of(us, n), median_of(vs, n)};
+        } else {
+          double su = 0, sv = 0, sw = 0;
+          for (int k = 0; k < n; ++k) {
+            su += ws[k] * us[k];
+            sv += ws[k] * vs[k];
+            sw += ws[k];
+          }
+          value = {su / sw, sv / sw};
+        }
+        fills.emplace_back(c, value);
+      }
+    }
+    if (fills.empty()) {
+      if (min_neighbours == 1) break;
+      --min_neighbours;
+      continue;
+    }
+    for (const auto& [k, value] : fills) {
+      field.u[k] = value[0];
+      field.v[k] = value[1];
+      field.status[k] |= kReplaced;
+    }
+    ++sweep;
+  }
+  int left = 0;
+  for (std::size_t k = 0; k < g.size(); ++k) left += needs_value(k) ? 1 : 0;
+  return left;
+}
+
+VectorField2D dense_predictor(const VectorField2D& field) {
+  VectorField2D dense = field;
+  const Grid2D& g = field.grid;
+  std::vector<std::uint8_t> known(g.size());
+  std::size_t known_count = 0;
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    known[k] = has_value(field.status[k]) ? 1 : 0;
+    known_count += known[k];
+  }
+  if (known_count == 0) {
+    std::fill(dense.u.begin(), dense.u.end(), 0.0);
+    std::fill(dense.v.begin(), dense.v.end(), 0.0);
+    return dense;
+  }
+  while (known_count < g.size()) {
+    const std::vector<std::uint8_t> before = known;
+    for (int j = 0; j < g.ny; ++j) {
+      for (int i = 0; i < g.nx; ++i) {
+        const std::size_t c = g.index(i, j);
+        if (before[c]) continue;
+        double su = 0, sv = 0;
+        int n = 0;
+        for_each_neighbour(
+            g, i, j, [&](std::size_t k) { return before[k] != 0; },
+            [&](std::size_t k, int, int) {
+              su += dense.u[k];
+              sv += dense.v[k];
+              ++n;
+            });
+        if (n == 0) continue;
+        dense.u[c] = su / n;
+        dense.v[c] = sv / n;
+        known[c] = 1;
+        ++known_count;
+      }
+    }
+  }
+  return dense;
+}
+
+VectorField2D smooth_predictor(const VectorField2D& dense) {
+  VectorField2D out = dense;
+  const Grid2D& g = dense.grid;
+  for (int j = 0; j < g.ny; ++j) {
+    for (int i = 0; i < g.nx; ++i) {
+      double su = 0.0, sv = 0.0, sw = 0.0;
+      for (int dj = -1; dj <= 1; ++dj) {
+        for (int di = -1; di <= 1; ++di) {
+          const int ni = i + di, nj = j + dj;
+          if (ni < 0 || nj < 0 || ni >= g.nx || nj >= g.ny) continue;
+          const double w = (di == 0 ? 2.0 : 1.0) * (dj == 0 ? 2.0 : 1.0);
+          const std::size_t k = g.index(ni, nj);
+          su += w * dense.u[k];
+          sv += w * dense.v[k];
+          sw += w;
+        }
+      }
+      out.u[g.index(i, j)] = su / sw;
+      out.v[g.index(i, j)] = sv / sw;
+    }
+  }
+  return out;
+}
+
+}  // namespace chutelab::piv

@@ -1,0 +1,5 @@
+chutelab_add_test(piv_tests
+  SOURCES
+    accuracy_test.cpp
+  DEPS chutelab::piv
+)

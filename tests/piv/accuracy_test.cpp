@@ -1,0 +1,107 @@
+// Accuracy of multipass PIV on synthetic pairs with a known displacement (issue acceptance):
+// RMS and bias against the truth, no peak locking across sub-pixel shifts.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "../support/particle_images.hpp"
+#include "chutelab/piv/multipass.hpp"
+#include "chutelab/piv/status.hpp"
+
+namespace chutelab::piv {
+namespace {
+
+using chutelab::testing::make_particle_pair;
+using chutelab::testing::ParticleImageOptions;
+
+struct ErrorStats {
+  double rms = 0.0;
+  double bias_u = 0.0;
+  double bias_v = 0.0;
+  std::size_t count = 0;
+};
+
+// Error of the valid vectors against the truth at their nodes.
+ErrorStats errors(const PivField& result, const chutelab::testing::DisplacementFn& truth) {
+  ErrorStats s;
+  const Grid2D& g = result.field.grid;
+  double sq = 0.0;
+  for (int j = 0; j < g.ny; ++j) {
+    for (int i = 0; i < g.nx; ++i) {
+      const std::size_t k = g.index(i, j);
+      if (!is_valid(result.field.status[k])) continue;
+      const auto [tu, tv] = truth(g.x(i), g.y(j));
+      const double eu = result.field.u[k] - tu, ev = result.field.v[k] - tv;
+      sq += eu * eu + ev * ev;
+      s.bias_u += eu;
+      s.bias_v += ev;
+      ++s.count;
+    }
+  }
+  s.rms = std::sqrt(sq / (2.0 * s.count));  // per component
+  s.bias_u /= s.count;
+  s.bias_v /= s.count;
+  return s;
+}
+
+PivOptions multipass_32_16() {
+  PivOptions o;
+  o.passes = {{32, 0.5}, {16, 0.5}};
+  return o;
+}
+
+// Issue acceptance: RMS ≤ 0.03 px and |bias| ≤ 0.01 px at every 0.1 px step of the fraction.
+constexpr double kUniformRmsPx = 0.03;
+constexpr double kUniformBiasPx = 0.01;
+
+TEST(PivAccuracy, UniformShiftsHaveNoPeakLocking) {
+  const PivOptions options = multipass_32_16();
+  PivProcessor piv(options, 256, 256);
+  for (int step = 0; step <= 10; ++step) {
+    const double frac = 0.1 * step;
+    const double du = 3.0 + frac, dv = -(1.0 + frac);  // integer offsets plus the fraction
+    ParticleImageOptions io;
+    io.seed = 100 + step;
+    const auto truth = [=](double, double) { return std::array<double, 2>{du, dv}; };
+    const auto pair = make_particle_pair(io, truth);
+    const PivField r = piv.process_pair(pair.a, pair.b);
+    const ErrorStats e = errors(r, truth);
+    EXPECT_GT(e.count, 0.95 * r.field.size()) << "shift " << du << "," << dv;
+    EXPECT_LE(e.rms, kUniformRmsPx) << "shift " << du << "," << dv;
+    EXPECT_LE(std::abs(e.bias_u), kUniformBiasPx) << "shift " << du;
+    EXPECT_LE(std::abs(e.bias_v), kUniformBiasPx) << "shift " << dv;
+    std::printf("shift %.1f,%.1f  rms %.4f  bias %.4f %.4f  valid %zu/%zu passes %d\n", du, dv,
+                e.rms, e.bias_u, e.bias_v, e.count, r.field.size(), r.passes_run);
+  }
+}
+
+constexpr double kFlowRmsPx = 0.05;  // issue acceptance for shear and vortex, 32 → 16 px
+
+TEST(PivAccuracy, LinearShear) {
+  const auto truth = [](double, double y) {
+    return std::array<double, 2>{0.03 * (y - 128.0), 0.0};  // ±3.8 px across the image
+  };
+  ParticleImageOptions io;
+  io.seed = 7;
+  const auto pair = make_particle_pair(io, truth);
+  PivProcessor piv(multipass_32_16(), 256, 256);
+  const ErrorStats e = errors(piv.process_pair(pair.a, pair.b), truth);
+  std::printf("shear rms %.4f bias %.4f %.4f\n", e.rms, e.bias_u, e.bias_v);
+  EXPECT_LE(e.rms, kFlowRmsPx);
+}
+
+TEST(PivAccuracy, OseenVortex) {
+  // Peak displacement about 3 px at r ≈ 1.12 rc.
+  const auto truth =
+      chutelab::testing::oseen_vortex(128.0, 128.0, 2.0 * M_PI * 40.0 * 3.0 / 0.64, 40.0);
+  ParticleImageOptions io;
+  io.seed = 8;
+  const auto pair = make_particle_pair(io, truth);
+  PivProcessor piv(multipass_32_16(), 256, 256);
+  const ErrorStats e = errors(piv.process_pair(pair.a, pair.b), truth);
+  std::printf("vortex rms %.4f bias %.4f %.4f\n", e.rms, e.bias_u, e.bias_v);
+  EXPECT_LE(e.rms, kFlowRmsPx);
+}
+
+}  // namespace
+}  // namespace chutelab::piv
