@@ -52,11 +52,23 @@ inline void weights6(float t, float w[6]) {
 void apply_pole(std::span<double> c, double z) {
   const std::size_t n = c.size();
   const std::size_t horizon =
-      std::min(n, static_cast<std::size_t>(std::ceil(std::log(1e-9) / std::log(std::abs(z)))));
-  double sum = c[0], zk = z;
-  for (std::size_t k = 1; k < horizon; ++k) {
-    sum += zk * c[k];
-    zk *= z;
+      static_cast<std::size_t>(std::ceil(std::log(1e-12) / std::log(std::abs(z))));
+  double sum = 0.0;
+  if (horizon < n) {  // z^k has decayed below 1e-12: the truncated sum is exact enough
+    double zk = 1.0;
+    for (std::size_t k = 0; k < horizon; ++k) {
+      sum += zk * c[k];
+      zk *= z;
+    }
+  } else {
+    // Exact start for the mirror extension (period P = 2n − 2):
+    // c⁺[0] = [s₀ + z^{n−1} s_{n−1} + Σ_{m=1}^{n−2} (z^m + z^{P−m}) s_m] / (1 − z^P).
+    const double p = static_cast<double>(2 * n - 2);
+    sum = c[0] + std::pow(z, static_cast<double>(n - 1)) * c[n - 1];
+    for (std::size_t m = 1; m + 1 < n; ++m) {
+      sum += (std::pow(z, static_cast<double>(m)) + std::pow(z, p - static_cast<double>(m))) * c[m];
+    }
+    sum /= 1.0 - std::pow(z, p);
   }
   c[0] = sum;
   for (std::size_t k = 1; k < n; ++k) c[k] += z * c[k - 1];

@@ -94,6 +94,42 @@ WindowPlacement place_windows(int x0, int y0, double pu, double pv, bool deforme
   return p;
 }
 
+// One pass's field and peak values before validation.
+struct PassOutput {
+  VectorField2D field;
+  std::vector<float> ratio;
+  std::vector<float> coefficient;
+
+  explicit PassOutput(const Grid2D& g)
+      : field(VectorField2D::zeros(g)), ratio(g.size(), kNaN), coefficient(g.size(), kNaN) {}
+
+  void mark_masked(std::size_t k) {
+    field.u[k] = field.v[k] = std::numeric_limits<double>::quiet_NaN();
+    field.status[k] = kMasked;
+  }
+
+  // Node k measured base + the plane's peak; kNoPeak where the plane has none.
+  void record(std::size_t k, const WindowPlacement& w, std::span<const float> plane, int size,
+              int window, CorrelationMode mode, double energy_a, double energy_b) {
+    field.u[k] = w.base_u;
+    field.v[k] = w.base_v;
+    if (!(energy_a > 0.0 && energy_b > 0.0)) {
+      field.status[k] = kNoPeak;
+      return;
+    }
+    const CorrelationPeak peak =
+        find_correlation_peak(plane, size, window, mode, 1.0 / std::sqrt(energy_a * energy_b));
+    if (!peak.found) {
+      field.status[k] = kNoPeak;
+      return;
+    }
+    field.u[k] = w.base_u + peak.dx;
+    field.v[k] = w.base_v + peak.dy;
+    ratio[k] = static_cast<float>(peak.peak_ratio());
+    coefficient[k] = static_cast<float>(peak.height);
+  }
+};
+
 double max_change(const VectorField2D& before, const VectorField2D& after) {
   double change = 0.0;
   for (std::size_t k = 0; k < after.size(); ++k) {
@@ -102,6 +138,24 @@ double max_change(const VectorField2D& before, const VectorField2D& after) {
         std::max({change, std::abs(after.u[k] - before.u[k]), std::abs(after.v[k] - before.v[k])});
   }
   return change;
+}
+
+// What passes share after their correlations: validation, replacement, the convergence check
+// of repeats, and the predictor of the next pass. Returns true when no further pass is needed.
+bool finish_pass(const PivOptions& options, int run, int passes, PassOutput&& out, PivField& result,
+                 VectorField2D& dense) {
+  validate_vectors(out.field, out.ratio, out.coefficient, options.validation);
+  replace_outliers(out.field, options.replacement);
+  const bool repeating = run >= passes;
+  const double change = repeating ? max_change(result.field, out.field) : 0.0;
+  result.field = std::move(out.field);
+  result.peak_ratio = std::move(out.ratio);
+  result.correlation = std::move(out.coefficient);
+  result.passes_run = run + 1;
+  if (repeating && change < options.repeat_tolerance_px) return true;
+  dense = dense_predictor(result.field);
+  if (options.smooth_predictor) dense = smooth_predictor(dense);
+  return false;
 }
 
 }  // namespace
@@ -222,22 +276,20 @@ PivField PivProcessor::process_pair(std::span<const float> a, std::span<const fl
     }
 
     const std::vector<std::uint8_t> masked_nodes = node_mask(mask, width_, g, n);
-    VectorField2D field = VectorField2D::zeros(g);
-    std::vector<float> ratio(g.size(), kNaN), coefficient(g.size(), kNaN);
+    PassOutput out(g);
     const PredictorField predictor(dense);
 
 #pragma omp parallel for schedule(dynamic, 16) if (parallel) num_threads(threads)
     for (std::size_t k = 0; k < g.size(); ++k) {
+      if (masked_nodes[k]) {
+        out.mark_masked(k);
+        continue;
+      }
       const int t = parallel ? omp_get_thread_num() : 0;
       Correlator& corr = *ws.correlators[t][p];
       const int i = static_cast<int>(k % g.nx), j = static_cast<int>(k / g.nx);
       double pu = 0.0, pv = 0.0;
       if (have_predictor) predictor.at(g.x(i), g.y(j), pu, pv);
-      if (masked_nodes[k]) {
-        field.u[k] = field.v[k] = std::numeric_limits<double>::quiet_NaN();
-        field.status[k] = kMasked;
-        continue;
-      }
       const WindowPlacement w =
           place_windows(window_origin(g.x(i), n), window_origin(g.y(j), n), pu, pv, deformed);
       fill_window(fa, width_, height_, w.ax, w.ay, n, corr.window_a().data());
@@ -247,36 +299,12 @@ PivField PivProcessor::process_pair(std::span<const float> a, std::span<const fl
       const RawCorrelation raw = corr.correlate(
           partial ? std::span<const std::uint8_t>(wm, static_cast<std::size_t>(n) * n)
                   : std::span<const std::uint8_t>());
-      field.u[k] = w.base_u;
-      field.v[k] = w.base_v;
-      if (!(raw.energy_a > 0.0 && raw.energy_b > 0.0)) {
-        field.status[k] = kNoPeak;
-        continue;
-      }
-      const CorrelationPeak peak =
-          find_correlation_peak(raw.plane, corr.size(), n, options_.correlation,
-                                1.0 / std::sqrt(raw.energy_a * raw.energy_b));
-      if (!peak.found) {
-        field.status[k] = kNoPeak;
-        continue;
-      }
-      field.u[k] = w.base_u + peak.dx;
-      field.v[k] = w.base_v + peak.dy;
-      ratio[k] = static_cast<float>(peak.peak_ratio());
-      coefficient[k] = static_cast<float>(peak.height);
+      out.record(k, w, raw.plane, corr.size(), n, options_.correlation, raw.energy_a, raw.energy_b);
     }
-
-    validate_vectors(field, ratio, coefficient, options_.validation);
-    replace_outliers(field, options_.replacement);
-    const bool repeating = run > static_cast<int>(last);
-    const double change = repeating ? max_change(result.field, field) : 0.0;
-    result.field = std::move(field);
-    result.peak_ratio = std::move(ratio);
-    result.correlation = std::move(coefficient);
-    result.passes_run = run + 1;
-    if (repeating && change < options_.repeat_tolerance_px) break;
-    dense = dense_predictor(result.field);
-    if (options_.smooth_predictor) dense = smooth_predictor(dense);
+    if (finish_pass(options_, run, static_cast<int>(passes_.size()), std::move(out), result,
+                    dense)) {
+      break;
+    }
     have_predictor = true;
   }
   return result;
@@ -351,13 +379,11 @@ PivField PivProcessor::process_ensemble(std::size_t pairs, const PairLoader& loa
       }
     }
 
-    VectorField2D field = VectorField2D::zeros(g);
-    std::vector<float> ratio(g.size(), kNaN), coefficient(g.size(), kNaN);
+    PassOutput out(g);
     std::vector<float> plane(plane_size);
     for (std::size_t k = 0; k < g.size(); ++k) {
       if (masked_nodes[k]) {
-        field.u[k] = field.v[k] = std::numeric_limits<double>::quiet_NaN();
-        field.status[k] = kMasked;
+        out.mark_masked(k);
         continue;
       }
       std::fill(plane.begin(), plane.end(), 0.0f);
@@ -371,35 +397,13 @@ PivField PivProcessor::process_ensemble(std::size_t pairs, const PairLoader& loa
       const int i = static_cast<int>(k % g.nx), j = static_cast<int>(k / g.nx);
       double pu = 0.0, pv = 0.0;
       if (have_predictor) predictor.at(g.x(i), g.y(j), pu, pv);
-      const WindowPlacement w = place_windows(0, 0, pu, pv, deformed);
-      field.u[k] = w.base_u;
-      field.v[k] = w.base_v;
-      if (!(ea > 0.0 && eb > 0.0)) {
-        field.status[k] = kNoPeak;
-        continue;
-      }
-      const CorrelationPeak peak = find_correlation_peak(
-          plane, pass.plan->size(), n, options_.correlation, 1.0 / std::sqrt(ea * eb));
-      if (!peak.found) {
-        field.status[k] = kNoPeak;
-        continue;
-      }
-      field.u[k] = w.base_u + peak.dx;
-      field.v[k] = w.base_v + peak.dy;
-      ratio[k] = static_cast<float>(peak.peak_ratio());
-      coefficient[k] = static_cast<float>(peak.height);
+      out.record(k, place_windows(0, 0, pu, pv, deformed), plane, pass.plan->size(), n,
+                 options_.correlation, ea, eb);
     }
-    validate_vectors(field, ratio, coefficient, options_.validation);
-    replace_outliers(field, options_.replacement);
-    const bool repeating = run > static_cast<int>(last);
-    const double change = repeating ? max_change(result.field, field) : 0.0;
-    result.field = std::move(field);
-    result.peak_ratio = std::move(ratio);
-    result.correlation = std::move(coefficient);
-    result.passes_run = run + 1;
-    if (repeating && change < options_.repeat_tolerance_px) break;
-    dense = dense_predictor(result.field);
-    if (options_.smooth_predictor) dense = smooth_predictor(dense);
+    if (finish_pass(options_, run, static_cast<int>(passes_.size()), std::move(out), result,
+                    dense)) {
+      break;
+    }
     have_predictor = true;
   }
   return result;

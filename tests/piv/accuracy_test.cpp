@@ -7,6 +7,7 @@
 #include "../support/particle_images.hpp"
 #include "chutelab/piv/multipass.hpp"
 #include "chutelab/piv/status.hpp"
+#include "piv_test_util.hpp"
 
 namespace chutelab::piv {
 namespace {
@@ -14,34 +15,8 @@ namespace {
 using chutelab::testing::make_particle_pair;
 using chutelab::testing::ParticleImageOptions;
 
-struct ErrorStats {
-  double rms = 0.0;
-  double bias_u = 0.0;
-  double bias_v = 0.0;
-  std::size_t count = 0;
-};
-
-// Error of the valid vectors against the truth at their nodes.
 ErrorStats errors(const PivField& result, const chutelab::testing::DisplacementFn& truth) {
-  ErrorStats s;
-  const Grid2D& g = result.field.grid;
-  double sq = 0.0;
-  for (int j = 0; j < g.ny; ++j) {
-    for (int i = 0; i < g.nx; ++i) {
-      const std::size_t k = g.index(i, j);
-      if (!is_valid(result.field.status[k])) continue;
-      const auto [tu, tv] = truth(g.x(i), g.y(j));
-      const double eu = result.field.u[k] - tu, ev = result.field.v[k] - tv;
-      sq += eu * eu + ev * ev;
-      s.bias_u += eu;
-      s.bias_v += ev;
-      ++s.count;
-    }
-  }
-  s.rms = std::sqrt(sq / (2.0 * s.count));  // per component
-  s.bias_u /= s.count;
-  s.bias_v /= s.count;
-  return s;
+  return field_errors(result.field, truth);
 }
 
 PivOptions multipass_32_16() {

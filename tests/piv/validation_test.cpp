@@ -1,0 +1,145 @@
+#include "chutelab/piv/validation.hpp"
+
+#include <gtest/gtest.h>
+
+#include <numeric>
+#include <random>
+
+#include "chutelab/piv/status.hpp"
+#include "piv_test_util.hpp"
+
+namespace chutelab::piv {
+namespace {
+
+// A measured field of the test vortex, 32 → 16 px: realistic noise for the median test.
+VectorField2D measured_vortex() {
+  chutelab::testing::ParticleImageOptions io;
+  io.seed = 21;
+  const auto pair = chutelab::testing::make_particle_pair(io, test_vortex(128, 128));
+  PivOptions o;
+  o.validation.median.enabled = false;  // the field under test must not be pre-filtered
+  return PivProcessor(o, 256, 256).process_pair(pair.a, pair.b).field;
+}
+
+TEST(MedianTest, FlagsSpuriousVectorsAndSparesGoodOnes) {
+  VectorField2D field = measured_vortex();
+  for (auto& s : field.status) s = 0;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> spurious(-8.0, 8.0);
+  std::vector<std::uint8_t> corrupted(field.size(), 0);
+  std::size_t n_bad = 0;
+  std::vector<std::size_t> order(field.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::shuffle(order.begin(), order.end(), rng);
+  for (std::size_t k = 0; k < field.size() / 20; ++k) {  // 5 %
+    const std::size_t node = order[k];
+    field.u[node] = spurious(rng);
+    field.v[node] = spurious(rng);
+    corrupted[node] = 1;
+    ++n_bad;
+  }
+  normalized_median_test(field, MedianTestOptions{});
+  std::size_t caught = 0, false_alarms = 0;
+  for (std::size_t k = 0; k < field.size(); ++k) {
+    const bool flagged = (field.status[k] & kFailedMedian) != 0;
+    if (corrupted[k])
+      caught += flagged ? 1 : 0;
+    else
+      false_alarms += flagged ? 1 : 0;
+  }
+  const double good = static_cast<double>(field.size() - n_bad);
+  std::printf("caught %zu/%zu, false alarms %zu/%.0f\n", caught, n_bad, false_alarms, good);
+  EXPECT_GE(static_cast<double>(caught), 0.95 * n_bad);  // issue acceptance
+  EXPECT_LT(static_cast<double>(false_alarms), 0.01 * good);
+}
+
+TEST(MedianTest, ResidualFollowsWesterweelScarano) {
+  // Neighbours 1,1,1,1,2,2,2,2 (median 1.5, residuals all 0.5 → rm = 0.5); centre 2.7:
+  // r = |2.7 − 1.5| / (0.5 + 0.1) = 2.0, on the threshold (kept); 2.8 gives 2.17 (rejected).
+  for (const auto& [centre, rejected] : {std::pair{2.7 - 1e-9, false}, std::pair{2.8, true}}) {
+    VectorField2D f = VectorField2D::zeros(Grid2D{3, 3, 0, 0, 1, 1});
+    const double values[9] = {1, 1, 1, 1, centre, 2, 2, 2, 2};
+    for (int k = 0; k < 9; ++k) f.u[k] = values[k];
+    normalized_median_test(f, MedianTestOptions{});
+    EXPECT_EQ((f.status[4] & kFailedMedian) != 0, rejected) << centre;
+  }
+}
+
+TEST(Replacement, IsolatedHolesInALinearFieldAreFilledExactly) {
+  const Grid2D g{9, 7, 0, 0, 8, 8};
+  VectorField2D f = VectorField2D::zeros(g);
+  for (int j = 0; j < g.ny; ++j) {
+    for (int i = 0; i < g.nx; ++i) {
+      f.u[g.index(i, j)] = 0.1 * i - 0.3 * j;
+      f.v[g.index(i, j)] = 2.0 + 0.05 * j;
+    }
+  }
+  const VectorField2D truth = f;
+  for (auto [i, j] : {std::pair{2, 2}, std::pair{5, 3}, std::pair{6, 5}}) {
+    f.u[g.index(i, j)] = 99.0;
+    f.status[g.index(i, j)] = kFailedMedian;
+  }
+  EXPECT_EQ(replace_outliers(f, ReplacementOptions{}), 0);
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    EXPECT_NEAR(f.u[k], truth.u[k], 1e-12);  // median of symmetric neighbours of a plane
+    EXPECT_NEAR(f.v[k], truth.v[k], 1e-12);
+  }
+  EXPECT_EQ(f.status[g.index(2, 2)], kFailedMedian | kReplaced);
+  EXPECT_EQ(csv_flag(f.status[g.index(2, 2)]), 1);
+}
+
+TEST(Replacement, HolesFillInwardsAndMaskedNodesStayEmpty) {
+  const Grid2D g{12, 12, 0, 0, 1, 1};
+  VectorField2D f = VectorField2D::zeros(g);
+  for (std::size_t k = 0; k < g.size(); ++k) f.u[k] = 1.0;
+  for (int j = 3; j < 8; ++j) {
+    for (int i = 3; i < 8; ++i) f.status[g.index(i, j)] = kNoPeak;  // a 5×5 hole
+  }
+  for (int j = 0; j < 12; ++j) f.status[g.index(11, j)] = kMasked;
+  for (auto method : {Replacement::median, Replacement::inverse_distance}) {
+    VectorField2D r = f;
+    EXPECT_EQ(replace_outliers(r, ReplacementOptions{method, 20}), 0);
+    for (int j = 3; j < 8; ++j) {
+      for (int i = 3; i < 8; ++i) {
+        EXPECT_NEAR(r.u[g.index(i, j)], 1.0, 1e-12);
+        EXPECT_TRUE(r.status[g.index(i, j)] & kReplaced);
+      }
+    }
+    for (int j = 0; j < 12; ++j) EXPECT_EQ(r.status[g.index(11, j)], kMasked);
+  }
+}
+
+TEST(Validation, PeakAndLimitTestsAddTheirReasons) {
+  VectorField2D f = VectorField2D::zeros(Grid2D{4, 1, 0, 0, 1, 1});
+  f.u = {0.5, 9.0, 0.5, 0.5};
+  const std::vector<float> ratio = {3.0f, 3.0f, 1.1f, std::nanf("")};
+  const std::vector<float> corr = {0.8f, 0.8f, 0.8f, 0.8f};
+  ValidationOptions o;
+  o.median.enabled = false;
+  o.min_peak_ratio = 1.3;
+  o.u_max_px = 5.0;
+  EXPECT_EQ(validate_vectors(f, ratio, corr, o), 3);
+  EXPECT_EQ(f.status[0], 0u);
+  EXPECT_EQ(f.status[1], kOutOfLimits);
+  EXPECT_EQ(f.status[2], kFailedPeakRatio);
+  EXPECT_EQ(f.status[3], kFailedPeakRatio);  // no peak ratio at all never passes
+  EXPECT_EQ(describe_status(kFailedMedian | kReplaced), "failed median, replaced");
+}
+
+TEST(DensePredictor, GivesEveryNodeAValue) {
+  VectorField2D f = VectorField2D::zeros(Grid2D{5, 5, 0, 0, 1, 1});
+  for (std::size_t k = 0; k < f.size(); ++k) {
+    f.u[k] = 2.0;
+    f.status[k] = k % 5 < 3 ? kMasked : 0u;
+  }
+  for (std::size_t k = 0; k < f.size(); ++k) {
+    if (f.status[k]) f.u[k] = std::nan("");
+  }
+  const VectorField2D d = dense_predictor(f);
+  for (std::size_t k = 0; k < f.size(); ++k) EXPECT_NEAR(d.u[k], 2.0, 1e-12);
+  const VectorField2D s = smooth_predictor(d);
+  for (std::size_t k = 0; k < f.size(); ++k) EXPECT_NEAR(s.u[k], 2.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace chutelab::piv
