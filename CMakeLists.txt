@@ -8,6 +8,7 @@ endif()
 
 option(CHUTELAB_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(CHUTELAB_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(CHUTELAB_NATIVE "Optimise for this machine's vector units (-march=native)" ON)
 option(CHUTELAB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")

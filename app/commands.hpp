@@ -10,5 +10,6 @@ namespace chutelab::app {
 using Action = std::function<void()>;
 
 Action add_info_command(CLI::App& sub);
+Action add_piv_command(CLI::App& sub);
 
 }  // namespace chutelab::app

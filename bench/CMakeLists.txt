@@ -1,1 +1,4 @@
-# Benchmarks are added with the libraries they measure.
+# Benchmarks print throughput; they are not tests. Figures with their machine: bench/baselines/.
+add_executable(piv_bench piv_bench.cpp)
+target_link_libraries(piv_bench PRIVATE chutelab::piv benchmark::benchmark)
+chutelab_target_settings(piv_bench)

@@ -3,6 +3,16 @@ function(chutelab_target_settings target)
   target_compile_features(${target} PUBLIC cxx_std_20)
   set_target_properties(${target} PROPERTIES CXX_EXTENSIONS OFF)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Werror)
+  # GCC 12 reports -Wrestrict on ordinary std::string concatenation at -O2/-O3 (GCC bug 105329,
+  # fixed in 13); the warning is off for that compiler only.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    target_compile_options(${target} PRIVATE -Wno-restrict)
+  endif()
+  # The hot loops (resampling, correlation, contact forces) are written to vectorise; AVX2/FMA
+  # roughly doubles their speed over the SSE2 baseline. Off for portable binaries.
+  if(CHUTELAB_NATIVE)
+    target_compile_options(${target} PRIVATE -march=native)
+  endif()
   if(CHUTELAB_SANITIZE)
     target_compile_options(${target} PUBLIC -fsanitize=address,undefined -fno-omit-frame-pointer
                                             -fno-sanitize-recover=undefined)

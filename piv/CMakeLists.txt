@@ -5,7 +5,11 @@ chutelab_add_library(piv
     src/mask.cpp
     src/multipass.cpp
     src/options.cpp
+    src/output.cpp
     src/piv_grid.cpp
+    src/preprocess.cpp
+    src/run.cpp
+    src/sequence.cpp
     src/status.cpp
     src/validation.cpp
   PUBLIC_DEPS

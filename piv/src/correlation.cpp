@@ -84,6 +84,7 @@ double load_mean_free(const float* window, std::span<const std::uint8_t> mask, i
   std::size_t count = 0;
   const std::size_t n2 = static_cast<std::size_t>(n) * static_cast<std::size_t>(n);
   if (mask.empty()) {
+#pragma omp simd reduction(+ : sum)
     for (std::size_t k = 0; k < n2; ++k) sum += window[k];
     count = n2;
   } else {
@@ -103,12 +104,24 @@ double load_mean_free(const float* window, std::span<const std::uint8_t> mask, i
   for (int y = 0; y < n; ++y) {
     const float* src = window + static_cast<std::size_t>(y) * n;
     float* dst = out + static_cast<std::size_t>(y) * m;
-    for (int x = 0; x < n; ++x) {
-      const bool excluded = !mask.empty() && mask[static_cast<std::size_t>(y) * n + x] != 0;
-      const float value = excluded ? 0.0f : src[x] - mean;
-      dst[x] = value;
-      energy += static_cast<double>(value) * value;
+    float row_energy = 0.0f;
+    if (mask.empty()) {
+#pragma omp simd reduction(+ : row_energy)
+      for (int x = 0; x < n; ++x) {
+        const float value = src[x] - mean;
+        dst[x] = value;
+        row_energy += value * value;
+      }
+    } else {
+      const std::uint8_t* excluded = mask.data() + static_cast<std::size_t>(y) * n;
+#pragma omp simd reduction(+ : row_energy)
+      for (int x = 0; x < n; ++x) {
+        const float value = excluded[x] ? 0.0f : src[x] - mean;
+        dst[x] = value;
+        row_energy += value * value;
+      }
     }
+    energy += row_energy;
   }
   return energy;
 }
@@ -155,7 +168,7 @@ double subpixel_offset(double left, double centre, double right) {
 }
 
 CorrelationPeak find_correlation_peak(std::span<const float> plane, int size, int window,
-                                      CorrelationMode mode, double norm) {
+                                      CorrelationMode mode, double norm, bool want_second) {
   const int m = size;
   const auto at = [&](int sx, int sy) {  // s in any range, wrapped to the plane's storage
     const int ix = ((sx % m) + m) % m;
@@ -166,18 +179,16 @@ CorrelationPeak find_correlation_peak(std::span<const float> plane, int size, in
   // Displacements |s| up to this bound are inside the plane; the bound itself is its border.
   const int border = mode == CorrelationMode::linear ? window - 1 : window / 2;
   CorrelationPeak peak;
-  int best_x = 0, best_y = 0;
-  double best = -std::numeric_limits<double>::infinity();
-  for (int iy = 0; iy < m; ++iy) {
-    for (int ix = 0; ix < m; ++ix) {
-      const double r = plane[static_cast<std::size_t>(iy) * m + ix];
-      if (r > best) {
-        best = r;
-        best_x = to_shift(ix);
-        best_y = to_shift(iy);
-      }
-    }
-  }
+  // Maximum first (a vectorised reduction), then where it is.
+  const std::size_t m2 = static_cast<std::size_t>(m) * m;
+  float top = -std::numeric_limits<float>::infinity();
+#pragma omp simd reduction(max : top)
+  for (std::size_t k = 0; k < m2; ++k) top = std::max(top, plane[k]);
+  std::size_t at_top = 0;
+  while (plane[at_top] != top) ++at_top;
+  const int best_x = to_shift(static_cast<int>(at_top % m));
+  const int best_y = to_shift(static_cast<int>(at_top / m));
+  const double best = top;
   if (!(best > 0.0)) return peak;  // flat or anti-correlated window: nothing to fit
   // Circular planes: index −N/2 is the border (and N/2 − 1 neighbours it across the wrap).
   const bool on_border =
@@ -189,18 +200,21 @@ CorrelationPeak find_correlation_peak(std::span<const float> plane, int size, in
   peak.dx = best_x + subpixel_offset(at(best_x - 1, best_y), best, at(best_x + 1, best_y));
   peak.dy = best_y + subpixel_offset(at(best_x, best_y - 1), best, at(best_x, best_y + 1));
   peak.height = best * norm;
+  if (!want_second) return peak;
   // Second peak: the highest local maximum outside the 5×5 neighbourhood of the first.
   double second = 0.0;
   for (int iy = 0; iy < m; ++iy) {
+    const float* row = plane.data() + static_cast<std::size_t>(iy) * m;
+    const float* up = plane.data() + static_cast<std::size_t>(iy == 0 ? m - 1 : iy - 1) * m;
+    const float* down = plane.data() + static_cast<std::size_t>(iy == m - 1 ? 0 : iy + 1) * m;
+    const bool near_row = std::abs(to_shift(iy) - best_y) <= 2;
     for (int ix = 0; ix < m; ++ix) {
-      const int sx = to_shift(ix), sy = to_shift(iy);
-      if (std::abs(sx - best_x) <= 2 && std::abs(sy - best_y) <= 2) continue;
-      const double r = plane[static_cast<std::size_t>(iy) * m + ix];
+      const float r = row[ix];
       if (r <= second) continue;
-      if (r >= at(sx - 1, sy) && r >= at(sx + 1, sy) && r >= at(sx, sy - 1) &&
-          r >= at(sx, sy + 1)) {
-        second = r;
-      }
+      if (near_row && std::abs(to_shift(ix) - best_x) <= 2) continue;
+      const float left = row[ix == 0 ? m - 1 : ix - 1];
+      const float right = row[ix == m - 1 ? 0 : ix + 1];
+      if (r >= left && r >= right && r >= up[ix] && r >= down[ix]) second = r;
     }
   }
   peak.second = second * norm;

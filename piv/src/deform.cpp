@@ -1,5 +1,7 @@
 #include "chutelab/piv/deform.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -49,7 +51,8 @@ inline void weights6(float t, float w[6]) {
 
 // One causal + anti-causal pass of the recursive filter 1/((1 − z q)(1 − z/q)) with mirror
 // boundaries (Unser 1999); the gain is applied by the caller.
-void apply_pole(std::span<double> c, double z) {
+template <class T>
+void apply_pole(std::span<T> c, double z) {
   const std::size_t n = c.size();
   const std::size_t horizon =
       static_cast<std::size_t>(std::ceil(std::log(1e-12) / std::log(std::abs(z))));
@@ -70,20 +73,24 @@ void apply_pole(std::span<double> c, double z) {
     }
     sum /= 1.0 - std::pow(z, p);
   }
-  c[0] = sum;
-  for (std::size_t k = 1; k < n; ++k) c[k] += z * c[k - 1];
-  c[n - 1] = (z / (z * z - 1.0)) * (z * c[n - 2] + c[n - 1]);
-  for (std::size_t k = n - 1; k-- > 0;) c[k] = z * (c[k + 1] - c[k]);
+  // The recursion runs in double whatever T is: float storage, no error build-up.
+  c[0] = static_cast<T>(sum);
+  double prev = sum;
+  for (std::size_t k = 1; k < n; ++k) {
+    prev = c[k] + z * prev;
+    c[k] = static_cast<T>(prev);
+  }
+  double next = (z / (z * z - 1.0)) * (z * static_cast<double>(c[n - 2]) + prev);
+  c[n - 1] = static_cast<T>(next);
+  for (std::size_t k = n - 1; k-- > 0;) {
+    next = z * (next - c[k]);
+    c[k] = static_cast<T>(next);
+  }
 }
 
-}  // namespace
-
-void bspline_prefilter_line(std::span<double> c, int degree) {
-  CHUTELAB_ASSERT(degree == 3 || degree == 5);
-  if (c.size() < 2) return;
-  // Poles: z² + 4z + 1 = 0 (cubic); z⁴ + 26z³ + 66z² + 26z + 1 = 0 (quintic), which with
-  // s = z + 1/z is s² + 26s + 64 = 0, s = −13 ± √105.
-  double poles[2];
+// Poles and gain of the B-spline prefilter: z² + 4z + 1 = 0 (cubic);
+// z⁴ + 26z³ + 66z² + 26z + 1 = 0 (quintic), i.e. with s = z + 1/z, s² + 26s + 64 = 0.
+int bspline_poles(int degree, double poles[2], double& gain) {
   int count = 0;
   if (degree == 3) {
     poles[count++] = std::sqrt(3.0) - 2.0;
@@ -92,10 +99,102 @@ void bspline_prefilter_line(std::span<double> c, int degree) {
       poles[count++] = 0.5 * (s + std::sqrt(s * s - 4.0));
     }
   }
-  double gain = 1.0;
+  gain = 1.0;
   for (int p = 0; p < count; ++p) gain *= (1.0 - poles[p]) * (1.0 - 1.0 / poles[p]);
-  for (double& v : c) v *= gain;
+  return count;
+}
+
+template <class T>
+void prefilter_line(std::span<T> c, int degree) {
+  if (c.size() < 2) return;
+  double poles[2], gain = 1.0;
+  const int count = bspline_poles(degree, poles, gain);
+  for (T& v : c) v = static_cast<T>(v * gain);
   for (int p = 0; p < count; ++p) apply_pole(c, poles[p]);
+}
+
+// The recursion of prefilter_line along every column at once: each step updates a whole row,
+// so the loops run along x and vectorise (the per-line recursion is a serial dependency).
+void prefilter_columns(float* data, int width, int height, int stride, int degree) {
+  if (height < 2) return;
+  double poles[2], gain = 1.0;
+  const int count = bspline_poles(degree, poles, gain);
+  const auto row = [&](int y) { return data + static_cast<std::size_t>(y) * stride; };
+  const float g = static_cast<float>(gain);
+  for (int y = 0; y < height; ++y) {
+    float* r = row(y);
+    for (int x = 0; x < width; ++x) r[x] *= g;
+  }
+  std::vector<double> start(static_cast<std::size_t>(width));
+  for (int p = 0; p < count; ++p) {
+    const double z = poles[p];
+    const float zf = static_cast<float>(z);
+    // Causal start: the same truncated or exact mirror sum as apply_pole, per column.
+    const std::size_t n = static_cast<std::size_t>(height);
+    const std::size_t horizon =
+        static_cast<std::size_t>(std::ceil(std::log(1e-12) / std::log(std::abs(z))));
+    std::fill(start.begin(), start.end(), 0.0);
+    if (horizon < n) {
+      double zk = 1.0;
+      for (std::size_t k = 0; k < horizon; ++k) {
+        const float* r = row(static_cast<int>(k));
+        for (int x = 0; x < width; ++x) start[x] += zk * r[x];
+        zk *= z;
+      }
+    } else {
+      const double period = static_cast<double>(2 * n - 2);
+      for (std::size_t m = 0; m < n; ++m) {
+        double c = std::pow(z, static_cast<double>(m));
+        if (m > 0 && m + 1 < n) c += std::pow(z, period - static_cast<double>(m));
+        const float* r = row(static_cast<int>(m));
+        for (int x = 0; x < width; ++x) start[x] += c * r[x];
+      }
+      const double norm = 1.0 / (1.0 - std::pow(z, period));
+      for (double& v : start) v *= norm;
+    }
+    float* r0 = row(0);
+    for (int x = 0; x < width; ++x) r0[x] = static_cast<float>(start[x]);
+    for (int y = 1; y < height; ++y) {
+      float* r = row(y);
+      const float* prev = row(y - 1);
+      for (int x = 0; x < width; ++x) r[x] += zf * prev[x];
+    }
+    const float end_gain = static_cast<float>(z / (z * z - 1.0));
+    float* last = row(height - 1);
+    const float* before = row(height - 2);
+    for (int x = 0; x < width; ++x) last[x] = end_gain * (zf * before[x] + last[x]);
+    for (int y = height - 2; y >= 0; --y) {
+      float* r = row(y);
+      const float* next = row(y + 1);
+      for (int x = 0; x < width; ++x) r[x] = zf * (next[x] - r[x]);
+    }
+  }
+}
+
+// Rows eight at a time: independent recursions interleaved, so their latencies overlap.
+void prefilter_rows(float* data, int width, int height, int stride, int degree) {
+  constexpr int kBlock = 8;
+  std::vector<float> block(static_cast<std::size_t>(kBlock) * width);
+  for (int y0 = 0; y0 < height; y0 += kBlock) {
+    const int rows = std::min(kBlock, height - y0);
+    // Transpose the block so its rows become columns of a narrow image.
+    for (int r = 0; r < rows; ++r) {
+      const float* src = data + static_cast<std::size_t>(y0 + r) * stride;
+      for (int x = 0; x < width; ++x) block[static_cast<std::size_t>(x) * kBlock + r] = src[x];
+    }
+    prefilter_columns(block.data(), rows, width, kBlock, degree);
+    for (int r = 0; r < rows; ++r) {
+      float* dst = data + static_cast<std::size_t>(y0 + r) * stride;
+      for (int x = 0; x < width; ++x) dst[x] = block[static_cast<std::size_t>(x) * kBlock + r];
+    }
+  }
+}
+
+}  // namespace
+
+void bspline_prefilter_line(std::span<double> c, int degree) {
+  CHUTELAB_ASSERT(degree == 3 || degree == 5);
+  prefilter_line(c, degree);
 }
 
 void prepare_resampling(std::span<const float> image, int width, int height, Interpolation method,
@@ -106,30 +205,28 @@ void prepare_resampling(std::span<const float> image, int width, int height, Int
   out.height = height;
   out.method = method;
   const int stride = width + 2 * P;
-  out.data.resize(static_cast<std::size_t>(stride) * (height + 2 * P));
-  std::vector<double> core(static_cast<std::size_t>(width) * height);
-  for (std::size_t k = 0; k < core.size(); ++k) core[k] = image[k];
+  out.data.resize(static_cast<std::size_t>(stride) * (height + 2 * P));  // reused across pairs
+  const auto at = [&](int x, int y) -> float& {
+    return out.data[static_cast<std::size_t>(y + P) * stride + (x + P)];
+  };
+  for (int y = 0; y < height; ++y) {
+    std::copy_n(image.data() + static_cast<std::size_t>(y) * width, width, &at(0, y));
+  }
   if (method != Interpolation::bicubic) {
     const int degree = method == Interpolation::bspline5 ? 5 : 3;
-    for (int y = 0; y < height; ++y) {
-      bspline_prefilter_line(
-          {core.data() + static_cast<std::size_t>(y) * width, static_cast<std::size_t>(width)},
-          degree);
-    }
-    std::vector<double> column(static_cast<std::size_t>(height));
-    for (int x = 0; x < width; ++x) {
-      for (int y = 0; y < height; ++y) column[y] = core[static_cast<std::size_t>(y) * width + x];
-      bspline_prefilter_line(column, degree);
-      for (int y = 0; y < height; ++y) core[static_cast<std::size_t>(y) * width + x] = column[y];
-    }
+    prefilter_rows(&at(0, 0), width, height, stride, degree);
+    prefilter_columns(&at(0, 0), width, height, stride, degree);
   }
-  for (int y = -P; y < height + P; ++y) {
-    const int sy = mirror(y, height);
-    float* row = out.data.data() + static_cast<std::size_t>(y + P) * stride;
-    for (int x = -P; x < width + P; ++x) {
-      row[x + P] =
-          static_cast<float>(core[static_cast<std::size_t>(sy) * width + mirror(x, width)]);
-    }
+  // Mirrored border (coefficients of a mirror-symmetric signal are mirror-symmetric too).
+  for (int y = 0; y < height; ++y) {
+    for (int x = -P; x < 0; ++x) at(x, y) = at(mirror(x, width), y);
+    for (int x = width; x < width + P; ++x) at(x, y) = at(mirror(x, width), y);
+  }
+  for (int y = -P; y < 0; ++y) {
+    std::copy_n(&at(-P, mirror(y, height)), stride, &at(-P, y));
+  }
+  for (int y = height; y < height + P; ++y) {
+    std::copy_n(&at(-P, mirror(y, height)), stride, &at(-P, y));
   }
 }
 
@@ -193,16 +290,162 @@ void PredictorField::at(double x, double y, double& u, double& v) const {
   v = lerp2(field_->v);
 }
 
+namespace {
+
+// Predictor values along one image row, from per-column interpolation tables.
+struct PredictorRows {
+  const VectorField2D* field;
+  std::vector<int> i0;    // left node column of each pixel column
+  std::vector<float> tx;  // weight of the right node
+  int nx_step;            // 1, or 0 for a single column of nodes
+
+  PredictorRows(const VectorField2D& f, int width) : field(&f), i0(width), tx(width) {
+    const Grid2D& g = f.grid;
+    nx_step = g.nx > 1 ? 1 : 0;
+    for (int x = 0; x < width; ++x) {
+      if (g.nx == 1) continue;
+      const double fx = std::clamp((x - g.x0) / g.dx, 0.0, static_cast<double>(g.nx - 1));
+      i0[x] = std::min(static_cast<int>(fx), g.nx - 2);
+      tx[x] = static_cast<float>(fx - i0[x]);
+    }
+  }
+
+  // u(x), v(x) of row y, halved and signed: A is sampled at −d/2, B at +d/2.
+  void half_row(int y, int width, float* hu, float* hv) const {
+    const Grid2D& g = field->grid;
+    int j0 = 0;
+    float ty = 0.0f;
+    if (g.ny > 1) {
+      const double fy = std::clamp((y - g.y0) / g.dy, 0.0, static_cast<double>(g.ny - 1));
+      j0 = std::min(static_cast<int>(fy), g.ny - 2);
+      ty = static_cast<float>(fy - j0);
+    }
+    const int j1 = g.ny > 1 ? j0 + 1 : j0;
+    const double* u0 = field->u.data() + g.index(0, j0);
+    const double* u1 = field->u.data() + g.index(0, j1);
+    const double* v0 = field->v.data() + g.index(0, j0);
+    const double* v1 = field->v.data() + g.index(0, j1);
+    for (int x = 0; x < width; ++x) {
+      const int a = i0[x], b = a + nx_step;
+      const float t = tx[x];
+      const float ut = static_cast<float>((1 - t) * u0[a] + t * u0[b]);
+      const float ub = static_cast<float>((1 - t) * u1[a] + t * u1[b]);
+      const float vt = static_cast<float>((1 - t) * v0[a] + t * v0[b]);
+      const float vb = static_cast<float>((1 - t) * v1[a] + t * v1[b]);
+      hu[x] = 0.5f * ((1 - ty) * ut + ty * ub);
+      hv[x] = 0.5f * ((1 - ty) * vt + ty * vb);
+    }
+  }
+};
+
+struct RowScratch {
+  std::vector<int> ox, oy;     // integer stencil offsets per pixel
+  std::vector<float> wx, wy;   // K weights per pixel, stored K rows of width
+  std::vector<float> partial;  // Σ_i wx·c of one stencil row, per pixel of a run
+  explicit RowScratch(int width, int k)
+      : ox(width),
+        oy(width),
+        wx(static_cast<std::size_t>(k) * width),
+        wy(static_cast<std::size_t>(k) * width),
+        partial(width) {}
+};
+
+// Resamples row y of img at (x + sign·hu[x], y + sign·hv[x]). The stencil's integer offset is
+// constant over long runs of pixels (the predictor is smooth), and within a run every tap
+// reads contiguous memory, so the inner loops vectorise. Same arithmetic as sample().
+template <int K>
+void resample_row(const ResamplingImage& img, int y, float sign, const float* hu, const float* hv,
+                  float* out, RowScratch& s) {
+  const int w = img.width;
+  const float xmax = static_cast<float>(img.width), ymax = static_cast<float>(img.height);
+  for (int x = 0; x < w; ++x) {
+    const float px = std::clamp(static_cast<float>(x) + sign * hu[x], -1.0f, xmax);
+    const float py = std::clamp(static_cast<float>(y) + sign * hv[x], -1.0f, ymax);
+    const float fx = std::floor(px), fy = std::floor(py);
+    s.ox[x] = static_cast<int>(fx) - x;
+    s.oy[x] = static_cast<int>(fy);
+    float wx[K], wy[K];
+    if constexpr (K == 6) {
+      weights6(px - fx, wx);
+      weights6(py - fy, wy);
+    } else {
+      weights4(img.method, px - fx, wx);
+      weights4(img.method, py - fy, wy);
+    }
+    for (int k = 0; k < K; ++k) {
+      s.wx[static_cast<std::size_t>(k) * w + x] = wx[k];
+      s.wy[static_cast<std::size_t>(k) * w + x] = wy[k];
+    }
+  }
+  constexpr int h = K / 2 - 1;  // taps left of (and above) the sample
+  const int stride = img.stride();
+  constexpr int P = ResamplingImage::kPad;
+  for (int x = 0; x < w;) {
+    int end = x + 1;
+    while (end < w && s.ox[end] == s.ox[x] && s.oy[end] == s.oy[x]) ++end;
+    const float* base = img.data.data() + static_cast<std::size_t>(s.oy[x] - h + P) * stride +
+                        (x + s.ox[x] - h + P);
+    const int n = end - x;
+    float* acc = out + x;
+    std::fill(acc, acc + n, 0.0f);
+    for (int j = 0; j < K; ++j) {
+      const float* row = base + static_cast<std::size_t>(j) * stride;
+      float* part = s.partial.data();
+      std::fill(part, part + n, 0.0f);
+      for (int i = 0; i < K; ++i) {
+        const float* wxi = s.wx.data() + static_cast<std::size_t>(i) * w + x;
+        const float* src = row + i;
+        for (int q = 0; q < n; ++q) part[q] += wxi[q] * src[q];
+      }
+      const float* wyj = s.wy.data() + static_cast<std::size_t>(j) * w + x;
+      for (int q = 0; q < n; ++q) acc[q] += wyj[q] * part[q];
+    }
+    x = end;
+  }
+}
+
+void resample_row_any(const ResamplingImage& img, int y, float sign, const float* hu,
+                      const float* hv, float* out, RowScratch& s) {
+  if (img.method == Interpolation::bspline5) {
+    resample_row<6>(img, y, sign, hu, hv, out, s);
+  } else {
+    resample_row<4>(img, y, sign, hu, hv, out, s);
+  }
+}
+
+}  // namespace
+
 void deform_symmetric(const ResamplingImage& a, const ResamplingImage& b,
-                      const PredictorField& predictor, std::span<float> out_a,
+                      const VectorField2D& predictor, std::span<float> out_a,
                       std::span<float> out_b) {
   const int w = a.width, h = a.height;
-  CHUTELAB_ASSERT(b.width == w && b.height == h);
+  CHUTELAB_ASSERT(b.width == w && b.height == h && b.method == a.method);
   CHUTELAB_ASSERT(out_a.size() == static_cast<std::size_t>(w) * h && out_b.size() == out_a.size());
+  const PredictorRows rows(predictor, w);
+  const int k = a.method == Interpolation::bspline5 ? 6 : 4;
+#pragma omp parallel if (!omp_in_parallel())
+  {
+    RowScratch scratch(w, k);
+    std::vector<float> hu(static_cast<std::size_t>(w)), hv(static_cast<std::size_t>(w));
+#pragma omp for schedule(static)
+    for (int y = 0; y < h; ++y) {
+      rows.half_row(y, w, hu.data(), hv.data());
+      const std::size_t row = static_cast<std::size_t>(y) * w;
+      resample_row_any(a, y, -1.0f, hu.data(), hv.data(), out_a.data() + row, scratch);
+      resample_row_any(b, y, +1.0f, hu.data(), hv.data(), out_b.data() + row, scratch);
+    }
+  }
+}
+
+void deform_symmetric_reference(const ResamplingImage& a, const ResamplingImage& b,
+                                const VectorField2D& predictor, std::span<float> out_a,
+                                std::span<float> out_b) {
+  const int w = a.width, h = a.height;
+  const PredictorField field(predictor);
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
       double u = 0.0, v = 0.0;
-      predictor.at(x, y, u, v);
+      field.at(x, y, u, v);
       const std::size_t k = static_cast<std::size_t>(y) * w + x;
       out_a[k] = a.sample(x - 0.5 * u, y - 0.5 * v);
       out_b[k] = b.sample(x + 0.5 * u, y + 0.5 * v);

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "chutelab/core/error.hpp"
+#include "chutelab/core/parallel.hpp"
 #include "chutelab/core/progress.hpp"
 #include "chutelab/core/run_context.hpp"
 #include "chutelab/piv/correlation.hpp"
@@ -110,15 +111,15 @@ struct PassOutput {
 
   // Node k measured base + the plane's peak; kNoPeak where the plane has none.
   void record(std::size_t k, const WindowPlacement& w, std::span<const float> plane, int size,
-              int window, CorrelationMode mode, double energy_a, double energy_b) {
+              int window, CorrelationMode mode, double energy_a, double energy_b, bool second) {
     field.u[k] = w.base_u;
     field.v[k] = w.base_v;
     if (!(energy_a > 0.0 && energy_b > 0.0)) {
       field.status[k] = kNoPeak;
       return;
     }
-    const CorrelationPeak peak =
-        find_correlation_peak(plane, size, window, mode, 1.0 / std::sqrt(energy_a * energy_b));
+    const CorrelationPeak peak = find_correlation_peak(
+        plane, size, window, mode, 1.0 / std::sqrt(energy_a * energy_b), second);
     if (!peak.found) {
       field.status[k] = kNoPeak;
       return;
@@ -251,6 +252,10 @@ PivField PivProcessor::process_pair(std::span<const float> a, std::span<const fl
     const Pass& pass = passes_[p];
     const Grid2D& g = pass.grid;
     const int n = pass.window;
+    // Peak ratios are reported for the last pass (a repeat may be the last) and tested in
+    // every pass only where the test is on.
+    const bool want_second =
+        run + 1 >= static_cast<int>(passes_.size()) || options_.validation.min_peak_ratio > 1.0;
 
     std::span<const float> fa = a, fb = b;
     const bool deformed = options_.deform && have_predictor;
@@ -260,17 +265,7 @@ PivField PivProcessor::process_pair(std::span<const float> a, std::span<const fl
         prepare_resampling(b, width_, height_, options_.interpolation, ws.resample_b);
         resampling_ready = true;
       }
-      const PredictorField predictor(dense);
-#pragma omp parallel for schedule(static) if (parallel) num_threads(threads)
-      for (int y = 0; y < height_; ++y) {
-        const std::size_t row = static_cast<std::size_t>(y) * width_;
-        for (int x = 0; x < width_; ++x) {
-          double u = 0.0, v = 0.0;
-          predictor.at(x, y, u, v);
-          ws.warped_a[row + x] = ws.resample_a.sample(x - 0.5 * u, y - 0.5 * v);
-          ws.warped_b[row + x] = ws.resample_b.sample(x + 0.5 * u, y + 0.5 * v);
-        }
-      }
+      deform_symmetric(ws.resample_a, ws.resample_b, dense, ws.warped_a, ws.warped_b);
       fa = ws.warped_a;
       fb = ws.warped_b;
     }
@@ -299,7 +294,8 @@ PivField PivProcessor::process_pair(std::span<const float> a, std::span<const fl
       const RawCorrelation raw = corr.correlate(
           partial ? std::span<const std::uint8_t>(wm, static_cast<std::size_t>(n) * n)
                   : std::span<const std::uint8_t>());
-      out.record(k, w, raw.plane, corr.size(), n, options_.correlation, raw.energy_a, raw.energy_b);
+      out.record(k, w, raw.plane, corr.size(), n, options_.correlation, raw.energy_a, raw.energy_b,
+                 want_second);
     }
     if (finish_pass(options_, run, static_cast<int>(passes_.size()), std::move(out), result,
                     dense)) {
@@ -326,6 +322,10 @@ PivField PivProcessor::process_ensemble(std::size_t pairs, const PairLoader& loa
     const Pass& pass = passes_[p];
     const Grid2D& g = pass.grid;
     const int n = pass.window;
+    // Peak ratios are reported for the last pass (a repeat may be the last) and tested in
+    // every pass only where the test is on.
+    const bool want_second =
+        run + 1 >= static_cast<int>(passes_.size()) || options_.validation.min_peak_ratio > 1.0;
     const std::size_t plane_size = static_cast<std::size_t>(pass.plan->size()) * pass.plan->size();
     const std::vector<std::uint8_t> masked_nodes = node_mask(mask, width_, g, n);
     const bool deformed = options_.deform && have_predictor;
@@ -334,6 +334,7 @@ PivField PivProcessor::process_ensemble(std::size_t pairs, const PairLoader& loa
     // Per-thread sums of planes and energies, reduced in thread order afterwards.
     std::vector<std::vector<float>> plane_sums(static_cast<std::size_t>(threads));
     std::vector<std::vector<double>> energy_sums(static_cast<std::size_t>(threads));
+    FirstError errors;
 #pragma omp parallel num_threads(threads)
     {
       const int t = omp_get_thread_num();
@@ -347,37 +348,40 @@ PivField PivProcessor::process_ensemble(std::size_t pairs, const PairLoader& loa
       ResamplingImage ra, rb;
 #pragma omp for schedule(static)
       for (std::size_t pair = 0; pair < pairs; ++pair) {
-        load(pair, a, b);
-        std::span<const float> fa = a, fb = b;
-        if (deformed) {
-          prepare_resampling(a, width_, height_, options_.interpolation, ra);
-          prepare_resampling(b, width_, height_, options_.interpolation, rb);
-          warped_a.resize(a.size());
-          warped_b.resize(b.size());
-          deform_symmetric(ra, rb, predictor, warped_a, warped_b);
-          fa = warped_a;
-          fb = warped_b;
-        }
-        for (std::size_t k = 0; k < g.size(); ++k) {
-          if (masked_nodes[k]) continue;
-          const int i = static_cast<int>(k % g.nx), j = static_cast<int>(k / g.nx);
-          double pu = 0.0, pv = 0.0;
-          if (have_predictor) predictor.at(g.x(i), g.y(j), pu, pv);
-          const WindowPlacement w =
-              place_windows(window_origin(g.x(i), n), window_origin(g.y(j), n), pu, pv, deformed);
-          fill_window(fa, width_, height_, w.ax, w.ay, n, corr.window_a().data());
-          fill_window(fb, width_, height_, w.bx, w.by, n, corr.window_b().data());
-          const bool partial = fill_window_mask(mask, width_, height_, w.ax, w.ay, n, wm.data());
-          const RawCorrelation raw = corr.correlate(partial ? std::span<const std::uint8_t>(wm)
-                                                            : std::span<const std::uint8_t>());
-          float* sum = sums.data() + k * plane_size;
-          for (std::size_t s = 0; s < plane_size; ++s) sum[s] += raw.plane[s];
-          energies[2 * k] += raw.energy_a;
-          energies[2 * k + 1] += raw.energy_b;
-        }
-        if (progress) progress->advance();
+        errors.run(pair, [&] {
+          load(pair, a, b);
+          std::span<const float> fa = a, fb = b;
+          if (deformed) {
+            prepare_resampling(a, width_, height_, options_.interpolation, ra);
+            prepare_resampling(b, width_, height_, options_.interpolation, rb);
+            warped_a.resize(a.size());
+            warped_b.resize(b.size());
+            deform_symmetric(ra, rb, dense, warped_a, warped_b);
+            fa = warped_a;
+            fb = warped_b;
+          }
+          for (std::size_t k = 0; k < g.size(); ++k) {
+            if (masked_nodes[k]) continue;
+            const int i = static_cast<int>(k % g.nx), j = static_cast<int>(k / g.nx);
+            double pu = 0.0, pv = 0.0;
+            if (have_predictor) predictor.at(g.x(i), g.y(j), pu, pv);
+            const WindowPlacement w =
+                place_windows(window_origin(g.x(i), n), window_origin(g.y(j), n), pu, pv, deformed);
+            fill_window(fa, width_, height_, w.ax, w.ay, n, corr.window_a().data());
+            fill_window(fb, width_, height_, w.bx, w.by, n, corr.window_b().data());
+            const bool partial = fill_window_mask(mask, width_, height_, w.ax, w.ay, n, wm.data());
+            const RawCorrelation raw = corr.correlate(partial ? std::span<const std::uint8_t>(wm)
+                                                              : std::span<const std::uint8_t>());
+            float* sum = sums.data() + k * plane_size;
+            for (std::size_t s = 0; s < plane_size; ++s) sum[s] += raw.plane[s];
+            energies[2 * k] += raw.energy_a;
+            energies[2 * k + 1] += raw.energy_b;
+          }
+          if (progress) progress->advance();
+        });
       }
     }
+    errors.rethrow();
 
     PassOutput out(g);
     std::vector<float> plane(plane_size);
@@ -398,7 +402,7 @@ PivField PivProcessor::process_ensemble(std::size_t pairs, const PairLoader& loa
       double pu = 0.0, pv = 0.0;
       if (have_predictor) predictor.at(g.x(i), g.y(j), pu, pv);
       out.record(k, place_windows(0, 0, pu, pv, deformed), plane, pass.plan->size(), n,
-                 options_.correlation, ea, eb);
+                 options_.correlation, ea, eb, want_second);
     }
     if (finish_pass(options_, run, static_cast<int>(passes_.size()), std::move(out), result,
                     dense)) {

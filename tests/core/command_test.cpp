@@ -38,3 +38,29 @@ TEST(RunCommand, MapsOutcomesToExitCodesAndOneLine) {
 
 }  // namespace
 }  // namespace chutelab
+
+#include "chutelab/core/parallel.hpp"
+
+namespace chutelab {
+namespace {
+
+TEST(FirstError, KeepsTheErrorOfTheLowestIndexAcrossThreads) {
+  FirstError errors;
+#pragma omp parallel for schedule(static, 1) num_threads(4)
+  for (int k = 0; k < 64; ++k) {
+    errors.run(static_cast<std::size_t>(k), [k] {
+      if (k == 37 || k == 21) throw UserError("bad frame", "frame" + std::to_string(k));
+    });
+  }
+  ASSERT_TRUE(errors.failed());
+  try {
+    errors.rethrow();
+    FAIL();
+  } catch (const UserError& e) {
+    // Items after the first failure may be skipped, but 21 < 37 whichever thread saw which.
+    EXPECT_TRUE(e.input() == "frame21" || e.input() == "frame37");
+  }
+}
+
+}  // namespace
+}  // namespace chutelab

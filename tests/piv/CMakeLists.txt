@@ -5,6 +5,8 @@ chutelab_add_test(piv_tests
     deform_test.cpp
     mask_test.cpp
     options_test.cpp
+    preprocess_test.cpp
+    sequence_test.cpp
     validation_test.cpp
   DEPS chutelab::piv
 )

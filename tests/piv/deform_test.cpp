@@ -91,10 +91,34 @@ TEST(Deform, ZeroPredictorGivesBackTheFrames) {
   prepare_resampling(b, w, h, Interpolation::bspline5, rb);
   const VectorField2D zero = VectorField2D::zeros(Grid2D{2, 2, 0.0, 0.0, 39.0, 29.0});
   std::vector<float> oa(a.size()), ob(b.size());
-  deform_symmetric(ra, rb, PredictorField(zero), oa, ob);
+  deform_symmetric(ra, rb, zero, oa, ob);
   for (std::size_t k = 0; k < a.size(); ++k) {
     ASSERT_NEAR(oa[k], a[k], 2e-3);
     ASSERT_NEAR(ob[k], b[k], 2e-3);
+  }
+}
+
+TEST_P(Resampling, FastDeformationMatchesThePixelByPixelReference) {
+  // A smooth field crossing many integer offsets, beyond the border in places.
+  constexpr int w = 97, h = 41;
+  const auto a = random_image(w, h, 4), b = random_image(w, h, 5);
+  ResamplingImage ra, rb;
+  prepare_resampling(a, w, h, GetParam(), ra);
+  prepare_resampling(b, w, h, GetParam(), rb);
+  VectorField2D field = VectorField2D::zeros(Grid2D{7, 3, 8.0, 8.0, 13.0, 12.0});
+  for (int j = 0; j < 3; ++j) {
+    for (int i = 0; i < 7; ++i) {
+      field.u[field.grid.index(i, j)] = 3.0 * std::sin(0.9 * i) + 0.7 * j;
+      field.v[field.grid.index(i, j)] = -2.5 + 1.3 * std::cos(0.5 * i + j);
+    }
+  }
+  std::vector<float> fa(a.size()), fb(a.size()), ref_a(a.size()), ref_b(a.size());
+  deform_symmetric(ra, rb, field, fa, fb);
+  deform_symmetric_reference(ra, rb, field, ref_a, ref_b);
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    // Float predictor in the fast path versus double in the reference: a few ulps of position.
+    ASSERT_NEAR(fa[k], ref_a[k], 0.05) << k;
+    ASSERT_NEAR(fb[k], ref_b[k], 0.05) << k;
   }
 }
 

@@ -85,9 +85,10 @@ struct CorrelationPeak {
 // Integer maximum, 3-point Gaussian fit in x and y (parabolic where a value is ≤ 0), and the
 // second peak outside the 5×5 neighbourhood of the first. norm scales the plane to
 // coefficients (1/√(Ea·Eb)). window is N: for circular planes displacements ±N/2 and for
-// linear planes ±(N−1) lie on the border.
+// linear planes ±(N−1) lie on the border. The second peak costs as much as the rest of the
+// search; without want_second it is left at 0 (peak ratio infinite).
 CorrelationPeak find_correlation_peak(std::span<const float> plane, int size, int window,
-                                      CorrelationMode mode, double norm);
+                                      CorrelationMode mode, double norm, bool want_second = true);
 
 // Sub-pixel offset of a peak from three samples (left, centre, right): the 3-point Gaussian
 // estimator, or the parabolic one where a value is ≤ 0. In (−0.5, 0.5) for a true maximum.

@@ -48,9 +48,17 @@ class PredictorField {
   const VectorField2D* field_;
 };
 
-// Writes a' and b' (row-major, a.width × a.height) deformed by predictor.
+// Writes a' and b' (row-major, a.width × a.height) deformed by the dense predictor field
+// (bilinear between its nodes). Rows are resampled in vectorised runs; OpenMP over rows
+// outside a parallel region.
 void deform_symmetric(const ResamplingImage& a, const ResamplingImage& b,
-                      const PredictorField& predictor, std::span<float> out_a,
+                      const VectorField2D& predictor, std::span<float> out_a,
                       std::span<float> out_b);
+
+// The same, pixel by pixel through PredictorField and sample(): the reference the fast path
+// is tested against.
+void deform_symmetric_reference(const ResamplingImage& a, const ResamplingImage& b,
+                                const VectorField2D& predictor, std::span<float> out_a,
+                                std::span<float> out_b);
 
 }  // namespace chutelab::piv

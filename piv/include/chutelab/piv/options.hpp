@@ -86,7 +86,7 @@ struct PivOptions {
   std::vector<PassOptions> passes = {{32, 0.5}, {16, 0.5}};
   // Repeats of the last pass with the updated predictor, until the largest change of a valid
   // vector is below repeat_tolerance_px. Removes the residual bias of the last pass.
-  int final_repeats = 2;
+  int final_repeats = 1;
   double repeat_tolerance_px = 0.02;
   bool deform = true;  // symmetric image deformation; false: integer window shifting
   // Smooth the predictor (3×3 binomial) before each pass: keeps repeated deformation stable.

@@ -1,0 +1,172 @@
+// chutelab piv: PIV of one image pair or a sequence (issue #3; docs in README "chutelab piv").
+#include <iostream>
+#include <memory>
+
+#include "chutelab/core/error.hpp"
+#include "chutelab/core/run_context.hpp"
+#include "chutelab/piv/run.hpp"
+#include "commands.hpp"
+
+namespace chutelab::app {
+namespace {
+
+struct PivFlags {
+  std::vector<std::string> images;
+  std::vector<int> windows{32, 16};
+  std::vector<double> overlaps{0.5};
+  std::string pairing = "ab";
+  std::string interpolation = "bspline5";
+  std::string correlation = "circular";
+  std::string replacement = "median";
+  std::string dry_mask = "off";
+  std::string background = "off";
+  std::string downstream = "right";
+  std::vector<double> limits;
+  std::vector<double> origin;
+  bool no_deform = false;
+  bool no_median = false;
+  piv::PivRunOptions run;
+};
+
+template <class E>
+E parse_choice(const std::string& value, std::optional<E> parsed, const char* flag,
+               const char* allowed) {
+  if (!parsed) throw UserError("'" + value + "' is not one of: " + allowed, flag);
+  return *parsed;
+}
+
+piv::PivRunOptions to_run_options(PivFlags f) {
+  piv::PivRunOptions o = std::move(f.run);
+  if (!f.images.empty()) {
+    if (f.images.size() != 2) throw UserError("give exactly two images, A and B", "input");
+    o.frame_a = f.images[0];
+    o.frame_b = f.images[1];
+  }
+  if (f.overlaps.size() != 1 && f.overlaps.size() != f.windows.size()) {
+    throw UserError("give one overlap for all passes or one per window", "--overlap");
+  }
+  o.piv.passes.clear();
+  for (std::size_t p = 0; p < f.windows.size(); ++p) {
+    o.piv.passes.push_back({f.windows[p], f.overlaps.size() == 1 ? f.overlaps[0] : f.overlaps[p]});
+  }
+  const auto pairing = piv::pairing_from_string(f.pairing);
+  if (!pairing)
+    throw UserError("'" + f.pairing + "' is not ab, consecutive or skip:N", "--pairing");
+  o.sequence_options.pairing = *pairing;
+  o.piv.interpolation =
+      parse_choice(f.interpolation, piv::interpolation_from_string(f.interpolation),
+                   "--interpolation", "bspline5, bspline3, bicubic");
+  o.piv.correlation = parse_choice(f.correlation, piv::correlation_mode_from_string(f.correlation),
+                                   "--correlation", "circular, linear");
+  o.piv.replacement.method = parse_choice(
+      f.replacement, piv::replacement_from_string(f.replacement), "--replace", "median, idw");
+  o.piv.dry_mask.mode = parse_choice(f.dry_mask, piv::dry_mask_from_string(f.dry_mask),
+                                     "--dry-mask", "off, pair, sequence");
+  if (f.background != "off" && f.background != "min" && f.background != "mean") {
+    throw UserError("'" + f.background + "' is not one of: off, min, mean", "--background");
+  }
+  o.piv.preprocess.subtract_background = f.background != "off";
+  o.piv.preprocess.background_is_mean = f.background == "mean";
+  if (f.downstream != "right" && f.downstream != "left") {
+    throw UserError("'" + f.downstream + "' is not one of: right, left", "--downstream");
+  }
+  o.units.downstream = f.downstream == "right" ? piv::Downstream::right : piv::Downstream::left;
+  if (!f.limits.empty()) {
+    if (f.limits.size() != 4) throw UserError("give four values umin,umax,vmin,vmax", "--limits");
+    auto& v = o.piv.validation;
+    v.u_min_px = f.limits[0];
+    v.u_max_px = f.limits[1];
+    v.v_min_px = f.limits[2];
+    v.v_max_px = f.limits[3];
+  }
+  if (!f.origin.empty()) {
+    if (f.origin.size() != 2) throw UserError("give two values X,Y in px", "--origin");
+    o.units.origin_x_px = f.origin[0];
+    o.units.origin_y_px = f.origin[1];
+  }
+  o.piv.deform = !f.no_deform;
+  o.piv.validation.median.enabled = !f.no_median;
+  return o;
+}
+
+}  // namespace
+
+Action add_piv_command(CLI::App& sub) {
+  auto f = std::make_shared<PivFlags>();
+  auto& o = f->run;
+  sub.add_option("images", f->images, "Frames A and B of one pair (PNG, TIFF, BMP, JPEG)");
+  sub.add_option("--sequence", o.sequence,
+                 "Image sequence: a directory, a quoted glob ('run/*.tif') or a multi-page TIFF");
+  sub.add_option("--pairing", f->pairing,
+                 "ab (1-2, 3-4), consecutive (1-2, 2-3) or skip:N (i with i+N)")
+      ->capture_default_str();
+  sub.add_option("--first-pair", o.sequence_options.first_pair, "First pair to process (0-based)");
+  sub.add_option("--max-pairs", o.sequence_options.max_pairs, "Process at most N pairs (0: all)");
+  sub.add_flag("--ensemble", o.sequence_options.ensemble,
+               "Ensemble correlation: sum correlation planes over all pairs (steady mean field)");
+  sub.add_option("--window", f->windows, "Window sizes of the passes, px, even (e.g. 64,32,16)")
+      ->delimiter(',')
+      ->capture_default_str();
+  sub.add_option("--overlap", f->overlaps, "Overlap fraction, one for all passes or one per pass")
+      ->delimiter(',')
+      ->capture_default_str();
+  sub.add_option("--repeats", o.piv.final_repeats, "Extra iterations of the last pass")
+      ->capture_default_str();
+  sub.add_option("--tolerance", o.piv.repeat_tolerance_px,
+                 "Stop repeating when no vector changes by more than this, px")
+      ->capture_default_str();
+  sub.add_flag("--no-deform", f->no_deform, "Integer window shifting instead of image deformation");
+  sub.add_option("--interpolation", f->interpolation,
+                 "Deformation resampling: bspline5, bspline3, bicubic")
+      ->capture_default_str();
+  sub.add_option("--correlation", f->correlation, "circular (N x N FFT) or linear (zero-padded)")
+      ->capture_default_str();
+  sub.add_flag("--no-median", f->no_median, "Switch off the normalised median test");
+  sub.add_option("--median-threshold", o.piv.validation.median.threshold, "Median test threshold")
+      ->capture_default_str();
+  sub.add_option("--median-epsilon", o.piv.validation.median.epsilon_px,
+                 "Median test noise level, px")
+      ->capture_default_str();
+  sub.add_option("--min-peak-ratio", o.piv.validation.min_peak_ratio,
+                 "Reject vectors whose first/second peak ratio is lower (1: off)")
+      ->capture_default_str();
+  sub.add_option("--min-correlation", o.piv.validation.min_correlation,
+                 "Reject vectors whose peak correlation coefficient is lower (0: off)")
+      ->capture_default_str();
+  sub.add_option("--limits", f->limits, "Global displacement limits umin,umax,vmin,vmax, px")
+      ->delimiter(',');
+  sub.add_option("--replace", f->replacement, "Replacement of rejected vectors: median or idw")
+      ->capture_default_str();
+  sub.add_option("--mask", o.mask, "Mask image of the frames' size; nonzero pixels are excluded");
+  sub.add_option("--dry-mask", f->dry_mask, "Mask dry regions: off, pair or sequence")
+      ->capture_default_str();
+  sub.add_option("--dry-threshold", o.piv.dry_mask.min_std_fraction,
+                 "Dry where the local intensity std is below this fraction of the bright level")
+      ->capture_default_str();
+  sub.add_option("--background", f->background,
+                 "Subtract the sequence background: off, min or mean")
+      ->capture_default_str();
+  sub.add_option("--highpass", o.piv.preprocess.highpass_sigma_px,
+                 "High-pass filter sigma, px (0: off)");
+  sub.add_option("--cap", o.piv.preprocess.cap_k, "Cap intensities at mean + K std (0: off)");
+  sub.add_option("--clahe", o.piv.preprocess.clahe_clip, "CLAHE clip limit (0: off)");
+  sub.add_option("--dt", o.units.dt_s, "Time between frames A and B, s (with --scale: velocities)");
+  sub.add_option("--scale", o.units.m_per_px, "Image scale, m per px");
+  sub.add_option("--origin", f->origin, "Pixel X,Y of chute z = 0 on the centreline x = 0")
+      ->delimiter(',');
+  sub.add_option("--downstream", f->downstream, "Flow direction in the image: right or left")
+      ->capture_default_str();
+  sub.add_option("--out", o.out_h5, "Result file (HDF5, layout in docs/formats.md)");
+  sub.add_option("--csv", o.out_csv, "CSV x,y,u,v,flag of the pair, or of the sequence's mean");
+  return [f] {
+    const piv::PivRunSummary s = piv::run_piv(to_run_options(*f));
+    if (!run_context().quiet) {
+      std::fprintf(stderr,
+                   "piv: %zu pair%s, %zu vectors each, %.1f%% valid, %.2f s (%.1f pairs/s)\n",
+                   s.pairs, s.pairs == 1 ? "" : "s", s.vectors_per_pair, 100.0 * s.valid_fraction,
+                   s.seconds, s.seconds > 0 ? s.pairs / s.seconds : 0.0);
+    }
+  };
+}
+
+}  // namespace chutelab::app

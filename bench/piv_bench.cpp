@@ -1,0 +1,148 @@
+// PIV throughput on rig-sized pairs (1080 × 170 px, §2.2): 32 → 16 px, 50 % overlap,
+// deformation on. Prints pairs/s (items) and vectors/s (counters). Not a test.
+#include <benchmark/benchmark.h>
+#include <omp.h>
+#include <map>
+
+#include "../tests/support/particle_images.hpp"
+#include "chutelab/core/run_context.hpp"
+#include "chutelab/piv/correlation.hpp"
+#include "chutelab/piv/deform.hpp"
+#include "chutelab/piv/multipass.hpp"
+
+namespace {
+
+using namespace chutelab;
+
+const testing::ImagePair& rig_pair(unsigned seed = 1) {
+  static std::map<unsigned, testing::ImagePair> cache;
+  auto it = cache.find(seed);
+  if (it == cache.end()) {
+    testing::ParticleImageOptions o;
+    o.width = 1080;
+    o.height = 170;
+    o.diameter_px = 4.5;   // the rig's 4–5 px particle images
+    o.density_ppp = 0.03;  // dense bed surface
+    o.seed = seed;
+    // An accelerating chute flow: 6 → 10 px streamwise, a little spanwise drift.
+    it =
+        cache
+            .emplace(
+                seed,
+                testing::make_particle_pair(
+                    o,
+                    [](double x, double y) {
+                      return std::array<double, 2>{6.0 + 4.0 * x / 1080.0, 0.3 * (y - 85.0) / 85.0};
+                    }))
+            .first;
+  }
+  return it->second;
+}
+
+piv::PivOptions bench_options(int repeats) {
+  piv::PivOptions o;
+  o.passes = {{32, 0.5}, {16, 0.5}};
+  o.final_repeats = repeats;
+  return o;
+}
+
+// One pair, windows spread over the threads.
+void BM_PivPair(benchmark::State& state) {
+  omp_set_num_threads(static_cast<int>(state.range(0)));
+  const auto& pair = rig_pair();
+  piv::PivProcessor piv(bench_options(static_cast<int>(state.range(1))), 1080, 170);
+  piv::PivWorkspace ws = piv.make_workspace();
+  for (auto _ : state) {
+    auto r = piv.process_pair(pair.a, pair.b, {}, ws);
+    benchmark::DoNotOptimize(r.field.u.data());
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["vectors/s"] = benchmark::Counter(
+      static_cast<double>(state.iterations() * piv.grid().size()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_PivPair)
+    ->ArgNames({"threads", "repeats"})
+    ->Args({1, 0})
+    ->Args({1, 1})
+    ->Args({1, 2})
+    ->Args({2, 0})
+    ->Args({2, 1})
+    ->Args({2, 2})
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+
+// A sequence as `chutelab piv --sequence` runs it: pairs spread over the threads.
+void BM_PivSequence(benchmark::State& state) {
+  const int threads = static_cast<int>(state.range(0));
+  std::vector<const testing::ImagePair*> pairs;
+  for (unsigned s = 1; s <= 8; ++s) pairs.push_back(&rig_pair(s));
+  piv::PivProcessor piv(bench_options(static_cast<int>(state.range(1))), 1080, 170);
+  for (auto _ : state) {
+#pragma omp parallel num_threads(threads)
+    {
+      piv::PivWorkspace ws = piv.make_workspace();
+#pragma omp for schedule(dynamic, 1)
+      for (std::size_t k = 0; k < pairs.size(); ++k) {
+        auto r = piv.process_pair(pairs[k]->a, pairs[k]->b, {}, ws);
+        benchmark::DoNotOptimize(r.field.u.data());
+      }
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(pairs.size()));
+  state.counters["vectors/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations() * pairs.size() * piv.grid().size()),
+                         benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_PivSequence)
+    ->ArgNames({"threads", "repeats"})
+    ->Args({1, 0})
+    ->Args({1, 2})
+    ->Args({2, 0})
+    ->Args({2, 1})
+    ->Args({2, 2})
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+
+// One window correlation with peak search: the innermost step.
+void BM_CorrelateWindow(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const auto& pair = rig_pair();
+  piv::CorrelationPlan plan(n, piv::CorrelationMode::circular);
+  piv::Correlator corr(plan);
+  for (int y = 0; y < n; ++y) {
+    for (int x = 0; x < n; ++x) {
+      corr.window_a()[y * n + x] = pair.a[static_cast<std::size_t>(y + 40) * 1080 + x + 300];
+      corr.window_b()[y * n + x] = pair.b[static_cast<std::size_t>(y + 40) * 1080 + x + 300];
+    }
+  }
+  for (auto _ : state) {
+    const auto raw = corr.correlate();
+    auto peak = piv::find_correlation_peak(raw.plane, plan.size(), n, plan.mode(), 1.0);
+    benchmark::DoNotOptimize(peak);
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_CorrelateWindow)->ArgName("window")->Arg(16)->Arg(32)->Arg(64);
+
+// Resampling both frames of a pair along a predictor: the cost of one deformed pass.
+void BM_DeformPair(benchmark::State& state) {
+  const auto& pair = rig_pair();
+  const auto method = static_cast<piv::Interpolation>(state.range(0));
+  piv::ResamplingImage ra, rb;
+  piv::prepare_resampling(pair.a, 1080, 170, method, ra);
+  piv::prepare_resampling(pair.b, 1080, 170, method, rb);
+  VectorField2D field = VectorField2D::zeros(Grid2D{66, 9, 15.5, 15.5, 16, 16});
+  for (auto& u : field.u) u = 7.3;
+  std::vector<float> oa(pair.a.size()), ob(pair.b.size());
+  for (auto _ : state) {
+    piv::deform_symmetric(ra, rb, field, oa, ob);
+    benchmark::DoNotOptimize(oa.data());
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.SetLabel(std::string(piv::to_string(method)));
+}
+BENCHMARK(BM_DeformPair)->ArgName("method")->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

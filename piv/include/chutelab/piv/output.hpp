@@ -1,0 +1,43 @@
+#pragma once
+// PIV result files: the HDF5 layout of docs/formats.md and the CSV `x,y,u,v,flag` (px).
+
+#include <filesystem>
+#include <string>
+
+#include "chutelab/piv/sequence.hpp"
+
+namespace chutelab::piv {
+
+// Which way the flow runs in the image; the chute frame follows (DESIGN.md): z downstream,
+// x = y × z to the left wall, y towards the camera above the base.
+enum class Downstream { right, left };
+
+// Pixel displacements → velocities in the chute frame: v = s·m_per_px/dt (eq. 2.4, with
+// M = 1/m_per_px). Disabled unless both dt and scale are given.
+struct PhysicalUnits {
+  double dt_s = 0.0;         // time between frames A and B
+  double m_per_px = 0.0;     // image scale
+  double origin_x_px = 0.0;  // pixel where chute z = 0 …
+  double origin_y_px = 0.0;  // … and x = 0 (the centreline)
+  Downstream downstream = Downstream::right;
+  bool enabled() const { return dt_s > 0.0 && m_per_px > 0.0; }
+
+  // Chute (z, x) of an image point, m.
+  double z_m(double x_px) const;
+  double x_m(double y_px) const;
+  // Chute velocity components of a displacement, m/s.
+  double vz(double u_px) const;
+  double vx(double v_px) const;
+};
+
+// CSV of one field: header `x,y,u,v,flag`, x, y the window centre and u, v the displacement, px.
+// u, v are `nan` where flag is 2.
+void write_piv_csv(const std::filesystem::path& path, const VectorField2D& field);
+
+// The time average as a field for the CSV: flag 0 where a valid vector was averaged, else 2.
+VectorField2D average_as_field(const TimeAverage& average);
+
+void write_piv_h5(const std::filesystem::path& path, const SequenceResult& result,
+                  const PhysicalUnits& units, const std::string& parameters);
+
+}  // namespace chutelab::piv

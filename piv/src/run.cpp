@@ -1,0 +1,209 @@
+#include "chutelab/piv/run.hpp"
+
+#include <chrono>
+
+#include "chutelab/core/case_file.hpp"
+#include "chutelab/core/error.hpp"
+#include "chutelab/core/image_io.hpp"
+#include "chutelab/core/progress.hpp"
+#include "chutelab/piv/preprocess.hpp"
+#include "chutelab/piv/status.hpp"
+
+namespace chutelab::piv {
+
+std::string flag_for_option_field(const std::string& message) {
+  const auto has = [&](const char* s) { return message.find(s) != std::string::npos; };
+  if (has(".window") || has("passes:")) return "--window";
+  if (has(".overlap")) return "--overlap";
+  if (has("median.")) return "--median-threshold/--median-epsilon";
+  if (has("min_peak_ratio")) return "--min-peak-ratio";
+  if (has("min_correlation")) return "--min-correlation";
+  if (has("limits")) return "--limits";
+  if (has("final_repeats") || has("repeat_tolerance")) return "--repeats/--tolerance";
+  if (has("dry_mask")) return "--dry-threshold";
+  if (has("highpass")) return "--highpass";
+  if (has("cap_k")) return "--cap";
+  if (has("clahe")) return "--clahe";
+  return "options";
+}
+
+std::string describe_options(const PivRunOptions& o) {
+  std::string s;
+  const auto line = [&](const std::string& key, const std::string& value) {
+    s += key + " = " + value + "\n";
+  };
+  const auto quote = [](const std::string& v) { return "\"" + v + "\""; };
+  const auto num = [](double v) { return format_number(v); };
+  std::string windows, overlaps;
+  for (const auto& p : o.piv.passes) {
+    windows += (windows.empty() ? "" : ", ") + std::to_string(p.window);
+    overlaps += (overlaps.empty() ? "" : ", ") + num(p.overlap);
+  }
+  s += "[input]\n";
+  if (o.sequence.empty()) {
+    line("frame_a", quote(o.frame_a));
+    line("frame_b", quote(o.frame_b));
+  } else {
+    line("sequence", quote(o.sequence));
+    line("pairing", quote(to_string(o.sequence_options.pairing)));
+    line("first_pair", std::to_string(o.sequence_options.first_pair));
+    line("max_pairs", std::to_string(o.sequence_options.max_pairs));
+    line("ensemble", o.sequence_options.ensemble ? "true" : "false");
+  }
+  line("mask", quote(o.mask));
+  s += "\n[piv]\n";
+  line("window", "[" + windows + "]");
+  line("overlap", "[" + overlaps + "]");
+  line("final_repeats", std::to_string(o.piv.final_repeats));
+  line("repeat_tolerance_px", num(o.piv.repeat_tolerance_px));
+  line("deform", o.piv.deform ? "true" : "false");
+  line("smooth_predictor", o.piv.smooth_predictor ? "true" : "false");
+  line("interpolation", quote(std::string(to_string(o.piv.interpolation))));
+  line("correlation", quote(std::string(to_string(o.piv.correlation))));
+  const auto& v = o.piv.validation;
+  line("median_test", v.median.enabled ? "true" : "false");
+  line("median_epsilon_px", num(v.median.epsilon_px));
+  line("median_threshold", num(v.median.threshold));
+  line("min_peak_ratio", num(v.min_peak_ratio));
+  line("min_correlation", num(v.min_correlation));
+  line("limits_px", "[" + num(v.u_min_px) + ", " + num(v.u_max_px) + ", " + num(v.v_min_px) + ", " +
+                        num(v.v_max_px) + "]");
+  line("replacement", quote(std::string(to_string(o.piv.replacement.method))));
+  line("dry_mask", quote(std::string(to_string(o.piv.dry_mask.mode))));
+  line("dry_threshold", num(o.piv.dry_mask.min_std_fraction));
+  const auto& pre = o.piv.preprocess;
+  line("background", quote(!pre.subtract_background ? "off"
+                           : pre.background_is_mean ? "mean"
+                                                    : "min"));
+  line("highpass_sigma_px", num(pre.highpass_sigma_px));
+  line("cap_k", num(pre.cap_k));
+  line("clahe_clip", num(pre.clahe_clip));
+  s += "\n[units]\n";
+  line("dt_s", num(o.units.dt_s));
+  line("m_per_px", num(o.units.m_per_px));
+  line("origin_px", "[" + num(o.units.origin_x_px) + ", " + num(o.units.origin_y_px) + "]");
+  line("downstream", quote(o.units.downstream == Downstream::right ? "right" : "left"));
+  return s;
+}
+
+namespace {
+
+void check_options(const PivRunOptions& o) {
+  const bool pair_mode = !o.frame_a.empty() || !o.frame_b.empty();
+  if (pair_mode == !o.sequence.empty()) {
+    throw UserError("give either two images A B or --sequence, not both or neither", "input");
+  }
+  if (pair_mode && (o.frame_a.empty() || o.frame_b.empty())) {
+    throw UserError("pair mode needs two images, A and B", "input");
+  }
+  if (o.out_h5.empty() && o.out_csv.empty()) {
+    throw UserError("nothing to write: give --out FILE.h5 and/or --csv FILE.csv", "output");
+  }
+  if (auto error = o.piv.validate()) throw UserError(*error, flag_for_option_field(*error));
+  if (pair_mode && o.piv.preprocess.subtract_background) {
+    throw UserError("background subtraction needs a sequence", "--background");
+  }
+  if (pair_mode && o.sequence_options.ensemble) {
+    throw UserError("ensemble correlation needs a sequence", "--ensemble");
+  }
+  if (o.units.dt_s < 0.0 || o.units.m_per_px < 0.0 ||
+      ((o.units.dt_s > 0.0) != (o.units.m_per_px > 0.0))) {
+    throw UserError("velocities need both --dt > 0 and --scale > 0", "--dt/--scale");
+  }
+}
+
+PixelMask load_mask(const std::string& path, int width, int height) {
+  if (path.empty()) return {};
+  const Image mask = read_image(path);
+  if (mask.width() != width || mask.height() != height) {
+    throw UserError("mask is " + std::to_string(mask.width()) + "x" +
+                        std::to_string(mask.height()) + " px but the images are " +
+                        std::to_string(width) + "x" + std::to_string(height),
+                    path);
+  }
+  return pixel_mask_from_image(mask);
+}
+
+std::vector<float> as_floats(const Image& image) {
+  const Image gray = to_gray_f32(image);
+  const auto s = gray.samples<float>();
+  return {s.begin(), s.end()};
+}
+
+SequenceResult run_pair(const PivRunOptions& o) {
+  const Image a = read_image(o.frame_a);
+  const Image b = read_image(o.frame_b);
+  if (a.width() != b.width() || a.height() != b.height()) {
+    throw UserError("image B is " + std::to_string(b.width()) + "x" + std::to_string(b.height()) +
+                        " px but image A is " + std::to_string(a.width()) + "x" +
+                        std::to_string(a.height()),
+                    o.frame_b);
+  }
+  const int w = a.width(), h = a.height();
+  PivProcessor piv(o.piv, w, h);
+  piv.set_static_mask(load_mask(o.mask, w, h));
+  std::vector<float> fa = as_floats(a), fb = as_floats(b);
+  preprocess_frame(fa, w, h, o.piv.preprocess, {});
+  preprocess_frame(fb, w, h, o.piv.preprocess, {});
+  PixelMask dry;
+  if (o.piv.dry_mask.mode != DryMask::off) {
+    const int window = o.piv.passes.back().window;
+    std::vector<float> t = local_texture(fa, w, h, window);
+    const std::vector<float> tb = local_texture(fb, w, h, window);
+    for (std::size_t k = 0; k < t.size(); ++k) t[k] = 0.5f * (t[k] + tb[k]);
+    dry = dry_pixels(t, intensity_scale(fa), o.piv.dry_mask);
+  }
+  SequenceResult result;
+  result.frames = {{0, 1}};
+  result.pairs.push_back(piv.process_pair(fa, fb, dry));
+  result.average = time_average(result.pairs);
+  return result;
+}
+
+}  // namespace
+
+PivRunSummary run_piv(const PivRunOptions& o) {
+  check_options(o);
+  const auto start = std::chrono::steady_clock::now();
+  SequenceResult result;
+  if (o.sequence.empty()) {
+    result = run_pair(o);
+  } else {
+    const ImageSequence seq = ImageSequence::open(o.sequence);
+    const PixelMask mask = load_mask(o.mask, seq.width(), seq.height());
+    const std::size_t pairs = make_pairs(seq.size(), o.sequence_options.pairing).size();
+    const std::size_t todo =
+        o.sequence_options.max_pairs == 0 ? pairs : std::min(pairs, o.sequence_options.max_pairs);
+    const int passes = static_cast<int>(o.piv.passes.size()) + o.piv.final_repeats;
+    Progress progress("piv", o.sequence_options.ensemble ? todo * passes : todo, "pairs");
+    result = process_sequence(seq, o.piv, o.sequence_options, mask, &progress);
+    progress.finish();
+  }
+
+  // Each file is written under a temporary name and appears only when complete.
+  if (!o.out_csv.empty()) {
+    const VectorField2D csv_field = result.pairs.size() == 1 ? result.pairs.front().field
+                                    : result.ensemble        ? result.ensemble->field
+                                                             : average_as_field(result.average);
+    write_piv_csv(o.out_csv, csv_field);
+  }
+  if (!o.out_h5.empty()) write_piv_h5(o.out_h5, result, o.units, describe_options(o));
+
+  PivRunSummary summary;
+  summary.pairs = result.frames.size();
+  summary.vectors_per_pair = result.average.grid.size();
+  std::size_t valid = 0, unmasked = 0;
+  const auto count = [&](const PivField& f) {
+    for (auto s : f.field.status) {
+      unmasked += is_masked(s) ? 0 : 1;
+      valid += is_valid(s) ? 1 : 0;
+    }
+  };
+  for (const PivField& f : result.pairs) count(f);
+  if (result.ensemble) count(*result.ensemble);
+  summary.valid_fraction = unmasked ? static_cast<double>(valid) / unmasked : 0.0;
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return summary;
+}
+
+}  // namespace chutelab::piv

@@ -1,0 +1,223 @@
+#include "chutelab/piv/sequence.hpp"
+
+#include <omp.h>
+
+#include <cmath>
+#include <limits>
+
+#include "chutelab/core/error.hpp"
+#include "chutelab/core/parallel.hpp"
+#include "chutelab/core/progress.hpp"
+#include "chutelab/core/run_context.hpp"
+#include "chutelab/piv/preprocess.hpp"
+#include "chutelab/piv/status.hpp"
+
+namespace chutelab::piv {
+
+std::optional<Pairing> pairing_from_string(const std::string& text) {
+  if (text == "ab") return Pairing{Pairing::Kind::ab, 1};
+  if (text == "consecutive") return Pairing{Pairing::Kind::consecutive, 1};
+  if (text.rfind("skip:", 0) == 0) {
+    const std::string n = text.substr(5);
+    if (n.empty() || n.size() > 6 || n.find_first_not_of("0123456789") != std::string::npos) {
+      return std::nullopt;
+    }
+    const int skip = std::stoi(n);
+    if (skip < 1) return std::nullopt;
+    return Pairing{Pairing::Kind::skip, skip};
+  }
+  return std::nullopt;
+}
+
+std::string to_string(const Pairing& p) {
+  switch (p.kind) {
+    case Pairing::Kind::ab:
+      return "ab";
+    case Pairing::Kind::consecutive:
+      return "consecutive";
+    case Pairing::Kind::skip:
+      return "skip:" + std::to_string(p.skip);
+  }
+  return "?";
+}
+
+std::vector<std::pair<std::size_t, std::size_t>> make_pairs(std::size_t frames,
+                                                            const Pairing& pairing) {
+  std::vector<std::pair<std::size_t, std::size_t>> pairs;
+  const std::size_t gap =
+      pairing.kind == Pairing::Kind::skip ? static_cast<std::size_t>(pairing.skip) : 1;
+  const std::size_t stride = pairing.kind == Pairing::Kind::ab ? 2 : 1;
+  for (std::size_t a = 0; a + gap < frames; a += stride) pairs.emplace_back(a, a + gap);
+  return pairs;
+}
+
+TimeAverage time_average(const std::vector<PivField>& fields) {
+  TimeAverage avg;
+  if (fields.empty()) return avg;
+  avg.grid = fields.front().field.grid;
+  const std::size_t n = avg.grid.size();
+  std::vector<double> su(n, 0.0), sv(n, 0.0), suu(n, 0.0), svv(n, 0.0);
+  avg.count.assign(n, 0);
+  for (const PivField& f : fields) {
+    for (std::size_t k = 0; k < n; ++k) {
+      if (!is_valid(f.field.status[k])) continue;
+      su[k] += f.field.u[k];
+      sv[k] += f.field.v[k];
+      ++avg.count[k];
+    }
+  }
+  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  avg.mean_u.assign(n, nan);
+  avg.mean_v.assign(n, nan);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (avg.count[k] == 0) continue;
+    avg.mean_u[k] = su[k] / avg.count[k];
+    avg.mean_v[k] = sv[k] / avg.count[k];
+  }
+  // Second pass about the mean: no cancellation for large means and small fluctuations.
+  for (const PivField& f : fields) {
+    for (std::size_t k = 0; k < n; ++k) {
+      if (!is_valid(f.field.status[k])) continue;
+      suu[k] += (f.field.u[k] - avg.mean_u[k]) * (f.field.u[k] - avg.mean_u[k]);
+      svv[k] += (f.field.v[k] - avg.mean_v[k]) * (f.field.v[k] - avg.mean_v[k]);
+    }
+  }
+  avg.std_u.assign(n, nan);
+  avg.std_v.assign(n, nan);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (avg.count[k] < 2) continue;
+    avg.std_u[k] = std::sqrt(suu[k] / (avg.count[k] - 1));
+    avg.std_v[k] = std::sqrt(svv[k] / (avg.count[k] - 1));
+  }
+  return avg;
+}
+
+namespace {
+
+std::vector<float> gray_frame(const ImageSequence& seq, std::size_t index) {
+  const Image gray = to_gray_f32(seq.read(index));
+  const auto s = gray.samples<float>();
+  return {s.begin(), s.end()};
+}
+
+// What a first pass over the frames provides: the background and the mean local texture.
+struct SequenceStatistics {
+  std::vector<float> background;
+  std::vector<float> texture;
+};
+
+SequenceStatistics sequence_statistics(const ImageSequence& seq, const PivOptions& options,
+                                       const std::vector<std::size_t>& frames, Progress* progress) {
+  SequenceStatistics stats;
+  const bool need_background = options.preprocess.subtract_background;
+  const bool need_texture = options.dry_mask.mode == DryMask::sequence;
+  if (!need_background && !need_texture) return stats;
+  const int w = seq.width(), h = seq.height();
+  const int window = options.passes.back().window;
+  const int threads = thread_count();
+  std::vector<BackgroundAccumulator> backgrounds(
+      static_cast<std::size_t>(threads),
+      BackgroundAccumulator(w, h, options.preprocess.background_is_mean));
+  std::vector<BackgroundAccumulator> textures(static_cast<std::size_t>(threads),
+                                              BackgroundAccumulator(w, h, true));
+  FirstError errors;
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    errors.run(k, [&] {
+      const int t = omp_get_thread_num();
+      const std::vector<float> frame = gray_frame(seq, frames[k]);
+      if (need_background) backgrounds[t].add(frame);
+      if (need_texture) textures[t].add(local_texture(frame, w, h, window));
+      if (progress) progress->advance();
+    });
+  }
+  errors.rethrow();
+  for (int t = 1; t < threads; ++t) {  // fixed order: the result depends only on thread count
+    backgrounds[0].merge(backgrounds[t]);
+    textures[0].merge(textures[t]);
+  }
+  if (need_background) stats.background = backgrounds[0].background();
+  if (need_texture) stats.texture = textures[0].background();
+  return stats;
+}
+
+}  // namespace
+
+SequenceResult process_sequence(const ImageSequence& seq, const PivOptions& options,
+                                const SequenceOptions& so, const PixelMask& static_mask,
+                                Progress* progress) {
+  SequenceResult result;
+  auto all = make_pairs(seq.size(), so.pairing);
+  if (so.first_pair >= all.size()) {
+    throw UserError("the sequence has " + std::to_string(seq.size()) + " frames, which make " +
+                        std::to_string(all.size()) + " pairs with pairing " +
+                        to_string(so.pairing) + "; none left from pair " +
+                        std::to_string(so.first_pair),
+                    "--sequence");
+  }
+  const std::size_t end =
+      so.max_pairs == 0 ? all.size() : std::min(all.size(), so.first_pair + so.max_pairs);
+  result.frames.assign(all.begin() + static_cast<std::ptrdiff_t>(so.first_pair),
+                       all.begin() + static_cast<std::ptrdiff_t>(end));
+
+  const int w = seq.width(), h = seq.height();
+  PivProcessor piv(options, w, h);
+  piv.set_static_mask(static_mask);
+
+  std::vector<std::size_t> used_frames;
+  for (const auto& [a, b] : result.frames) {
+    used_frames.push_back(a);
+    used_frames.push_back(b);
+  }
+  const SequenceStatistics stats = sequence_statistics(seq, options, used_frames, nullptr);
+  const std::vector<float> first = gray_frame(seq, result.frames.front().first);
+  const double scale = intensity_scale(first);
+  PixelMask sequence_dry;
+  if (options.dry_mask.mode == DryMask::sequence) {
+    sequence_dry = dry_pixels(stats.texture, scale, options.dry_mask);
+  }
+
+  const auto load = [&](std::size_t k, std::vector<float>& a, std::vector<float>& b) {
+    a = gray_frame(seq, result.frames[k].first);
+    b = gray_frame(seq, result.frames[k].second);
+    preprocess_frame(a, w, h, options.preprocess, stats.background);
+    preprocess_frame(b, w, h, options.preprocess, stats.background);
+  };
+  const auto pair_dry = [&](const std::vector<float>& a, const std::vector<float>& b) {
+    // A region is dry in a pair when it is dry in both frames' mean texture.
+    std::vector<float> ta = local_texture(a, w, h, options.passes.back().window);
+    const std::vector<float> tb = local_texture(b, w, h, options.passes.back().window);
+    for (std::size_t k = 0; k < ta.size(); ++k) ta[k] = 0.5f * (ta[k] + tb[k]);
+    return dry_pixels(ta, scale, options.dry_mask);
+  };
+
+  if (so.ensemble) {
+    result.ensemble = piv.process_ensemble(result.frames.size(), load, sequence_dry, progress);
+    result.average = time_average({*result.ensemble});
+    return result;
+  }
+
+  result.pairs.resize(result.frames.size());
+  const int threads = thread_count();
+  FirstError errors;
+#pragma omp parallel num_threads(threads)
+  {
+    PivWorkspace ws = piv.make_workspace();
+    std::vector<float> a, b;
+#pragma omp for schedule(dynamic, 1)
+    for (std::size_t k = 0; k < result.frames.size(); ++k) {
+      errors.run(k, [&] {
+        load(k, a, b);
+        const PixelMask dry =
+            options.dry_mask.mode == DryMask::pair ? pair_dry(a, b) : sequence_dry;
+        result.pairs[k] = piv.process_pair(a, b, dry, ws);
+        if (progress) progress->advance();
+      });
+    }
+  }
+  errors.rethrow();
+  result.average = time_average(result.pairs);
+  return result;
+}
+
+}  // namespace chutelab::piv
