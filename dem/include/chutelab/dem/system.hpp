@@ -1,0 +1,184 @@
+#pragma once
+// The DEM system (§3.2) in the frame co-rotating with the chute (DESIGN.md "Chute frame"):
+// particles as a structure of arrays with stable ids, walls fixed in the frame, linked cells
+// with a Verlet skin, and the step of HOOMD's System::run as a fixed sequence of operations:
+// first half kick and drift, neighbour list, forces, second half kick.
+//
+// Integrator (documented in docs/dem.md): velocity Verlet with the Coriolis terms split off
+// and applied as exact rotations (Strang splitting, like the Boris step):
+//   v ← v + dt/2·a;  v ← R(−Ω·dt)·v;  x ← x + dt·v;  forces;  v ← R(−Ω·dt)·v;  v ← v + dt/2·a
+// where R(θ) turns about e_up: the Coriolis acceleration −2Ω×v over dt/2 is exactly a rotation
+// by −Ω·dt, which does no work. The Coriolis torque −I·Ω×ω (eq. 3.16) is the rotation of ω by
+// −Ω·dt/2 per half step, which keeps the inertial angular momentum I(ω + Ω) exact.
+
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "chutelab/dem/contact.hpp"
+
+namespace chutelab::dem {
+
+struct Species {
+  std::string name;
+  double diameter_m = 0.003;
+  double density_kg_m3 = 2550.0;
+  bool fixed = false;  // fixed particles form rough bases: walls of infinite mass
+  double radius() const { return 0.5 * diameter_m; }
+  double mass() const;
+  double inertia() const { return 0.4 * mass() * radius() * radius(); }  // solid sphere
+};
+
+// A plane wall, one-sided: particles stay on the side its normal points to. With finite half
+// extents it is a rectangle centred on `point` spanned by axis1 and normal × axis1.
+struct PlaneWall {
+  std::string name;
+  Vec3 point;
+  Vec3 normal{0.0, 1.0, 0.0};
+  Vec3 axis1{0.0, 0.0, 1.0};
+  double half_length1 = std::numeric_limits<double>::infinity();
+  double half_length2 = std::numeric_limits<double>::infinity();
+};
+
+// The inside of a semi-cylindrical chute: axis along z through (0, radius), so its lowest line
+// is y = 0 on the centreline (DESIGN.md), from z_min to z_max. Only the lower half (y ≤ radius)
+// is wall.
+struct HalfCylinderWall {
+  std::string name;
+  double radius_m = 0.04;
+  double z_min = -std::numeric_limits<double>::infinity();
+  double z_max = std::numeric_limits<double>::infinity();
+};
+
+// Periodic boundaries per axis over [lo, hi).
+struct PeriodicAxis {
+  bool enabled = false;
+  double lo = 0.0;
+  double hi = 0.0;
+  double length() const { return hi - lo; }
+};
+
+struct FrameOptions {
+  double inclination_rad = 0.0;  // φ: gravity g·(0, −cos φ, sin φ)
+  double omega_rad_s = 0.0;      // Ω about e_up = (0, cos φ, −sin φ), > 0 counter-clockwise from above
+  double z_axis_m = 0.0;         // where the rotation axis crosses the base centreline
+  double gravity_m_s2 = 9.81;
+
+  Vec3 gravity() const;
+  Vec3 e_up() const;
+};
+
+struct SystemConfig {
+  std::vector<Species> species;
+  std::vector<PlaneWall> planes;
+  std::vector<HalfCylinderWall> cylinders;
+  // Contact parameters: particle–particle [a·S + b] (symmetric), particle–wall [s·W + w] with
+  // walls numbered planes first, then cylinders.
+  std::vector<ContactParameters> pair_pp;
+  std::vector<ContactParameters> pair_pw;
+  std::array<PeriodicAxis, 3> periodic;
+  FrameOptions frame;
+  double dt_s = 2.5e-6;
+  double skin_m = 0.0006;  // Verlet skin: rebuild when a particle moved half of it
+
+  std::size_t wall_count() const { return planes.size() + cylinders.size(); }
+};
+
+// Particle data, structure of arrays. Indices change when the engine re-sorts particles by
+// cell; ids never do (index_of maps one to the other).
+struct ParticleData {
+  std::vector<double> x, y, z, vx, vy, vz, wx, wy, wz;
+  std::vector<double> fx, fy, fz, tx, ty, tz;
+  std::vector<std::int32_t> species;
+  std::vector<std::int64_t> id;
+  std::vector<Vec3> wall_spring;  // tangential springs with the walls, [i·W + w]
+
+  std::size_t size() const { return id.size(); }
+};
+
+struct ParticleInit {
+  std::int64_t id = 0;
+  std::int32_t species = 0;
+  Vec3 position, velocity, angular_velocity;
+};
+
+// Statistics for progress reports and tests.
+struct StepCounters {
+  std::uint64_t steps = 0;
+  std::uint64_t rebuilds = 0;
+  std::uint64_t contacts = 0;  // particle–particle contacts in the last force evaluation
+};
+
+class System {
+ public:
+  // Validates the configuration (UserError naming the setting) and derives every pair
+  // type's coefficients from its reduced mass.
+  explicit System(SystemConfig config);
+
+  const SystemConfig& config() const { return config_; }
+  const ParticleData& particles() const { return p_; }
+  double time() const { return time_; }
+  std::uint64_t step_count() const { return counters_.steps; }
+  const StepCounters& counters() const { return counters_; }
+  // The shortest contact time of all pair types (eq. 3.8): dt must stay below tc/20.
+  double min_contact_time() const { return min_contact_time_; }
+  const PairCoefficients& pp(int a, int b) const { return coeff_pp_[a * species_count() + b]; }
+  const PairCoefficients& pw(int s, int w) const { return coeff_pw_[s * wall_count() + w]; }
+
+  // Adding and removing particles (feeds and drains). Ids must be unique; an overlap with
+  // existing particles is the caller's business (the case reader checks initial states).
+  void add_particles(const std::vector<ParticleInit>& particles);
+  void remove_particles(const std::vector<std::int64_t>& ids);
+  std::int64_t index_of(std::int64_t id) const;  // −1 if absent
+
+  // Advances n steps of dt.
+  void run(std::uint64_t steps);
+
+  // Kinetic energy ½mv² + ½Iω² of the mobile particles, J.
+  double kinetic_energy() const;
+
+  // Full state for checkpoints: particles, springs with walls and between particles, time.
+  struct PairSpring {
+    std::int64_t id_a, id_b;  // id_a < id_b; spring oriented from a to b
+    Vec3 spring;
+  };
+  std::vector<PairSpring> pair_springs() const;
+  void restore(double time, std::uint64_t steps, const std::vector<PairSpring>& springs);
+
+ private:
+  int species_count() const { return static_cast<int>(config_.species.size()); }
+  int wall_count() const { return static_cast<int>(config_.wall_count()); }
+  void half_kick();
+  void drift();
+  void wrap_periodic();
+  bool needs_rebuild() const;
+  void rebuild();
+  void compute_forces();
+  void sort_by_cell();
+
+  SystemConfig config_;
+  ParticleData p_;
+  std::vector<PairCoefficients> coeff_pp_, coeff_pw_;
+  std::vector<double> inv_mass_, inv_inertia_, radius_;  // per species
+  std::vector<std::uint8_t> fixed_;                       // per species
+  double min_contact_time_ = 0.0;
+  double max_radius_ = 0.0;
+  double time_ = 0.0;
+  StepCounters counters_;
+  bool list_valid_ = false;
+
+  // Verlet list (half: each pair once), CSR over particle indices, with the tangential spring
+  // of each entry.
+  std::vector<std::uint32_t> nbr_offset_, nbr_index_;
+  std::vector<Vec3> nbr_spring_;
+  std::vector<double> x0_, y0_, z0_;  // positions at the last rebuild
+  // Springs carried across rebuilds, by id pair (only while a rebuild runs).
+  std::unordered_map<std::uint64_t, Vec3> carried_;
+  // Per-thread force and torque buffers, reduced in thread order.
+  std::vector<std::vector<double>> thread_ft_;
+};
+
+}  // namespace chutelab::dem
