@@ -28,10 +28,10 @@ struct ContactParameters {
 // Coefficients of one pair type with its reduced mass (mass of the particle for walls and
 // fixed particles): the restitution a pair was given is what it gets, whatever the masses.
 struct PairCoefficients {
-  double kn = 0.0, kt = 0.0;    // N/m
+  double kn = 0.0, kt = 0.0;        // N/m
   double eta_n = 0.0, eta_t = 0.0;  // N·s/m
   double mu = 0.0, mu_r = 0.0;
-  double contact_time = 0.0;    // eq. 3.8, s
+  double contact_time = 0.0;  // eq. 3.8, s
 };
 
 PairCoefficients pair_coefficients(const ContactParameters& p, double reduced_mass);
@@ -39,29 +39,41 @@ PairCoefficients pair_coefficients(const ContactParameters& p, double reduced_ma
 struct Vec3 {
   double x = 0.0, y = 0.0, z = 0.0;
 };
-inline Vec3 operator+(Vec3 a, Vec3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-inline Vec3 operator-(Vec3 a, Vec3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-inline Vec3 operator-(Vec3 a) { return {-a.x, -a.y, -a.z}; }
-inline Vec3 operator*(double s, Vec3 a) { return {s * a.x, s * a.y, s * a.z}; }
-inline double dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+inline Vec3 operator+(Vec3 a, Vec3 b) {
+  return {a.x + b.x, a.y + b.y, a.z + b.z};
+}
+inline Vec3 operator-(Vec3 a, Vec3 b) {
+  return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+inline Vec3 operator-(Vec3 a) {
+  return {-a.x, -a.y, -a.z};
+}
+inline Vec3 operator*(double s, Vec3 a) {
+  return {s * a.x, s * a.y, s * a.z};
+}
+inline double dot(Vec3 a, Vec3 b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
 inline Vec3 cross(Vec3 a, Vec3 b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
-inline double norm(Vec3 a) { return std::sqrt(dot(a, a)); }
+inline double norm(Vec3 a) {
+  return std::sqrt(dot(a, a));
+}
 
 // One side of a contact, as seen from particle a.
 struct ContactGeometry {
-  Vec3 n;             // unit normal from a towards b (or towards the wall)
-  double overlap;     // δn = Ra + Rb − |rb − ra| > 0
-  Vec3 v_rel;         // eq. 3.4: va − vb + (Ra·ωa + Rb·ωb) × n
-  Vec3 w_rel;         // eq. 3.13: ωa − ωb
+  Vec3 n;                 // unit normal from a towards b (or towards the wall)
+  double overlap;         // δn = Ra + Rb − |rb − ra| > 0
+  Vec3 v_rel;             // eq. 3.4: va − vb + (Ra·ωa + Rb·ωb) × n
+  Vec3 w_rel;             // eq. 3.13: ωa − ωb
   double rolling_radius;  // eq. 3.14: Ra·Rb/(Ra + Rb), Ra for walls
 };
 
 struct ContactForce {
-  Vec3 force;    // on a (b gets −force)
-  Vec3 torque_a; // Ra·n × Ft + rolling torque on a
-  Vec3 torque_b; // Rb·n × Ft − rolling torque (on b; unused for walls)
+  Vec3 force;     // on a (b gets −force)
+  Vec3 torque_a;  // Ra·n × Ft + rolling torque on a
+  Vec3 torque_b;  // Rb·n × Ft − rolling torque (on b; unused for walls)
 };
 
 // The linear spring–dashpot evaluator. `spring` is the tangential spring δt of this contact,

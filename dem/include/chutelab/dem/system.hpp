@@ -63,8 +63,8 @@ struct PeriodicAxis {
 
 struct FrameOptions {
   double inclination_rad = 0.0;  // φ: gravity g·(0, −cos φ, sin φ)
-  double omega_rad_s = 0.0;      // Ω about e_up = (0, cos φ, −sin φ), > 0 counter-clockwise from above
-  double z_axis_m = 0.0;         // where the rotation axis crosses the base centreline
+  double omega_rad_s = 0.0;  // Ω about e_up = (0, cos φ, −sin φ), > 0 counter-clockwise from above
+  double z_axis_m = 0.0;  // where the rotation axis crosses the base centreline
   double gravity_m_s2 = 9.81;
 
   Vec3 gravity() const;
@@ -139,46 +139,59 @@ class System {
 
   // Kinetic energy ½mv² + ½Iω² of the mobile particles, J.
   double kinetic_energy() const;
+  // Energy stored in the normal and tangential springs of all contacts, J (after a step).
+  double elastic_energy() const;
 
-  // Full state for checkpoints: particles, springs with walls and between particles, time.
+  // Checkpoints. prepare_checkpoint() rebuilds the neighbour list (sorting the particles), so
+  // that a run restarted from this state repeats the same rebuilds: restarted runs are
+  // bitwise identical to unbroken runs with the same checkpoint interval.
+  void prepare_checkpoint();
+  // Tangential springs of particle pairs in contact, each pair once (id_a < id_b, the spring
+  // seen from a; b's copy is its exact negation).
   struct PairSpring {
-    std::int64_t id_a, id_b;  // id_a < id_b; spring oriented from a to b
+    std::int64_t id_a, id_b;
     Vec3 spring;
   };
   std::vector<PairSpring> pair_springs() const;
-  void restore(double time, std::uint64_t steps, const std::vector<PairSpring>& springs);
+  // Restores a checkpointed state: particle arrays in their stored order (with forces and
+  // wall springs), time, step count and springs.
+  void restore(ParticleData particles, double time, std::uint64_t steps,
+               const std::vector<PairSpring>& springs);
 
  private:
   int species_count() const { return static_cast<int>(config_.species.size()); }
   int wall_count() const { return static_cast<int>(config_.wall_count()); }
-  void half_kick();
+  void half_kick(bool second_half);
   void drift();
   void wrap_periodic();
   bool needs_rebuild() const;
   void rebuild();
-  void compute_forces();
   void sort_by_cell();
+  void build_neighbor_list();
+  void compute_forces();
+  void reindex();
 
   SystemConfig config_;
   ParticleData p_;
   std::vector<PairCoefficients> coeff_pp_, coeff_pw_;
   std::vector<double> inv_mass_, inv_inertia_, radius_;  // per species
-  std::vector<std::uint8_t> fixed_;                       // per species
+  std::vector<std::uint8_t> fixed_;                      // per species
   double min_contact_time_ = 0.0;
   double max_radius_ = 0.0;
   double time_ = 0.0;
   StepCounters counters_;
   bool list_valid_ = false;
+  bool forces_valid_ = false;
+  std::unordered_map<std::int64_t, std::uint32_t> index_of_id_;
 
-  // Verlet list (half: each pair once), CSR over particle indices, with the tangential spring
-  // of each entry.
+  // Full Verlet list (every particle gathers its own contacts: no reductions, no atomics, and
+  // results independent of the thread count), CSR over particle indices, entries sorted by
+  // partner index, with the tangential spring of each directed entry.
   std::vector<std::uint32_t> nbr_offset_, nbr_index_;
   std::vector<Vec3> nbr_spring_;
   std::vector<double> x0_, y0_, z0_;  // positions at the last rebuild
-  // Springs carried across rebuilds, by id pair (only while a rebuild runs).
+  // Springs carried across rebuilds and restores, by directed id pair.
   std::unordered_map<std::uint64_t, Vec3> carried_;
-  // Per-thread force and torque buffers, reduced in thread order.
-  std::vector<std::vector<double>> thread_ft_;
 };
 
 }  // namespace chutelab::dem

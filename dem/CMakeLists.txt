@@ -1,0 +1,7 @@
+chutelab_add_library(dem
+  SOURCES
+    src/contact.cpp
+    src/system.cpp
+  PUBLIC_DEPS
+    chutelab::core
+)

@@ -1,0 +1,709 @@
+#include "chutelab/dem/system.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <numeric>
+
+#include "chutelab/core/case_file.hpp"
+#include "chutelab/core/error.hpp"
+
+namespace chutelab::dem {
+
+double Species::mass() const {
+  return density_kg_m3 * std::numbers::pi / 6.0 * diameter_m * diameter_m * diameter_m;
+}
+
+Vec3 FrameOptions::gravity() const {
+  return {0.0, -gravity_m_s2 * std::cos(inclination_rad), gravity_m_s2 * std::sin(inclination_rad)};
+}
+Vec3 FrameOptions::e_up() const {
+  return {0.0, std::cos(inclination_rad), -std::sin(inclination_rad)};
+}
+
+namespace {
+
+// Below this many particles a parallel region costs more than it saves (fork and join take
+// microseconds); results do not depend on it, since no loop reduces floating point.
+constexpr std::size_t kParallelMin = 512;
+
+// Rotation of v about the unit axis k by angle θ (Rodrigues), with cos and sin given.
+inline Vec3 rotate(Vec3 v, Vec3 k, double c, double s) {
+  return c * v + s * cross(k, v) + ((1.0 - c) * dot(k, v)) * k;
+}
+
+std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
+  return (static_cast<std::uint64_t>(a) << 32) ^ static_cast<std::uint64_t>(b);
+}
+
+void check_contact_parameters(const ContactParameters& c, const std::string& what) {
+  if (!(c.kn > 0.0)) throw UserError("kn = " + format_number(c.kn) + " must be > 0", what);
+  if (!(c.en > 0.0 && c.en <= 1.0)) {
+    throw UserError("en = " + format_number(c.en) + " is outside the allowed range (0, 1]", what);
+  }
+  if (!(c.et > 0.0 && c.et <= 1.0)) {
+    throw UserError("et = " + format_number(c.et) + " is outside the allowed range (0, 1]", what);
+  }
+  if (!(c.mu >= 0.0)) throw UserError("mu = " + format_number(c.mu) + " must be ≥ 0", what);
+  if (!(c.mu_r >= 0.0)) throw UserError("mu_r = " + format_number(c.mu_r) + " must be ≥ 0", what);
+}
+
+}  // namespace
+
+System::System(SystemConfig config) : config_(std::move(config)) {
+  const int S = species_count(), W = wall_count();
+  if (S == 0) throw UserError("at least one species is needed", "species");
+  if (static_cast<int>(config_.pair_pp.size()) != S * S) {
+    throw InternalError("pair_pp must hold S×S entries");
+  }
+  if (static_cast<int>(config_.pair_pw.size()) != S * W) {
+    throw InternalError("pair_pw must hold S×W entries");
+  }
+  for (int s = 0; s < S; ++s) {
+    const Species& sp = config_.species[s];
+    if (!(sp.diameter_m > 0.0)) {
+      throw UserError(
+          "diameter = " + format_number(sp.diameter_m) + " is outside the allowed range (0, inf)",
+          "species '" + sp.name + "'");
+    }
+    if (!(sp.density_kg_m3 > 0.0)) {
+      throw UserError(
+          "density = " + format_number(sp.density_kg_m3) + " is outside the allowed range (0, inf)",
+          "species '" + sp.name + "'");
+    }
+    radius_.push_back(sp.radius());
+    fixed_.push_back(sp.fixed ? 1 : 0);
+    inv_mass_.push_back(sp.fixed ? 0.0 : 1.0 / sp.mass());
+    inv_inertia_.push_back(sp.fixed ? 0.0 : 1.0 / sp.inertia());
+    max_radius_ = std::max(max_radius_, sp.radius());
+  }
+  min_contact_time_ = std::numeric_limits<double>::infinity();
+  coeff_pp_.resize(static_cast<std::size_t>(S) * S);
+  for (int a = 0; a < S; ++a) {
+    for (int b = 0; b < S; ++b) {
+      const ContactParameters& c = config_.pair_pp[a * S + b];
+      check_contact_parameters(
+          c, "contact " + config_.species[a].name + "–" + config_.species[b].name);
+      if (fixed_[a] && fixed_[b]) continue;  // fixed particles never interact with each other
+      const double ma = config_.species[a].mass(), mb = config_.species[b].mass();
+      // A fixed partner has infinite mass: the reduced mass is the mobile particle's.
+      const double m = fixed_[a] ? mb : fixed_[b] ? ma : ma * mb / (ma + mb);
+      coeff_pp_[a * S + b] = pair_coefficients(c, m);
+      min_contact_time_ = std::min(min_contact_time_, coeff_pp_[a * S + b].contact_time);
+    }
+  }
+  coeff_pw_.resize(static_cast<std::size_t>(S) * W);
+  for (int s = 0; s < S; ++s) {
+    for (int w = 0; w < W; ++w) {
+      const ContactParameters& c = config_.pair_pw[s * W + w];
+      check_contact_parameters(c, "contact " + config_.species[s].name + "–wall");
+      coeff_pw_[s * W + w] = pair_coefficients(c, config_.species[s].mass());
+      if (!fixed_[s])
+        min_contact_time_ = std::min(min_contact_time_, coeff_pw_[s * W + w].contact_time);
+    }
+  }
+  if (!(config_.dt_s > 0.0)) {
+    throw UserError("dt = " + format_number(config_.dt_s) + " must be > 0", "dt");
+  }
+  // Resolving a collision needs about 20 steps or more (and the restitution the user asked for
+  // is only met then).
+  if (std::isfinite(min_contact_time_) && config_.dt_s > min_contact_time_ / 20.0) {
+    throw UserError("dt = " + format_number(config_.dt_s) +
+                        " s is above tc/20 = " + format_number(min_contact_time_ / 20.0) +
+                        " s (contact time eq. 3.8); the allowed range is (0, " +
+                        format_number(min_contact_time_ / 20.0) + "]",
+                    "dt");
+  }
+  if (!(config_.skin_m > 0.0)) throw UserError("skin must be > 0", "skin");
+  for (int a = 0; a < 3; ++a) {
+    const PeriodicAxis& pa = config_.periodic[a];
+    if (pa.enabled && !(pa.length() > 2.0 * (2.0 * max_radius_ + config_.skin_m))) {
+      throw UserError("periodic length along " + std::string(1, "xyz"[a]) +
+                          " must exceed two cells (4 radii plus 2 skins)",
+                      "periodic");
+    }
+  }
+  for (auto& p : config_.planes) {  // normalise the geometry once
+    p.normal = (1.0 / norm(p.normal)) * p.normal;
+    p.axis1 = p.axis1 - dot(p.axis1, p.normal) * p.normal;
+    if (!(norm(p.axis1) > 0.0))
+      throw UserError("axis1 must not be parallel to the normal", "wall '" + p.name + "'");
+    p.axis1 = (1.0 / norm(p.axis1)) * p.axis1;
+  }
+}
+
+std::int64_t System::index_of(std::int64_t id) const {
+  const auto it = index_of_id_.find(id);
+  return it == index_of_id_.end() ? -1 : static_cast<std::int64_t>(it->second);
+}
+
+void System::reindex() {
+  index_of_id_.clear();
+  index_of_id_.reserve(p_.size());
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    index_of_id_[p_.id[i]] = static_cast<std::uint32_t>(i);
+}
+
+void System::add_particles(const std::vector<ParticleInit>& particles) {
+  const std::size_t W = config_.wall_count();
+  for (const ParticleInit& q : particles) {
+    if (q.species < 0 || q.species >= species_count()) {
+      throw UserError("species index " + std::to_string(q.species) + " does not exist",
+                      "particle " + std::to_string(q.id));
+    }
+    p_.x.push_back(q.position.x);
+    p_.y.push_back(q.position.y);
+    p_.z.push_back(q.position.z);
+    const bool fixed = fixed_[q.species] != 0;
+    p_.vx.push_back(fixed ? 0.0 : q.velocity.x);
+    p_.vy.push_back(fixed ? 0.0 : q.velocity.y);
+    p_.vz.push_back(fixed ? 0.0 : q.velocity.z);
+    p_.wx.push_back(fixed ? 0.0 : q.angular_velocity.x);
+    p_.wy.push_back(fixed ? 0.0 : q.angular_velocity.y);
+    p_.wz.push_back(fixed ? 0.0 : q.angular_velocity.z);
+    for (auto* f : {&p_.fx, &p_.fy, &p_.fz, &p_.tx, &p_.ty, &p_.tz}) f->push_back(0.0);
+    if (q.id < 0 || q.id > 0xffffffffLL) {  // springs are keyed by two ids in 64 bits
+      throw UserError("particle id " + std::to_string(q.id) + " is outside [0, 2^32)", "particles");
+    }
+    if (index_of_id_.contains(q.id)) {
+      throw UserError("particle id " + std::to_string(q.id) + " is used twice", "particles");
+    }
+    index_of_id_[q.id] = static_cast<std::uint32_t>(p_.size());
+    p_.species.push_back(q.species);
+    p_.id.push_back(q.id);
+    for (std::size_t w = 0; w < W; ++w) p_.wall_spring.push_back({});
+  }
+  list_valid_ = false;
+}
+
+void System::remove_particles(const std::vector<std::int64_t>& ids) {
+  if (ids.empty()) return;
+  if (list_valid_) {
+    carried_.clear();
+    for (const PairSpring& s : pair_springs()) {
+      carried_[pair_key(s.id_a, s.id_b)] = s.spring;
+      carried_[pair_key(s.id_b, s.id_a)] = -s.spring;
+    }
+  }
+  std::vector<std::int64_t> sorted = ids;
+  std::sort(sorted.begin(), sorted.end());
+  const std::size_t W = config_.wall_count();
+  std::size_t out = 0;
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    if (std::binary_search(sorted.begin(), sorted.end(), p_.id[i])) continue;
+    for (auto* v : {&p_.x, &p_.y, &p_.z, &p_.vx, &p_.vy, &p_.vz, &p_.wx, &p_.wy, &p_.wz, &p_.fx,
+                    &p_.fy, &p_.fz, &p_.tx, &p_.ty, &p_.tz}) {
+      (*v)[out] = (*v)[i];
+    }
+    p_.species[out] = p_.species[i];
+    p_.id[out] = p_.id[i];
+    for (std::size_t w = 0; w < W; ++w) p_.wall_spring[out * W + w] = p_.wall_spring[i * W + w];
+    ++out;
+  }
+  for (auto* v : {&p_.x, &p_.y, &p_.z, &p_.vx, &p_.vy, &p_.vz, &p_.wx, &p_.wy, &p_.wz, &p_.fx,
+                  &p_.fy, &p_.fz, &p_.tx, &p_.ty, &p_.tz}) {
+    v->resize(out);
+  }
+  p_.species.resize(out);
+  p_.id.resize(out);
+  p_.wall_spring.resize(out * W);
+  list_valid_ = false;  // springs of survivors are in carried_
+  reindex();
+}
+
+double System::kinetic_energy() const {
+  double e = 0.0;
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    const int s = p_.species[i];
+    if (fixed_[s]) continue;
+    const Species& sp = config_.species[s];
+    e += 0.5 * sp.mass() * (p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]);
+    e += 0.5 * sp.inertia() * (p_.wx[i] * p_.wx[i] + p_.wy[i] * p_.wy[i] + p_.wz[i] * p_.wz[i]);
+  }
+  return e;
+}
+
+// First and second half of the step share this: dt/2 of forces, gravity and centrifugal
+// acceleration, and a Coriolis rotation (velocity by −Ω·dt, spin by −Ω·dt/2).
+void System::half_kick(bool second) {
+  const double h = 0.5 * config_.dt_s;
+  const Vec3 g = config_.frame.gravity();
+  const Vec3 k = config_.frame.e_up();
+  const double omega = config_.frame.omega_rad_s;
+  const double w2 = omega * omega;
+  const double cv = std::cos(-omega * config_.dt_s), sv = std::sin(-omega * config_.dt_s);
+  const double cw = std::cos(-omega * h), sw = std::sin(-omega * h);
+  const Vec3 axis_point{0.0, 0.0, config_.frame.z_axis_m};
+  const std::size_t n = p_.size();
+  // The two half kicks are mirror images: forces first and rotation second in the first
+  // half, rotation first in the second.
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
+  for (std::size_t i = 0; i < n; ++i) {
+    const int s = p_.species[i];
+    if (fixed_[s]) continue;
+    const double im = inv_mass_[s], ii = inv_inertia_[s];
+    Vec3 v{p_.vx[i], p_.vy[i], p_.vz[i]};
+    Vec3 w{p_.wx[i], p_.wy[i], p_.wz[i]};
+    // Centrifugal −Ω×(Ω×r) = Ω²·(r − (r·e)e), r from a point of the axis (eq. 3.15).
+    const Vec3 r = Vec3{p_.x[i], p_.y[i], p_.z[i]} - axis_point;
+    const Vec3 a = g + Vec3{p_.fx[i] * im, p_.fy[i] * im, p_.fz[i] * im} + w2 * (r - dot(r, k) * k);
+    const Vec3 alpha{p_.tx[i] * ii, p_.ty[i] * ii, p_.tz[i] * ii};
+    if (second && omega != 0.0) {
+      v = rotate(v, k, cv, sv);
+      w = rotate(w, k, cw, sw);
+    }
+    v = v + h * a;
+    w = w + h * alpha;
+    if (!second && omega != 0.0) {
+      v = rotate(v, k, cv, sv);
+      w = rotate(w, k, cw, sw);
+    }
+    p_.vx[i] = v.x;
+    p_.vy[i] = v.y;
+    p_.vz[i] = v.z;
+    p_.wx[i] = w.x;
+    p_.wy[i] = w.y;
+    p_.wz[i] = w.z;
+  }
+}
+
+void System::drift() {
+  const double dt = config_.dt_s;
+  const std::size_t n = p_.size();
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
+  for (std::size_t i = 0; i < n; ++i) {
+    p_.x[i] += dt * p_.vx[i];
+    p_.y[i] += dt * p_.vy[i];
+    p_.z[i] += dt * p_.vz[i];
+  }
+}
+
+void System::wrap_periodic() {
+  std::vector<double>* coords[3] = {&p_.x, &p_.y, &p_.z};
+  for (int a = 0; a < 3; ++a) {
+    const PeriodicAxis& pa = config_.periodic[a];
+    if (!pa.enabled) continue;
+    for (double& c : *coords[a]) {
+      if (c < pa.lo || c >= pa.hi) c -= pa.length() * std::floor((c - pa.lo) / pa.length());
+    }
+  }
+}
+
+bool System::needs_rebuild() const {
+  if (!list_valid_) return true;
+  const double limit = 0.25 * config_.skin_m * config_.skin_m;  // (skin/2)²
+  const std::size_t n = p_.size();
+  bool moved = false;
+#pragma omp parallel for schedule(static) reduction(|| : moved) if (n > kParallelMin)
+  for (std::size_t i = 0; i < n; ++i) {
+    double dx = p_.x[i] - x0_[i], dy = p_.y[i] - y0_[i], dz = p_.z[i] - z0_[i];
+    // A periodic wrap moves a particle by a box length without it having travelled.
+    if (config_.periodic[0].enabled)
+      dx -= config_.periodic[0].length() * std::round(dx / config_.periodic[0].length());
+    if (config_.periodic[1].enabled)
+      dy -= config_.periodic[1].length() * std::round(dy / config_.periodic[1].length());
+    if (config_.periodic[2].enabled)
+      dz -= config_.periodic[2].length() * std::round(dz / config_.periodic[2].length());
+    moved = moved || dx * dx + dy * dy + dz * dz > limit;
+  }
+  return moved;
+}
+
+std::vector<System::PairSpring> System::pair_springs() const {
+  std::vector<PairSpring> out;
+  const auto nonzero = [](const Vec3& v) { return v.x != 0.0 || v.y != 0.0 || v.z != 0.0; };
+  if (!list_valid_) {
+    for (const auto& [key, spring] : carried_) {
+      const auto a = static_cast<std::int64_t>(key >> 32);
+      const auto b = static_cast<std::int64_t>(key & 0xffffffffu);
+      if (a < b && nonzero(spring)) out.push_back({a, b, spring});
+    }
+  } else {
+    for (std::size_t i = 0; i < p_.size(); ++i) {
+      for (std::uint32_t k = nbr_offset_[i]; k < nbr_offset_[i + 1]; ++k) {
+        const std::uint32_t j = nbr_index_[k];
+        if (p_.id[i] < p_.id[j] && nonzero(nbr_spring_[k])) {
+          out.push_back({p_.id[i], p_.id[j], nbr_spring_[k]});
+        }
+      }
+    }
+  }
+  std::sort(out.begin(), out.end(), [](const PairSpring& a, const PairSpring& b) {
+    return a.id_a != b.id_a ? a.id_a < b.id_a : a.id_b < b.id_b;
+  });
+  return out;
+}
+
+double System::elastic_energy() const {
+  double e = 0.0;
+  const int S = species_count(), W = wall_count();
+  const auto& per = config_.periodic;
+  const auto min_image = [&](int axis, double d) {
+    return per[axis].enabled ? d - per[axis].length() * std::round(d / per[axis].length()) : d;
+  };
+  for (std::size_t i = 0; list_valid_ && i < p_.size(); ++i) {
+    const int si = p_.species[i];
+    for (std::uint32_t k = nbr_offset_[i]; k < nbr_offset_[i + 1]; ++k) {
+      const std::uint32_t j = nbr_index_[k];
+      const int sj = p_.species[j];
+      // Each pair once: mobile pairs from the lower index, pairs with a fixed particle from
+      // the mobile side.
+      if (fixed_[si] || (!fixed_[sj] && j < i)) continue;
+      const double dx = min_image(0, p_.x[j] - p_.x[i]), dy = min_image(1, p_.y[j] - p_.y[i]),
+                   dz = min_image(2, p_.z[j] - p_.z[i]);
+      const double overlap = radius_[si] + radius_[sj] - std::sqrt(dx * dx + dy * dy + dz * dz);
+      if (overlap <= 0.0) continue;
+      const PairCoefficients& c = coeff_pp_[si * S + sj];
+      e += 0.5 * c.kn * overlap * overlap + 0.5 * c.kt * dot(nbr_spring_[k], nbr_spring_[k]);
+    }
+  }
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    const int si = p_.species[i];
+    if (fixed_[si]) continue;
+    const Vec3 r{p_.x[i], p_.y[i], p_.z[i]};
+    for (int w = 0; w < W; ++w) {
+      double overlap = 0.0;
+      if (w < static_cast<int>(config_.planes.size())) {
+        const PlaneWall& pw = config_.planes[w];
+        const double dn = dot(r - pw.point, pw.normal);
+        if (dn < radius_[si] && dn > -radius_[si]) overlap = radius_[si] - dn;
+      } else {
+        const HalfCylinderWall& cw = config_.cylinders[w - config_.planes.size()];
+        const double rho = std::hypot(r.x, r.y - cw.radius_m);
+        if (r.y <= cw.radius_m) overlap = std::max(0.0, rho + radius_[si] - cw.radius_m);
+      }
+      if (overlap <= 0.0) continue;
+      const PairCoefficients& c = coeff_pw_[si * W + w];
+      const Vec3& sp = p_.wall_spring[i * W + w];
+      e += 0.5 * c.kn * overlap * overlap + 0.5 * c.kt * dot(sp, sp);
+    }
+  }
+  return e;
+}
+
+void System::prepare_checkpoint() {
+  rebuild();
+  x0_ = p_.x;
+  y0_ = p_.y;
+  z0_ = p_.z;
+}
+
+void System::restore(ParticleData particles, double time, std::uint64_t steps,
+                     const std::vector<PairSpring>& springs) {
+  CHUTELAB_ASSERT(particles.wall_spring.size() == particles.size() * config_.wall_count());
+  p_ = std::move(particles);
+  reindex();
+  time_ = time;
+  counters_.steps = steps;
+  carried_.clear();
+  for (const PairSpring& s : springs) {
+    carried_[pair_key(s.id_a, s.id_b)] = s.spring;
+    carried_[pair_key(s.id_b, s.id_a)] = -s.spring;  // the exact negation, as in the run
+  }
+  list_valid_ = false;
+  forces_valid_ = true;  // the stored forces are those of the checkpointed step
+}
+
+void System::rebuild() {
+  if (list_valid_) {  // carry every directed spring over to the new list
+    carried_.clear();
+    for (std::size_t i = 0; i < p_.size(); ++i) {
+      for (std::uint32_t k = nbr_offset_[i]; k < nbr_offset_[i + 1]; ++k) {
+        const Vec3& s = nbr_spring_[k];
+        if (s.x != 0.0 || s.y != 0.0 || s.z != 0.0) {
+          carried_[pair_key(p_.id[i], p_.id[nbr_index_[k]])] = s;
+        }
+      }
+    }
+  }
+  sort_by_cell();
+  build_neighbor_list();
+  carried_.clear();
+  x0_ = p_.x;
+  y0_ = p_.y;
+  z0_ = p_.z;
+  list_valid_ = true;
+  ++counters_.rebuilds;
+}
+
+namespace {
+
+// A cell grid over the particles: periodic axes exactly tile their period, the others span
+// the particles' bounding box. Cells are at least the list cutoff wide.
+struct CellGrid {
+  std::array<int, 3> n{1, 1, 1};
+  std::array<double, 3> lo{0, 0, 0};
+  std::array<double, 3> size{1, 1, 1};
+  std::array<bool, 3> periodic{false, false, false};
+
+  int coord(int axis, double v) const {
+    const int c = static_cast<int>(std::floor((v - lo[axis]) / size[axis]));
+    return std::clamp(c, 0, n[axis] - 1);
+  }
+  std::size_t index(int cx, int cy, int cz) const {
+    return (static_cast<std::size_t>(cz) * n[1] + cy) * n[0] + cx;
+  }
+  std::size_t count() const { return static_cast<std::size_t>(n[0]) * n[1] * n[2]; }
+};
+
+CellGrid make_cell_grid(const ParticleData& p, const std::array<PeriodicAxis, 3>& periodic,
+                        double cutoff) {
+  CellGrid g;
+  const std::vector<double>* coords[3] = {&p.x, &p.y, &p.z};
+  for (int a = 0; a < 3; ++a) {
+    g.periodic[a] = periodic[a].enabled;
+    if (periodic[a].enabled) {
+      g.lo[a] = periodic[a].lo;
+      g.n[a] = std::max(1, static_cast<int>(std::floor(periodic[a].length() / cutoff)));
+      g.size[a] = periodic[a].length() / g.n[a];
+    } else if (!coords[a]->empty()) {
+      const auto [mn, mx] = std::minmax_element(coords[a]->begin(), coords[a]->end());
+      g.lo[a] = *mn;
+      // Cap the cell count: a few particles far away must not allocate a huge grid.
+      g.n[a] = std::clamp(static_cast<int>(std::floor((*mx - *mn) / cutoff)) + 1, 1, 4096);
+      g.size[a] = std::max(cutoff, (*mx - *mn) / g.n[a] * (1.0 + 1e-12));
+    }
+  }
+  return g;
+}
+
+}  // namespace
+
+void System::sort_by_cell() {
+  const std::size_t n = p_.size();
+  const double cutoff = 2.0 * max_radius_ + config_.skin_m;
+  const CellGrid g = make_cell_grid(p_, config_.periodic, cutoff);
+  std::vector<std::size_t> cell(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    cell[i] = g.index(g.coord(0, p_.x[i]), g.coord(1, p_.y[i]), g.coord(2, p_.z[i]));
+  }
+  // Stable counting sort: the order depends only on positions and the previous order.
+  std::vector<std::size_t> start(g.count() + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) ++start[cell[i] + 1];
+  std::partial_sum(start.begin(), start.end(), start.begin());
+  std::vector<std::size_t> order(n);
+  {
+    std::vector<std::size_t> next(start.begin(), start.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) order[next[cell[i]]++] = i;
+  }
+  const auto permute = [&](auto& v) {
+    auto copy = v;
+    for (std::size_t k = 0; k < n; ++k) v[k] = copy[order[k]];
+  };
+  for (auto* v : {&p_.x, &p_.y, &p_.z, &p_.vx, &p_.vy, &p_.vz, &p_.wx, &p_.wy, &p_.wz, &p_.fx,
+                  &p_.fy, &p_.fz, &p_.tx, &p_.ty, &p_.tz}) {
+    permute(*v);
+  }
+  permute(p_.species);
+  permute(p_.id);
+  const std::size_t W = config_.wall_count();
+  if (W > 0) {
+    const auto copy = p_.wall_spring;
+    for (std::size_t k = 0; k < n; ++k) {
+      for (std::size_t w = 0; w < W; ++w) p_.wall_spring[k * W + w] = copy[order[k] * W + w];
+    }
+  }
+  reindex();
+}
+
+void System::build_neighbor_list() {
+  const std::size_t n = p_.size();
+  const double cutoff = 2.0 * max_radius_ + config_.skin_m;
+  const CellGrid g = make_cell_grid(p_, config_.periodic, cutoff);
+  // Particles are sorted by cell: each cell is a range of indices.
+  std::vector<std::uint32_t> cell_start(g.count() + 1, 0);
+  std::vector<std::size_t> cell(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    cell[i] = g.index(g.coord(0, p_.x[i]), g.coord(1, p_.y[i]), g.coord(2, p_.z[i]));
+    ++cell_start[cell[i] + 1];
+  }
+  std::partial_sum(cell_start.begin(), cell_start.end(), cell_start.begin());
+  const auto& per = config_.periodic;
+  const auto min_image = [&](int axis, double d) {
+    return per[axis].enabled ? d - per[axis].length() * std::round(d / per[axis].length()) : d;
+  };
+  const double cut2 = cutoff * cutoff;
+  // Neighbouring cells of a cell, wrapped and without duplicates (a periodic axis of two cells
+  // reaches the same cell both ways).
+  const auto neighbour_cells = [&](std::size_t c, std::size_t* out) {
+    const int cx = static_cast<int>(c % g.n[0]);
+    const int cy = static_cast<int>((c / g.n[0]) % g.n[1]);
+    const int cz = static_cast<int>(c / (static_cast<std::size_t>(g.n[0]) * g.n[1]));
+    int count = 0;
+    for (int dz = -1; dz <= 1; ++dz) {
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          int q[3] = {cx + dx, cy + dy, cz + dz};
+          bool ok = true;
+          for (int a = 0; a < 3; ++a) {
+            if (q[a] < 0 || q[a] >= g.n[a]) {
+              if (!g.periodic[a]) ok = false;
+              q[a] = (q[a] + g.n[a]) % g.n[a];
+            }
+          }
+          if (!ok) continue;
+          const std::size_t idx = g.index(q[0], q[1], q[2]);
+          if (std::find(out, out + count, idx) == out + count) out[count++] = idx;
+        }
+      }
+    }
+    std::sort(out, out + count);  // partners come out sorted by index
+    return count;
+  };
+  // Two passes, count then fill, so the list is built in parallel and in a fixed order.
+  std::vector<std::uint32_t> counts(n, 0);
+  nbr_offset_.assign(n + 1, 0);
+  for (int pass = 0; pass < 2; ++pass) {
+    if (pass == 1) {
+      for (std::size_t i = 0; i < n; ++i) nbr_offset_[i + 1] = nbr_offset_[i] + counts[i];
+      nbr_index_.resize(nbr_offset_[n]);
+      nbr_spring_.assign(nbr_offset_[n], Vec3{});
+    }
+#pragma omp parallel for schedule(dynamic, 64) if (n > kParallelMin)
+    for (std::size_t i = 0; i < n; ++i) {
+      const bool fixed_i = fixed_[p_.species[i]] != 0;
+      std::size_t cells[27];
+      const int nc = neighbour_cells(cell[i], cells);
+      std::uint32_t k = pass == 1 ? nbr_offset_[i] : 0;
+      std::uint32_t found = 0;
+      for (int c = 0; c < nc; ++c) {
+        for (std::uint32_t j = cell_start[cells[c]]; j < cell_start[cells[c] + 1]; ++j) {
+          if (j == i) continue;
+          if (fixed_i && fixed_[p_.species[j]]) continue;
+          const double dx = min_image(0, p_.x[j] - p_.x[i]);
+          const double dy = min_image(1, p_.y[j] - p_.y[i]);
+          const double dz = min_image(2, p_.z[j] - p_.z[i]);
+          if (dx * dx + dy * dy + dz * dz >= cut2) continue;
+          ++found;
+          if (pass == 1) nbr_index_[k++] = j;
+        }
+      }
+      if (pass == 0) counts[i] = found;
+    }
+  }
+  // Carry the springs of continuing contacts over.
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::uint32_t k = nbr_offset_[i]; k < nbr_offset_[i + 1]; ++k) {
+      const auto it = carried_.find(pair_key(p_.id[i], p_.id[nbr_index_[k]]));
+      if (it != carried_.end()) nbr_spring_[k] = it->second;
+    }
+  }
+}
+
+void System::compute_forces() {
+  const std::size_t n = p_.size();
+  const double dt = config_.dt_s;
+  const int S = species_count(), W = wall_count();
+  const auto& per = config_.periodic;
+  const auto min_image = [&](int axis, double d) {
+    return per[axis].enabled ? d - per[axis].length() * std::round(d / per[axis].length()) : d;
+  };
+  std::uint64_t contacts = 0;
+#pragma omp parallel for schedule(dynamic, 256) reduction(+ : contacts) if (n > kParallelMin)
+  for (std::size_t i = 0; i < n; ++i) {
+    const int si = p_.species[i];
+    Vec3 f{}, t{};
+    if (fixed_[si]) {
+      p_.fx[i] = p_.fy[i] = p_.fz[i] = p_.tx[i] = p_.ty[i] = p_.tz[i] = 0.0;
+      continue;
+    }
+    const double ri = radius_[si];
+    const Vec3 vi{p_.vx[i], p_.vy[i], p_.vz[i]};
+    const Vec3 wi{p_.wx[i], p_.wy[i], p_.wz[i]};
+    // Particle–particle: i gathers its own contacts (the partner computes the mirror image).
+    for (std::uint32_t k = nbr_offset_[i]; k < nbr_offset_[i + 1]; ++k) {
+      const std::uint32_t j = nbr_index_[k];
+      const int sj = p_.species[j];
+      const double rj = radius_[sj];
+      const Vec3 d{min_image(0, p_.x[j] - p_.x[i]), min_image(1, p_.y[j] - p_.y[i]),
+                   min_image(2, p_.z[j] - p_.z[i])};
+      const double d2 = dot(d, d), rsum = ri + rj;
+      if (d2 >= rsum * rsum) {
+        nbr_spring_[k] = Vec3{};  // the contact has ended: its history goes with it
+        continue;
+      }
+      const double dist = std::sqrt(d2);
+      ContactGeometry geo;
+      geo.n = (1.0 / dist) * d;
+      geo.overlap = rsum - dist;
+      const Vec3 wj{p_.wx[j], p_.wy[j], p_.wz[j]};
+      geo.v_rel = vi - Vec3{p_.vx[j], p_.vy[j], p_.vz[j]} + cross(ri * wi + rj * wj, geo.n);
+      geo.w_rel = wi - wj;
+      geo.rolling_radius = ri * rj / rsum;
+      const ContactForce cf =
+          LinearSpringDashpot::evaluate(coeff_pp_[si * S + sj], geo, ri, rj, dt, nbr_spring_[k]);
+      f = f + cf.force;
+      t = t + cf.torque_a;
+      ++contacts;
+    }
+    // Particle–wall: the wall is fixed in the frame and of infinite mass (§3.2).
+    const Vec3 ri_pos{p_.x[i], p_.y[i], p_.z[i]};
+    for (int w = 0; w < W; ++w) {
+      Vec3& spring = p_.wall_spring[i * W + w];
+      ContactGeometry geo;
+      bool touching = false;
+      if (w < static_cast<int>(config_.planes.size())) {
+        const PlaneWall& pw = config_.planes[w];
+        const Vec3 rel = ri_pos - pw.point;
+        const double dn = dot(rel, pw.normal);
+        if (dn < ri && dn > -ri && std::abs(dot(rel, pw.axis1)) <= pw.half_length1 &&
+            std::abs(dot(rel, cross(pw.normal, pw.axis1))) <= pw.half_length2) {
+          touching = true;
+          geo.n = -pw.normal;
+          geo.overlap = ri - dn;
+        }
+      } else {
+        const HalfCylinderWall& cw = config_.cylinders[w - config_.planes.size()];
+        const Vec3 radial{ri_pos.x, ri_pos.y - cw.radius_m, 0.0};
+        const double rho = norm(radial);
+        if (ri_pos.z >= cw.z_min && ri_pos.z <= cw.z_max && ri_pos.y <= cw.radius_m &&
+            rho + ri > cw.radius_m && rho > 0.0) {
+          touching = true;
+          geo.n = (1.0 / rho) * radial;
+          geo.overlap = rho + ri - cw.radius_m;
+        }
+      }
+      if (!touching) {
+        spring = Vec3{};
+        continue;
+      }
+      geo.v_rel = vi + cross(ri * wi, geo.n);
+      geo.w_rel = wi;
+      geo.rolling_radius = ri;  // eq. 3.14 with Rb → ∞
+      const ContactForce cf =
+          LinearSpringDashpot::evaluate(coeff_pw_[si * W + w], geo, ri, ri, dt, spring);
+      f = f + cf.force;
+      t = t + cf.torque_a;
+    }
+    p_.fx[i] = f.x;
+    p_.fy[i] = f.y;
+    p_.fz[i] = f.z;
+    p_.tx[i] = t.x;
+    p_.ty[i] = t.y;
+    p_.tz[i] = t.z;
+  }
+  counters_.contacts = contacts / 2;
+}
+
+void System::run(std::uint64_t steps) {
+  if (!forces_valid_) {
+    if (needs_rebuild()) rebuild();
+    compute_forces();
+    forces_valid_ = true;
+  }
+  for (std::uint64_t s = 0; s < steps; ++s) {
+    half_kick(false);
+    drift();
+    wrap_periodic();
+    if (needs_rebuild()) rebuild();
+    compute_forces();
+    half_kick(true);
+    time_ += config_.dt_s;
+    ++counters_.steps;
+  }
+}
+
+}  // namespace chutelab::dem

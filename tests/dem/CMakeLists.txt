@@ -1,0 +1,1 @@
+chutelab_add_test(dem_tests SOURCES contact_test.cpp motion_test.cpp DEPS chutelab::dem)

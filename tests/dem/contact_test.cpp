@@ -1,0 +1,144 @@
+// Collisions with analytic answers: restitution and contact time of the damped linear spring
+// (eq. 3.8), energy and momentum in oblique impacts.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "chutelab/dem/contact.hpp"
+#include "dem_test_util.hpp"
+
+namespace chutelab::dem {
+namespace {
+
+constexpr double kRestitutionTol = 0.01;  // issue acceptance: en within 1 %
+constexpr double kContactTimeTol = 0.02;  // and tc within 2 %
+
+struct ImpactResult {
+  double restitution;
+  double contact_time;
+};
+
+// Two spheres approach head-on along z at relative speed v; no gravity, no friction needed.
+ImpactResult particle_impact(double v, double density_ratio) {
+  SystemConfig c = glass_config(2, density_ratio);
+  c.dt_s = 1e-6;
+  System s(c);
+  const double gap = 0.0001;  // start just apart
+  s.add_particles({particle(1, {0, 0, 0}, {0, 0, 0.5 * v}, {}, 0),
+                   particle(2, {0, 0, 0.003 + gap}, {0, 0, -0.5 * v}, {}, 1)});
+  int touching_steps = 0;
+  bool touched = false;
+  for (int step = 0; step < 200000; ++step) {
+    s.run(1);
+    const double d = position(s, 2).z - position(s, 1).z;
+    if (d < 0.003) {
+      ++touching_steps;
+      touched = true;
+    } else if (touched) {
+      break;
+    }
+  }
+  const double v_after = velocity(s, 2).z - velocity(s, 1).z;
+  return {v_after / v, touching_steps * c.dt_s};
+}
+
+TEST(NormalImpact, ParticleParticleRestitutionAndContactTime) {
+  for (double ratio : {1.0, 3.0}) {
+    const Species a{"a", 0.003, 2550.0}, b{"b", 0.003, 2550.0 * ratio};
+    const double m = a.mass() * b.mass() / (a.mass() + b.mass());
+    const double tc = pair_coefficients(ContactParameters{}, m).contact_time;
+    // eq. 3.8 by hand: √(m/kn)·√(π² + ln² en)
+    EXPECT_NEAR(tc, std::sqrt(m / 1000.0) * std::sqrt(M_PI * M_PI + std::pow(std::log(0.96), 2)),
+                1e-15);
+    for (double v : {0.1, 1.0, 5.0}) {
+      const ImpactResult r = particle_impact(v, ratio);
+      EXPECT_NEAR(r.restitution, 0.96, kRestitutionTol * 0.96) << "v " << v << " ratio " << ratio;
+      EXPECT_NEAR(r.contact_time, tc, kContactTimeTol * tc) << "v " << v << " ratio " << ratio;
+    }
+  }
+}
+
+TEST(NormalImpact, ParticleWallRestitutionAndContactTime) {
+  for (double density : {2550.0, 3.0 * 2550.0}) {
+    SystemConfig c = glass_config();
+    c.species[0].density_kg_m3 = density;
+    c.dt_s = 1e-6;
+    ContactParameters wall;
+    wall.en = 0.7;
+    add_plane(c, PlaneWall{"base", {0, 0, 0}, {0, 1, 0}, {0, 0, 1}}, wall);
+    const double tc = pair_coefficients(wall, c.species[0].mass()).contact_time;
+    for (double v : {0.1, 1.0, 5.0}) {
+      System s(c);
+      s.add_particles({particle(1, {0, 0.0015 + 0.0001, 0}, {0, -v, 0})});
+      int touching = 0;
+      bool touched = false;
+      for (int step = 0; step < 200000; ++step) {
+        s.run(1);
+        if (position(s, 1).y < 0.0015) {
+          ++touching;
+          touched = true;
+        } else if (touched) {
+          break;
+        }
+      }
+      EXPECT_NEAR(velocity(s, 1).y / v, 0.7, kRestitutionTol * 0.7) << v;
+      EXPECT_NEAR(touching * c.dt_s, tc, kContactTimeTol * tc) << v;
+    }
+  }
+}
+
+TEST(ObliqueImpact, NeverGainsKineticEnergy) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int trial = 0; trial < 40; ++trial) {
+    SystemConfig c = glass_config();
+    c.pair_pp[0].mu = 0.5 * (u(rng) + 1.0);
+    c.pair_pp[0].et = 0.1 + 0.45 * (u(rng) + 1.0);
+    c.pair_pp[0].mu_r = trial % 2 ? 0.05 : 0.0;
+    System s(c);
+    const double b = 0.0028 * std::abs(u(rng));  // impact parameter
+    const Vec3 v{u(rng), u(rng), 2.0 + u(rng)};
+    s.add_particles({particle(1, {0, 0, 0}, {}, {300 * u(rng), 300 * u(rng), 300 * u(rng)}),
+                     particle(2, {b, 0, -0.0035}, v, {300 * u(rng), 0, 0})});
+    const double before = s.kinetic_energy();
+    s.run(3000);
+    EXPECT_EQ(s.counters().contacts, 0u) << trial;  // the impact is over
+    EXPECT_LE(s.kinetic_energy(), before * (1.0 + 1e-12)) << trial;
+  }
+}
+
+TEST(ObliqueImpact, ConservesLinearMomentumExactly) {
+  SystemConfig c = glass_config(2, 3.0);
+  c.pair_pp.assign(4, ContactParameters{1000.0, 0.8, 0.4, 0.3, 0.02});
+  System s(c);
+  s.add_particles({particle(1, {0, 0, 0}, {0.1, -0.2, 0.3}, {50, -20, 10}, 0),
+                   particle(2, {0.001, 0.0005, -0.0032}, {-0.3, 0.4, 2.5}, {0, 80, 0}, 1)});
+  const double m1 = c.species[0].mass(), m2 = c.species[1].mass();
+  const auto momentum = [&] { return m1 * velocity(s, 1) + m2 * velocity(s, 2); };
+  const Vec3 before = momentum();
+  s.run(2000);
+  const Vec3 after = momentum();
+  EXPECT_GT(s.counters().steps, 0u);
+  const double scale = norm(before);
+  EXPECT_NEAR(after.x, before.x, 1e-12 * scale);
+  EXPECT_NEAR(after.y, before.y, 1e-12 * scale);
+  EXPECT_NEAR(after.z, before.z, 1e-12 * scale);
+  EXPECT_GT(norm(velocity(s, 1) - Vec3{0.1, -0.2, 0.3}), 0.1);  // they did collide
+}
+
+TEST(PairCoefficients, FollowEquations38And39) {
+  const ContactParameters p{1000.0, 0.96, 0.33, 0.1, 0.0};
+  const double m = 1.8e-5;
+  const PairCoefficients c = pair_coefficients(p, m);
+  const double le = std::log(0.96), lt = std::log(0.33);
+  EXPECT_NEAR(c.kt, 2.0 / 7.0 * 1000.0 * (M_PI * M_PI + lt * lt) / (M_PI * M_PI + le * le), 1e-12);
+  // Same period in both directions: √(m/kn)·√(π²+ln²en) = √(2/7·m/kt)·√(π²+ln²et).
+  EXPECT_NEAR(std::sqrt(2.0 / 7.0 * m / c.kt) * std::sqrt(M_PI * M_PI + lt * lt), c.contact_time,
+              1e-15);
+  // The damped oscillator with these η loses exactly en per bounce: exp(−η tc / 2m) = en.
+  EXPECT_NEAR(std::exp(-c.eta_n * c.contact_time / (2 * m)), 0.96, 1e-12);
+}
+
+}  // namespace
+}  // namespace chutelab::dem
