@@ -2,8 +2,9 @@ add_executable(chutelab
   main.cpp
   info.cpp
   piv.cpp
+  dem.cpp
 )
-target_link_libraries(chutelab PRIVATE chutelab::core chutelab::piv CLI11::CLI11)
+target_link_libraries(chutelab PRIVATE chutelab::core chutelab::piv chutelab::dem CLI11::CLI11)
 chutelab_target_settings(chutelab)
 # The program lands at build/chutelab, the path the README names.
 set_target_properties(chutelab PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

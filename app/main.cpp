@@ -21,6 +21,7 @@ constexpr CommandEntry kCommands[] = {
     {"info", "Show what an HDF5 file or image sequence holds", chutelab::app::add_info_command},
     {"piv", "PIV of an image pair or sequence: multipass FFT correlation with deformation",
      chutelab::app::add_piv_command},
+    {"dem", "Soft-sphere DEM in the co-rotating chute frame", chutelab::app::add_dem_command},
 };
 
 std::string quoted_command_line(int argc, char** argv) {

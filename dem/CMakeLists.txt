@@ -1,6 +1,9 @@
 chutelab_add_library(dem
   SOURCES
+    src/case.cpp
     src/contact.cpp
+    src/run.cpp
+    src/run_file.cpp
     src/system.cpp
   PUBLIC_DEPS
     chutelab::core

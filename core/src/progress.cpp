@@ -66,6 +66,11 @@ void Progress::advance(std::uint64_t n) {
   if (out_ != nullptr) maybe_print(false);
 }
 
+void Progress::set_detail(std::string detail) {
+  std::lock_guard lock(print_mutex_);
+  detail_ = std::move(detail);
+}
+
 void Progress::maybe_print(bool force) {
   // Only one thread prints; the others skip rather than wait.
   std::unique_lock lock(print_mutex_, std::try_to_lock);

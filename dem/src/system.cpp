@@ -395,7 +395,8 @@ void System::restore(ParticleData particles, double time, std::uint64_t steps,
   CHUTELAB_ASSERT(particles.wall_spring.size() == particles.size() * config_.wall_count());
   p_ = std::move(particles);
   reindex();
-  time_ = time;
+  (void)time;  // time is steps·dt; the stored value is for people reading the file
+  time_ = static_cast<double>(steps) * config_.dt_s;
   counters_.steps = steps;
   carried_.clear();
   for (const PairSpring& s : springs) {
@@ -701,8 +702,8 @@ void System::run(std::uint64_t steps) {
     if (needs_rebuild()) rebuild();
     compute_forces();
     half_kick(true);
-    time_ += config_.dt_s;
     ++counters_.steps;
+    time_ = static_cast<double>(counters_.steps) * config_.dt_s;  // no drift from summing dt
   }
 }
 

@@ -30,6 +30,8 @@ class Progress {
   Progress& operator=(const Progress&) = delete;
 
   void advance(std::uint64_t n = 1);
+  // Extra text after the standard fields ("t = 0.12 s, 32400 particles"); thread-safe.
+  void set_detail(std::string detail);
   // Prints the final line (once); called by the destructor if not before.
   void finish();
 
@@ -49,6 +51,7 @@ class Progress {
   Clock::time_point last_print_;
   std::atomic<std::uint64_t> done_{0};
   std::mutex print_mutex_;
+  std::string detail_;
   bool finished_ = false;
 };
 

@@ -1,0 +1,35 @@
+// chutelab dem: run the DEM of a case file (issue #4; docs/dem.md).
+#include <iostream>
+#include <memory>
+
+#include "chutelab/core/run_context.hpp"
+#include "chutelab/dem/run.hpp"
+#include "commands.hpp"
+
+namespace chutelab::app {
+
+Action add_dem_command(CLI::App& sub) {
+  auto o = std::make_shared<dem::DemRunOptions>();
+  sub.add_option("case", o->case_path, "Case file (TOML, keys in docs/dem.md)")->required();
+  sub.add_option("--out", o->out, "Run file (HDF5; RUN.xmf beside it opens in ParaView)")
+      ->required();
+  sub.add_option("--duration", o->duration_s,
+                 "Simulated time, s (default: the case's dem.duration)");
+  sub.add_option("--restart", o->restart, "Continue from this checkpoint, bit for bit");
+  sub.add_option("--checkpoint", o->checkpoint, "Checkpoint file (default RUN.checkpoint.h5)");
+  sub.add_option("--trajectory-csv", o->trajectory_csv,
+                 "CSV t,id,x,y,z,vx,vy,vz,wx,wy,wz of the --ids particles at every snapshot");
+  sub.add_option("--ids", o->trajectory_ids, "Particle ids for --trajectory-csv")->delimiter(',');
+  return [o] {
+    const dem::DemRunSummary s = dem::run_dem(*o);
+    if (!run_context().quiet) {
+      std::fprintf(
+          stderr,
+          "dem: %llu steps of %zu particles in %.1f s: %.3g particle-steps/s, %zu snapshots\n",
+          static_cast<unsigned long long>(s.steps), s.particles, s.seconds, s.particle_steps_per_s,
+          s.snapshots);
+    }
+  };
+}
+
+}  // namespace chutelab::app

@@ -1,0 +1,47 @@
+#pragma once
+// DEM case files (TOML; every key in docs/dem.md). The reader validates everything before a
+// run starts: unknown keys, wrong types and out-of-range values are UserErrors naming the key,
+// file and line with the allowed range, as are overlapping initial particles and a time step
+// above tc/20.
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "chutelab/core/case_file.hpp"
+#include "chutelab/dem/system.hpp"
+
+namespace chutelab::dem {
+
+struct OutputOptions {
+  double snapshot_interval_s = 0.01;   // RUN.h5 snapshots
+  double checkpoint_interval_s = 0.0;  // 0: only the final checkpoint
+};
+
+struct DemCase {
+  SystemConfig system;
+  std::vector<ParticleInit> particles;
+  double duration_s = 1.0;
+  OutputOptions output;
+  std::string text;    // the case file, recorded in the run file
+  std::string source;  // its path, for messages
+};
+
+DemCase read_dem_case(const std::filesystem::path& path);
+DemCase parse_dem_case(const std::string& text, const std::string& source_name);
+
+// Initial particles from a CSV `id,species,x,y,z,vx,vy,vz,wx,wy,wz` (SI, species by name).
+std::vector<ParticleInit> read_particle_csv(const std::filesystem::path& path,
+                                            const std::vector<Species>& species);
+
+// The first pair of particles overlapping by more than 1 % of the smaller radius, if any
+// (touching particles at rest overlap by the weight they carry, far less than that).
+struct Overlap {
+  std::int64_t id_a, id_b;
+  double overlap_m;
+};
+std::optional<Overlap> find_initial_overlap(const std::vector<ParticleInit>& particles,
+                                            const std::vector<Species>& species);
+
+}  // namespace chutelab::dem

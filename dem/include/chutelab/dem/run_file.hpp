@@ -1,0 +1,84 @@
+#pragma once
+// The DEM run file format (docs/formats.md "DEM runs"): RUN.h5 with snapshots appended during
+// the run and an XDMF sidecar RUN.xmf so ParaView opens the run directly; checkpoints in a
+// file of their own; and the reader other libraries (data_synthetic, validate) use.
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "chutelab/core/hdf5.hpp"
+#include "chutelab/dem/case.hpp"
+#include "chutelab/dem/system.hpp"
+
+namespace chutelab::dem {
+
+inline constexpr const char* kRunFormat = "chutelab-dem-run 1";
+inline constexpr const char* kCheckpointFormat = "chutelab-dem-checkpoint 1";
+
+class RunWriter {
+ public:
+  // Opens RUN.h5.tmp; the file and its .xmf sidecar appear under their names at commit().
+  RunWriter(std::filesystem::path path, const DemCase& dem_case);
+  void write_snapshot(const System& system);
+  void commit();
+  std::size_t snapshots() const { return snapshots_.size(); }
+
+ private:
+  struct SnapshotInfo {
+    std::string group;
+    double time;
+    std::size_t particles;
+  };
+  std::filesystem::path path_;
+  H5Writer out_;
+  std::vector<SnapshotInfo> snapshots_;
+  std::size_t first_index_ = 0;
+
+ public:
+  // Snapshot numbering continues across restarts.
+  void set_first_index(std::size_t index) { first_index_ = index; }
+};
+
+// The sidecar's name: RUN.xmf next to RUN.h5.
+std::filesystem::path xdmf_path(const std::filesystem::path& run_path);
+
+struct Checkpoint {
+  ParticleData particles;
+  double time = 0.0;
+  std::uint64_t steps = 0;
+  std::vector<System::PairSpring> springs;
+  std::size_t next_snapshot = 0;
+  double dt_s = 0.0;
+};
+
+// Writes the full state (after System::prepare_checkpoint) under a temporary name.
+void write_checkpoint(const std::filesystem::path& path, const System& system,
+                      std::size_t next_snapshot, const std::string& case_text);
+// Reads a checkpoint and checks it fits the configuration (species, walls, dt).
+Checkpoint read_checkpoint(const std::filesystem::path& path, const SystemConfig& config);
+
+// One snapshot as stored: particles in the engine's order at that time.
+struct Snapshot {
+  double time = 0.0;
+  std::uint64_t step = 0;
+  std::vector<std::int64_t> id;
+  std::vector<std::int32_t> species;
+  std::vector<double> position, velocity, angular_velocity;  // N×3, row-major
+};
+
+class RunReader {
+ public:
+  explicit RunReader(const std::filesystem::path& path);
+  std::size_t snapshot_count() const { return groups_.size(); }
+  Snapshot read(std::size_t index) const;
+  const std::vector<Species>& species() const { return species_; }
+
+ private:
+  H5Reader in_;
+  std::vector<std::string> groups_;
+  std::vector<Species> species_;
+};
+
+}  // namespace chutelab::dem

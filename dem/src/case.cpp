@@ -1,0 +1,389 @@
+#include "chutelab/dem/case.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <numbers>
+#include <sstream>
+
+#include "chutelab/core/error.hpp"
+
+namespace chutelab::dem {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+Vec3 vec3(const CaseSection& s, std::string_view key, Vec3 fallback,
+          const Range& range = Range::any()) {
+  if (!s.has(key)) {
+    s.numbers(key, {});
+    return fallback;
+  }
+  const std::vector<double> v = s.numbers(key, {}, range);
+  if (v.size() != 3) {
+    throw UserError("key '" + s.key_path(key) + "' must be an array of 3 numbers, not " +
+                        std::to_string(v.size()),
+                    s.location(key));
+  }
+  return {v[0], v[1], v[2]};
+}
+
+int species_index(const std::vector<Species>& species, const std::string& name,
+                  const std::string& where) {
+  for (std::size_t s = 0; s < species.size(); ++s) {
+    if (species[s].name == name) return static_cast<int>(s);
+  }
+  std::string known;
+  for (const auto& s : species) known += (known.empty() ? "" : ", ") + s.name;
+  throw UserError("unknown species '" + name + "' (species are: " + known + ")", where);
+}
+
+ContactParameters contact_parameters(const CaseSection& s) {
+  ContactParameters c;
+  c.kn = s.number("kn", Range::positive());
+  c.en = s.number("en", Range{0.0, 1.0, false, true});
+  c.et = s.number("et", Range{0.0, 1.0, false, true});
+  c.mu = s.number("mu", Range::non_negative());
+  c.mu_r = s.number("mu_r", 0.0, Range::non_negative());
+  return c;
+}
+
+void read_species(const CaseSection& root, DemCase& out) {
+  for (const CaseSection& s : root.sections("species")) {
+    Species sp;
+    sp.name = s.string("name");
+    sp.diameter_m = s.number("diameter", Range::positive());
+    sp.density_kg_m3 = s.number("density", Range::positive());
+    sp.fixed = s.boolean("fixed", false);
+    for (const Species& other : out.system.species) {
+      if (other.name == sp.name)
+        throw UserError("species '" + sp.name + "' is defined twice", s.location("name"));
+    }
+    out.system.species.push_back(sp);
+  }
+  if (out.system.species.empty()) {
+    throw UserError("at least one [[species]] is needed", out.source);
+  }
+}
+
+void read_walls(const CaseSection& root, DemCase& out) {
+  std::vector<std::string> names;
+  for (const CaseSection& w : root.sections("wall")) {
+    const std::string type = w.string("type", {"plane", "half_cylinder"});
+    const std::string name = w.string("name");
+    for (const auto& n : names) {
+      if (n == name) throw UserError("wall '" + name + "' is defined twice", w.location("name"));
+    }
+    names.push_back(name);
+    if (type == "plane") {
+      PlaneWall p;
+      p.name = name;
+      p.point = vec3(w, "point", {0, 0, 0});
+      p.normal = vec3(w, "normal", {0, 1, 0});
+      p.axis1 = vec3(w, "axis1", {0, 0, 1});
+      const std::vector<double> half = w.numbers("half_lengths", {kInf, kInf}, Range::positive());
+      if (half.size() != 2)
+        throw UserError("key '" + w.key_path("half_lengths") + "' must hold 2 numbers",
+                        w.location("half_lengths"));
+      p.half_length1 = half[0];
+      p.half_length2 = half[1];
+      if (!(norm(p.normal) > 0.0))
+        throw UserError("key '" + w.key_path("normal") + "' must not be zero",
+                        w.location("normal"));
+      out.system.planes.push_back(p);
+    } else {
+      HalfCylinderWall c;
+      c.name = name;
+      c.radius_m = w.number("radius", Range::positive());
+      const std::vector<double> z = w.numbers("z_range", {-kInf, kInf});
+      if (z.size() != 2 || !(z[0] < z[1])) {
+        throw UserError(
+            "key '" + w.key_path("z_range") + "' must be [z_min, z_max] with z_min < z_max",
+            w.location("z_range"));
+      }
+      c.z_min = z[0];
+      c.z_max = z[1];
+      out.system.cylinders.push_back(c);
+    }
+  }
+}
+
+// Walls are numbered planes first, then cylinders (SystemConfig::pair_pw).
+std::vector<std::string> wall_names(const SystemConfig& c) {
+  std::vector<std::string> names;
+  for (const auto& p : c.planes) names.push_back(p.name);
+  for (const auto& h : c.cylinders) names.push_back(h.name);
+  return names;
+}
+
+void read_contacts(const CaseSection& root, DemCase& out) {
+  SystemConfig& c = out.system;
+  const std::size_t S = c.species.size(), W = c.wall_count();
+  std::vector<int> have_pp(S * S, 0), have_pw(S * W, 0);
+  c.pair_pp.assign(S * S, ContactParameters{});
+  c.pair_pw.assign(S * W, ContactParameters{});
+  // "*" stands for every species (or wall); a later entry overrides an earlier one.
+  const auto indices = [&](const std::string& name, const std::string& where) {
+    std::vector<int> out_idx;
+    if (name == "*") {
+      for (std::size_t s = 0; s < S; ++s) out_idx.push_back(static_cast<int>(s));
+    } else {
+      out_idx.push_back(species_index(c.species, name, where));
+    }
+    return out_idx;
+  };
+  for (const CaseSection& e : root.sections("contact")) {
+    const std::string a = e.string("species_a"), b = e.string("species_b");
+    const ContactParameters p = contact_parameters(e);
+    for (int i : indices(a, e.location("species_a"))) {
+      for (int j : indices(b, e.location("species_b"))) {
+        c.pair_pp[i * S + j] = c.pair_pp[j * S + i] = p;
+        have_pp[i * S + j] = have_pp[j * S + i] = 1;
+      }
+    }
+  }
+  const std::vector<std::string> walls = wall_names(c);
+  for (const CaseSection& e : root.sections("wall_contact")) {
+    const std::string sp = e.string("species"), wall = e.string("wall");
+    const ContactParameters p = contact_parameters(e);
+    std::vector<int> ws;
+    for (std::size_t w = 0; w < W; ++w) {
+      if (wall == "*" || walls[w] == wall) ws.push_back(static_cast<int>(w));
+    }
+    if (ws.empty()) throw UserError("unknown wall '" + wall + "'", e.location("wall"));
+    for (int s : indices(sp, e.location("species"))) {
+      for (int w : ws) {
+        c.pair_pw[s * W + w] = p;
+        have_pw[s * W + w] = 1;
+      }
+    }
+  }
+  for (std::size_t i = 0; i < S; ++i) {
+    for (std::size_t j = i; j < S; ++j) {
+      if (!have_pp[i * S + j] && !(c.species[i].fixed && c.species[j].fixed)) {
+        throw UserError("no [[contact]] for species " + c.species[i].name + " and " +
+                            c.species[j].name + " (species_a, species_b; \"*\" for all)",
+                        out.source);
+      }
+    }
+    for (std::size_t w = 0; w < W; ++w) {
+      if (!have_pw[i * W + w]) {
+        throw UserError("no [[wall_contact]] for species " + c.species[i].name + " and wall " +
+                            walls[w] + " (\"*\" for all)",
+                        out.source);
+      }
+    }
+  }
+}
+
+void read_periodic(const CaseSection& root, DemCase& out) {
+  const CaseSection p = root.section("periodic");
+  const char* axes[3] = {"x", "y", "z"};
+  for (int a = 0; a < 3; ++a) {
+    if (!p.has(axes[a])) {
+      p.numbers(axes[a], {});
+      continue;
+    }
+    const std::vector<double> r = p.numbers(axes[a], {});
+    if (r.size() != 2 || !(r[0] < r[1])) {
+      throw UserError("key '" + p.key_path(axes[a]) + "' must be [lo, hi] with lo < hi",
+                      p.location(axes[a]));
+    }
+    out.system.periodic[a] = {true, r[0], r[1]};
+  }
+}
+
+void read_particles(const CaseSection& root, DemCase& out, const std::filesystem::path& base) {
+  const auto& species = out.system.species;
+  std::int64_t next_id = 0;
+  const auto add = [&](ParticleInit p) {
+    next_id = std::max(next_id, p.id + 1);
+    out.particles.push_back(p);
+  };
+  const CaseSection files = root.section("particles");
+  if (files.has("csv")) {
+    std::filesystem::path csv = files.string("csv");
+    if (csv.is_relative()) csv = base / csv;
+    for (const auto& p : read_particle_csv(csv, species)) add(p);
+  } else {
+    files.string("csv", "");
+  }
+  for (const CaseSection& s : root.sections("particle")) {
+    ParticleInit p;
+    p.id = s.integer("id", Range{0, 4294967295.0, true, true});
+    p.species = species_index(species, s.string("species"), s.location("species"));
+    p.position = vec3(s, "position", {});
+    p.velocity = vec3(s, "velocity", {});
+    p.angular_velocity = vec3(s, "angular_velocity", {});
+    add(p);
+  }
+  // Simple cubic lattices filling a box: the start of settling runs and benchmarks.
+  for (const CaseSection& s : root.sections("lattice")) {
+    const int sp = species_index(species, s.string("species"), s.location("species"));
+    const std::vector<double> box = s.numbers("box", {});
+    if (box.size() != 6 || !(box[0] < box[1] && box[2] < box[3] && box[4] < box[5])) {
+      throw UserError(
+          "key '" + s.key_path("box") + "' must be [x0, x1, y0, y1, z0, z1] with x0 < x1 …",
+          s.location("box"));
+    }
+    const double a = s.number("spacing", Range::positive());
+    if (a < species[sp].diameter_m) {
+      throw UserError("key '" + s.key_path("spacing") + "' = " + format_number(a) +
+                          " is below the diameter: lattice particles would overlap",
+                      s.location("spacing"));
+    }
+    const Vec3 v = vec3(s, "velocity", {});
+    const auto count = [&](double lo, double hi) {
+      return static_cast<int>(std::floor((hi - lo) / a + 1e-9));
+    };
+    const int nx = count(box[0], box[1]), ny = count(box[2], box[3]), nz = count(box[4], box[5]);
+    for (int k = 0; k < nz; ++k) {
+      for (int j = 0; j < ny; ++j) {
+        for (int i = 0; i < nx; ++i) {
+          add({next_id,
+               sp,
+               {box[0] + (i + 0.5) * a, box[2] + (j + 0.5) * a, box[4] + (k + 0.5) * a},
+               v,
+               {}});
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+
+std::vector<ParticleInit> read_particle_csv(const std::filesystem::path& path,
+                                            const std::vector<Species>& species) {
+  std::ifstream in(path);
+  if (!in) throw UserError("cannot read particle file", path.string());
+  std::string line;
+  if (!std::getline(in, line) || line.rfind("id,species,x,y,z,vx,vy,vz,wx,wy,wz", 0) != 0) {
+    throw UserError("first line must be the header id,species,x,y,z,vx,vy,vz,wx,wy,wz",
+                    path.string());
+  }
+  std::vector<ParticleInit> out;
+  for (int number = 2; std::getline(in, line); ++number) {
+    if (line.empty()) continue;
+    std::stringstream ss(line);
+    std::string cell;
+    std::vector<std::string> cells;
+    while (std::getline(ss, cell, ',')) cells.push_back(cell);
+    const std::string where = path.string() + ":" + std::to_string(number);
+    if (cells.size() != 11)
+      throw UserError("expected 11 columns, found " + std::to_string(cells.size()), where);
+    double v[9];
+    try {
+      for (int k = 0; k < 9; ++k) {
+        std::size_t used = 0;
+        v[k] = std::stod(cells[2 + k], &used);
+        if (used != cells[2 + k].size()) throw std::invalid_argument("trailing");
+      }
+      ParticleInit p;
+      std::size_t used = 0;
+      p.id = std::stoll(cells[0], &used);
+      if (used != cells[0].size() || p.id < 0) throw std::invalid_argument("id");
+      p.species = species_index(species, cells[1], where);
+      p.position = {v[0], v[1], v[2]};
+      p.velocity = {v[3], v[4], v[5]};
+      p.angular_velocity = {v[6], v[7], v[8]};
+      out.push_back(p);
+    } catch (const std::logic_error&) {
+      throw UserError("not a number in '" + line + "'", where);
+    }
+  }
+  return out;
+}
+
+std::optional<Overlap> find_initial_overlap(const std::vector<ParticleInit>& particles,
+                                            const std::vector<Species>& species) {
+  double dmax = 0.0;
+  for (const auto& s : species) dmax = std::max(dmax, s.diameter_m);
+  // Hash particles into cells of the largest diameter; overlapping pairs share or neighbour a cell.
+  std::map<std::array<long long, 3>, std::vector<std::size_t>> cells;
+  const auto cell_of = [&](const Vec3& p) {
+    return std::array<long long, 3>{static_cast<long long>(std::floor(p.x / dmax)),
+                                    static_cast<long long>(std::floor(p.y / dmax)),
+                                    static_cast<long long>(std::floor(p.z / dmax))};
+  };
+  for (std::size_t i = 0; i < particles.size(); ++i)
+    cells[cell_of(particles[i].position)].push_back(i);
+  for (std::size_t i = 0; i < particles.size(); ++i) {
+    const auto c = cell_of(particles[i].position);
+    const double ri = species[particles[i].species].radius();
+    for (long long dz = -1; dz <= 1; ++dz) {
+      for (long long dy = -1; dy <= 1; ++dy) {
+        for (long long dx = -1; dx <= 1; ++dx) {
+          const auto it = cells.find({c[0] + dx, c[1] + dy, c[2] + dz});
+          if (it == cells.end()) continue;
+          for (std::size_t j : it->second) {
+            if (j <= i) continue;
+            const double rj = species[particles[j].species].radius();
+            const double overlap = ri + rj - norm(particles[j].position - particles[i].position);
+            if (overlap > 0.01 * std::min(ri, rj)) {
+              return Overlap{particles[i].id, particles[j].id, overlap};  // lowest i first
+            }
+          }
+        }
+      }
+    }
+  }
+  return std::nullopt;
+}
+
+DemCase parse_dem_case(const std::string& text, const std::string& source_name) {
+  const CaseFile file = CaseFile::parse(text, source_name);
+  DemCase out;
+  out.text = text;
+  out.source = source_name;
+  const CaseSection root = file.root();
+  const CaseSection dem = root.section("dem");
+  out.system.dt_s = dem.number("dt", 2.5e-6, Range::positive());
+  out.duration_s = dem.number("duration", 1.0, Range::positive());
+  out.system.skin_m = dem.number("skin", 0.0006, Range::positive());
+  const CaseSection frame = root.section("frame");
+  out.system.frame.inclination_rad =
+      frame.angle_deg("inclination_deg", 0.0, Range::closed(-90, 90));
+  out.system.frame.omega_rad_s = frame.rate_rpm("omega_rpm", 0.0, Range::closed(-600, 600));
+  out.system.frame.z_axis_m = frame.number("z_axis", 0.0);
+  out.system.frame.gravity_m_s2 = frame.number("gravity", 9.81, Range::non_negative());
+  const CaseSection output = root.section("output");
+  out.output.snapshot_interval_s = output.number("snapshot_interval", 0.01, Range::positive());
+  out.output.checkpoint_interval_s =
+      output.number("checkpoint_interval", 0.0, Range::non_negative());
+  read_species(root, out);
+  read_walls(root, out);
+  read_contacts(root, out);
+  read_periodic(root, out);
+  const std::filesystem::path base = std::filesystem::path(source_name).parent_path();
+  read_particles(root, out, base);
+  file.reject_unknown_keys();
+  // The engine's own checks (tc/20, periodic lengths, geometry) against the case's keys.
+  try {
+    const System check(out.system);
+  } catch (const UserError& e) {
+    if (e.input() == "dt") {
+      throw UserError("key 'dem.dt': " + e.problem(), dem.location("dt"));
+    }
+    throw UserError(e.problem(), source_name + ": " + e.input());
+  }
+  if (const auto o = find_initial_overlap(out.particles, out.system.species)) {
+    throw UserError("initial particles " + std::to_string(o->id_a) + " and " +
+                        std::to_string(o->id_b) + " overlap by " + format_number(o->overlap_m) +
+                        " m (allowed: 1 % of the smaller radius)",
+                    source_name);
+  }
+  return out;
+}
+
+DemCase read_dem_case(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw UserError("no such file", path.string());
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_dem_case(ss.str(), path.string());
+}
+
+}  // namespace chutelab::dem

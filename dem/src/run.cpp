@@ -1,0 +1,134 @@
+#include "chutelab/dem/run.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <optional>
+
+#include "chutelab/core/atomic_file.hpp"
+#include "chutelab/core/error.hpp"
+#include "chutelab/core/progress.hpp"
+#include "chutelab/dem/case.hpp"
+#include "chutelab/dem/run_file.hpp"
+
+namespace chutelab::dem {
+
+std::string default_checkpoint_path(const std::string& out) {
+  std::filesystem::path p(out);
+  p.replace_extension(".checkpoint.h5");
+  return p.string();
+}
+
+namespace {
+
+// Steps between events: a whole number of time steps, at least one.
+std::uint64_t steps_per(double interval_s, double dt_s) {
+  if (interval_s <= 0.0) return 0;
+  return std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(interval_s / dt_s)));
+}
+
+void write_trajectory_rows(AtomicTextFile& csv, const System& s,
+                           const std::vector<std::int64_t>& ids) {
+  const ParticleData& p = s.particles();
+  char line[512];
+  for (std::int64_t id : ids) {
+    const std::int64_t i = s.index_of(id);
+    if (i < 0) continue;  // not (or no longer) in the system
+    const auto k = static_cast<std::size_t>(i);
+    std::snprintf(line, sizeof line, "%.9g,%lld,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n",
+                  s.time(), static_cast<long long>(id), p.x[k], p.y[k], p.z[k], p.vx[k], p.vy[k],
+                  p.vz[k], p.wx[k], p.wy[k], p.wz[k]);
+    csv.stream() << line;
+  }
+}
+
+}  // namespace
+
+DemRunSummary run_dem(const DemRunOptions& o) {
+  if (o.out.empty()) throw UserError("give the run file with --out RUN.h5", "--out");
+  if (!(o.duration_s >= 0.0)) throw UserError("must be > 0", "--duration");
+  if (!o.trajectory_csv.empty() && o.trajectory_ids.empty()) {
+    throw UserError("--trajectory-csv needs the particles to follow: --ids 0,1,...", "--ids");
+  }
+  const DemCase dem_case = read_dem_case(o.case_path);
+  const double duration = o.duration_s > 0.0 ? o.duration_s : dem_case.duration_s;
+  System system(dem_case.system);
+  std::size_t next_snapshot = 0;
+  if (o.restart.empty()) {
+    system.add_particles(dem_case.particles);
+  } else {
+    Checkpoint c = read_checkpoint(o.restart, dem_case.system);
+    next_snapshot = c.next_snapshot;
+    system.restore(std::move(c.particles), c.time, c.steps, c.springs);
+  }
+  const double dt = dem_case.system.dt_s;
+  const std::uint64_t total = static_cast<std::uint64_t>(std::llround(duration / dt));
+  if (system.step_count() >= total) {
+    throw UserError("the checkpoint is at step " + std::to_string(system.step_count()) +
+                        ", the run ends at step " + std::to_string(total) + ": nothing to do",
+                    "--restart/--duration");
+  }
+  const std::uint64_t snap_every = steps_per(dem_case.output.snapshot_interval_s, dt);
+  const std::uint64_t ckpt_every = steps_per(dem_case.output.checkpoint_interval_s, dt);
+  const std::string checkpoint =
+      o.checkpoint.empty() ? default_checkpoint_path(o.out) : o.checkpoint;
+
+  RunWriter run(o.out, dem_case);
+  run.set_first_index(next_snapshot);
+  std::optional<AtomicTextFile> csv;
+  if (!o.trajectory_csv.empty()) {
+    csv.emplace(o.trajectory_csv);
+    csv->stream() << "t,id,x,y,z,vx,vy,vz,wx,wy,wz\n";
+  }
+  const auto snapshot = [&] {
+    run.write_snapshot(system);
+    if (csv) write_trajectory_rows(*csv, system, o.trajectory_ids);
+  };
+  if (o.restart.empty()) snapshot();  // the initial state
+
+  const auto start = std::chrono::steady_clock::now();
+  const std::uint64_t first_step = system.step_count();
+  Progress progress("dem", total - first_step, "steps");
+  char detail[160];
+  while (system.step_count() < total) {
+    const std::uint64_t now = system.step_count();
+    // Run to the next snapshot, checkpoint or end, at most 1000 steps for progress reports.
+    std::uint64_t next = std::min<std::uint64_t>(total, now + 1000);
+    next = std::min(next, (now / snap_every + 1) * snap_every);
+    if (ckpt_every) next = std::min(next, (now / ckpt_every + 1) * ckpt_every);
+    system.run(next - now);
+    progress.advance(next - now);
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double rate = elapsed > 0 ? static_cast<double>(system.step_count() - first_step) *
+                                          static_cast<double>(system.particles().size()) / elapsed
+                                    : 0.0;
+    std::snprintf(detail, sizeof detail, "t = %.4g s, %zu particles, %.3g particle-steps/s",
+                  system.time(), system.particles().size(), rate);
+    progress.set_detail(detail);
+    const std::uint64_t step = system.step_count();
+    if (step % snap_every == 0) snapshot();
+    if (ckpt_every && step % ckpt_every == 0 && step < total) {
+      system.prepare_checkpoint();
+      write_checkpoint(checkpoint, system, next_snapshot + run.snapshots(), dem_case.text);
+    }
+  }
+  // A final checkpoint lets a finished run be extended with --restart and a longer --duration.
+  system.prepare_checkpoint();
+  write_checkpoint(checkpoint, system, next_snapshot + run.snapshots(), dem_case.text);
+  progress.finish();
+  run.commit();
+  if (csv) csv->commit();
+
+  DemRunSummary s;
+  s.steps = system.step_count() - first_step;
+  s.particles = system.particles().size();
+  s.snapshots = run.snapshots();
+  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  s.particle_steps_per_s =
+      s.seconds > 0 ? static_cast<double>(s.steps) * s.particles / s.seconds : 0;
+  return s;
+}
+
+}  // namespace chutelab::dem

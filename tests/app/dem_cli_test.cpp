@@ -1,0 +1,197 @@
+// End-to-end tests of `chutelab dem`: case files, run files, restart, errors.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "../core/test_dir.hpp"
+#include "chutelab/core/hdf5.hpp"
+#include "chutelab/dem/run_file.hpp"
+
+namespace chutelab {
+namespace {
+
+using chutelab::testing::TempDir;
+
+int run(const std::string& args, std::string* err = nullptr) {
+  const std::string err_file = std::filesystem::temp_directory_path() /
+                               ("chutelab_dem_cli_err_" + std::to_string(::getpid()) + ".txt");
+  const std::string cmd = std::string(CHUTELAB_EXE) + " --quiet " + args + " 2>" + err_file;
+  const int status = std::system(cmd.c_str());
+  if (err) {
+    std::ifstream in(err_file);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    *err = ss.str();
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// A small settling bed on a rotating, periodic chute section.
+const char* kCase = R"([dem]
+dt = 2.5e-6
+duration = 0.005
+
+[frame]
+inclination_deg = 30
+omega_rpm = 16
+
+[output]
+snapshot_interval = 0.001
+checkpoint_interval = 0.0025
+
+[[species]]
+name = "glass"
+diameter = 0.003
+density = 2550
+
+[[wall]]
+name = "base"
+type = "plane"
+point = [0, 0, 0]
+normal = [0, 1, 0]
+
+[[contact]]
+species_a = "*"
+species_b = "*"
+kn = 1000
+en = 0.96
+et = 0.33
+mu = 0.1
+
+[[wall_contact]]
+species = "*"
+wall = "*"
+kn = 1000
+en = 0.96
+et = 0.33
+mu = 0.22
+
+[periodic]
+x = [-0.012, 0.012]
+z = [0, 0.04]
+
+[[lattice]]
+species = "glass"
+box = [-0.012, 0.012, 0.0001, 0.01, 0, 0.04]
+spacing = 0.0031
+)";
+
+void write(const std::filesystem::path& p, const std::string& text) {
+  std::ofstream(p) << text;
+}
+
+std::string replace(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  return text.replace(at, from.size(), to);
+}
+
+TEST(DemCli, RunWritesSnapshotsSidecarAndTrajectory) {
+  TempDir dir;
+  write(dir / "case.toml", kCase);
+  std::string err;
+  ASSERT_EQ(run("dem " + (dir / "case.toml").string() + " --out " + (dir / "run.h5").string() +
+                    " --trajectory-csv " + (dir / "t.csv").string() + " --ids 0,7",
+                &err),
+            0)
+      << err;
+  const dem::RunReader reader(dir / "run.h5");
+  EXPECT_EQ(reader.snapshot_count(), 6u);  // t = 0, 1, …, 5 ms
+  EXPECT_EQ(reader.species().front().name, "glass");
+  const dem::Snapshot last = reader.read(5);
+  EXPECT_NEAR(last.time, 0.005, 1e-15);
+  EXPECT_EQ(last.position.size(), 3 * last.id.size());
+  std::ifstream xmf(dir / "run.xmf");
+  std::stringstream ss;
+  ss << xmf.rdbuf();
+  EXPECT_NE(ss.str().find("run.h5:/snapshots/000005/position"), std::string::npos);
+  std::ifstream csv(dir / "t.csv");
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header, "t,id,x,y,z,vx,vy,vz,wx,wy,wz");
+  int rows = 0;
+  for (std::string line; std::getline(csv, line);) ++rows;
+  EXPECT_EQ(rows, 12);  // two particles at six snapshots
+  EXPECT_TRUE(std::filesystem::exists(dir / "run.checkpoint.h5"));
+}
+
+TEST(DemCli, RestartFromTheMidRunCheckpointIsBitwiseIdentical) {
+  TempDir dir;
+  write(dir / "case.toml", kCase);
+  const std::string c = (dir / "case.toml").string();
+  // Unbroken: 2000 steps with a checkpoint at 1000 (checkpoint_interval 2.5 ms).
+  ASSERT_EQ(run("dem " + c + " --out " + (dir / "full.h5").string()), 0);
+  // Broken: 1000 steps, then a restart from its checkpoint for the other 1000.
+  ASSERT_EQ(run("dem " + c + " --duration 0.0025 --out " + (dir / "first.h5").string() +
+                " --checkpoint " + (dir / "mid.h5").string()),
+            0);
+  std::string err;
+  ASSERT_EQ(run("dem " + c + " --restart " + (dir / "mid.h5").string() + " --out " +
+                    (dir / "second.h5").string() + " --checkpoint " + (dir / "end.h5").string(),
+                &err),
+            0)
+      << err;
+  const dem::RunReader full(dir / "full.h5"), second(dir / "second.h5");
+  const dem::Snapshot a = full.read(full.snapshot_count() - 1);
+  const dem::Snapshot b = second.read(second.snapshot_count() - 1);
+  EXPECT_EQ(a.time, b.time);
+  EXPECT_EQ(a.id, b.id);
+  EXPECT_EQ(a.position, b.position);  // bit for bit
+  EXPECT_EQ(a.velocity, b.velocity);
+  EXPECT_EQ(a.angular_velocity, b.angular_velocity);
+  EXPECT_EQ(second.snapshot_count(), 3u);  // the snapshots at 3, 4 and 5 ms
+  EXPECT_NE(b.velocity, full.read(3).velocity);
+}
+
+TEST(DemCli, BadCaseFilesAreOneLineErrorsAndLeaveNoOutput) {
+  TempDir dir;
+  const std::string out = " --out " + (dir / "o.h5").string();
+  struct Case {
+    const char* name;
+    std::string text;
+    std::string expected;
+  };
+  const std::vector<Case> cases = {
+      {"unknown key", replace(kCase, "mu = 0.22", "mu = 0.22\nmu_pw = 0.3"),
+       "unknown key 'wall_contact[0].mu_pw' ("},
+      {"negative diameter", replace(kCase, "diameter = 0.003", "diameter = -0.003"),
+       "key 'species[0].diameter' = -0.003 is outside the allowed range (0, inf)"},
+      {"restitution above 1",
+       replace(kCase, "en = 0.96\net = 0.33\nmu = 0.1", "en = 1.2\net = 0.33\nmu = 0.1"),
+       "key 'contact[0].en' = 1.2 is outside the allowed range (0, 1]"},
+      {"dt above tc/20", replace(kCase, "dt = 2.5e-6", "dt = 5e-5"),
+       "key 'dem.dt': dt = 5e-05 s is above tc/20"},
+      {"overlapping particles",
+       replace(kCase, "spacing = 0.0031",
+               "spacing = 0.0031\n\n[[particle]]\nid = 100000\nspecies = \"glass\"\nposition = "
+               "[-0.01045, 0.00165, 0.00155]"),
+       "overlap by"},
+      {"unknown species", replace(kCase, "species = \"glass\"\nbox", "species = \"steel\"\nbox"),
+       "unknown species 'steel'"},
+      {"missing contact",
+       replace(kCase,
+               "[[contact]]\nspecies_a = \"*\"\nspecies_b = \"*\"\nkn = 1000\nen = 0.96\net = "
+               "0.33\nmu = 0.1\n",
+               ""),
+       "no [[contact]] for species glass and glass"},
+  };
+  for (const auto& c : cases) {
+    write(dir / "bad.toml", c.text);
+    std::string err;
+    EXPECT_EQ(run("dem " + (dir / "bad.toml").string() + out, &err), 1) << c.name;
+    EXPECT_EQ(err.rfind("chutelab dem: error: ", 0), 0u) << c.name << ": " << err;
+    EXPECT_NE(err.find(c.expected), std::string::npos) << c.name << ": " << err;
+    EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << c.name;
+    EXPECT_FALSE(std::filesystem::exists(dir / "o.h5")) << c.name;
+    EXPECT_FALSE(std::filesystem::exists(dir / "o.h5.tmp")) << c.name;
+  }
+  std::string err;
+  EXPECT_EQ(run("dem " + (dir / "none.toml").string() + out, &err), 1);
+  EXPECT_NE(err.find("no such file"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace chutelab
