@@ -29,6 +29,17 @@ namespace {
 // microseconds); results do not depend on it, since no loop reduces floating point.
 constexpr std::size_t kParallelMin = 512;
 
+// Minimum image of a separation along a periodic axis. Positions are wrapped every step and
+// list partners are within a cutoff far below half the period, so one correction suffices
+// (std::round here was 15 % of a step).
+inline double min_image(const PeriodicAxis& a, double d) {
+  if (!a.enabled) return d;
+  const double half = 0.5 * a.length();
+  if (d > half) return d - a.length();
+  if (d < -half) return d + a.length();
+  return d;
+}
+
 // Rotation of v about the unit axis k by angle θ (Rodrigues), with cos and sin given.
 inline Vec3 rotate(Vec3 v, Vec3 k, double c, double s) {
   return c * v + s * cross(k, v) + ((1.0 - c) * dot(k, v)) * k;
@@ -225,90 +236,83 @@ double System::kinetic_energy() const {
   return e;
 }
 
-// First and second half of the step share this: dt/2 of forces, gravity and centrifugal
-// acceleration, and a Coriolis rotation (velocity by −Ω·dt, spin by −Ω·dt/2).
-void System::half_kick(bool second) {
-  const double h = 0.5 * config_.dt_s;
+// One pass over the particles per step (memory traffic, not arithmetic, bounds these loops):
+// the second half kick of the previous step (if `finish_previous`), the first half kick of
+// this one, the drift, the periodic wrap and the Verlet-skin check. The arithmetic and its
+// order are those of the separate operations, so fusing changes no bit.
+//   second half:  v ← R(−Ω·dt)·v, ω ← R(−Ω·dt/2)·ω, then v += dt/2·a, ω += dt/2·α
+//   first half:   v += dt/2·a, ω += dt/2·α, then v ← R(−Ω·dt)·v, ω ← R(−Ω·dt/2)·ω
+// with a = F/m + g + Ω²(r − (r·e)e) (eq. 3.15) and α = T/I.
+bool System::advance(bool finish_previous, bool start_next) {
+  const double h = 0.5 * config_.dt_s, dt = config_.dt_s;
   const Vec3 g = config_.frame.gravity();
   const Vec3 k = config_.frame.e_up();
   const double omega = config_.frame.omega_rad_s;
   const double w2 = omega * omega;
-  const double cv = std::cos(-omega * config_.dt_s), sv = std::sin(-omega * config_.dt_s);
+  const double cv = std::cos(-omega * dt), sv = std::sin(-omega * dt);
   const double cw = std::cos(-omega * h), sw = std::sin(-omega * h);
   const Vec3 axis_point{0.0, 0.0, config_.frame.z_axis_m};
-  const std::size_t n = p_.size();
-  // The two half kicks are mirror images: forces first and rotation second in the first
-  // half, rotation first in the second.
-#pragma omp parallel for schedule(static) if (n > kParallelMin)
-  for (std::size_t i = 0; i < n; ++i) {
-    const int s = p_.species[i];
-    if (fixed_[s]) continue;
-    const double im = inv_mass_[s], ii = inv_inertia_[s];
-    Vec3 v{p_.vx[i], p_.vy[i], p_.vz[i]};
-    Vec3 w{p_.wx[i], p_.wy[i], p_.wz[i]};
-    // Centrifugal −Ω×(Ω×r) = Ω²·(r − (r·e)e), r from a point of the axis (eq. 3.15).
-    const Vec3 r = Vec3{p_.x[i], p_.y[i], p_.z[i]} - axis_point;
-    const Vec3 a = g + Vec3{p_.fx[i] * im, p_.fy[i] * im, p_.fz[i] * im} + w2 * (r - dot(r, k) * k);
-    const Vec3 alpha{p_.tx[i] * ii, p_.ty[i] * ii, p_.tz[i] * ii};
-    if (second && omega != 0.0) {
-      v = rotate(v, k, cv, sv);
-      w = rotate(w, k, cw, sw);
-    }
-    v = v + h * a;
-    w = w + h * alpha;
-    if (!second && omega != 0.0) {
-      v = rotate(v, k, cv, sv);
-      w = rotate(w, k, cw, sw);
-    }
-    p_.vx[i] = v.x;
-    p_.vy[i] = v.y;
-    p_.vz[i] = v.z;
-    p_.wx[i] = w.x;
-    p_.wy[i] = w.y;
-    p_.wz[i] = w.z;
-  }
-}
-
-void System::drift() {
-  const double dt = config_.dt_s;
-  const std::size_t n = p_.size();
-#pragma omp parallel for schedule(static) if (n > kParallelMin)
-  for (std::size_t i = 0; i < n; ++i) {
-    p_.x[i] += dt * p_.vx[i];
-    p_.y[i] += dt * p_.vy[i];
-    p_.z[i] += dt * p_.vz[i];
-  }
-}
-
-void System::wrap_periodic() {
-  std::vector<double>* coords[3] = {&p_.x, &p_.y, &p_.z};
-  for (int a = 0; a < 3; ++a) {
-    const PeriodicAxis& pa = config_.periodic[a];
-    if (!pa.enabled) continue;
-    for (double& c : *coords[a]) {
-      if (c < pa.lo || c >= pa.hi) c -= pa.length() * std::floor((c - pa.lo) / pa.length());
-    }
-  }
-}
-
-bool System::needs_rebuild() const {
-  if (!list_valid_) return true;
+  const auto& per = config_.periodic;
   const double limit = 0.25 * config_.skin_m * config_.skin_m;  // (skin/2)²
+  const bool check = list_valid_ && start_next;
   const std::size_t n = p_.size();
   bool moved = false;
 #pragma omp parallel for schedule(static) reduction(|| : moved) if (n > kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
-    double dx = p_.x[i] - x0_[i], dy = p_.y[i] - y0_[i], dz = p_.z[i] - z0_[i];
-    // A periodic wrap moves a particle by a box length without it having travelled.
-    if (config_.periodic[0].enabled)
-      dx -= config_.periodic[0].length() * std::round(dx / config_.periodic[0].length());
-    if (config_.periodic[1].enabled)
-      dy -= config_.periodic[1].length() * std::round(dy / config_.periodic[1].length());
-    if (config_.periodic[2].enabled)
-      dz -= config_.periodic[2].length() * std::round(dz / config_.periodic[2].length());
-    moved = moved || dx * dx + dy * dy + dz * dz > limit;
+    const int s = p_.species[i];
+    if (!fixed_[s]) {
+      const double im = inv_mass_[s], ii = inv_inertia_[s];
+      Vec3 v{p_.vx[i], p_.vy[i], p_.vz[i]};
+      Vec3 w{p_.wx[i], p_.wy[i], p_.wz[i]};
+      Vec3 a = g + Vec3{p_.fx[i] * im, p_.fy[i] * im, p_.fz[i] * im};
+      if (omega != 0.0) {
+        const Vec3 r = Vec3{p_.x[i], p_.y[i], p_.z[i]} - axis_point;
+        a = a + w2 * (r - dot(r, k) * k);
+      }
+      const Vec3 alpha{p_.tx[i] * ii, p_.ty[i] * ii, p_.tz[i] * ii};
+      if (finish_previous) {
+        if (omega != 0.0) {
+          v = rotate(v, k, cv, sv);
+          w = rotate(w, k, cw, sw);
+        }
+        v = v + h * a;
+        w = w + h * alpha;
+      }
+      if (start_next) {
+        v = v + h * a;
+        w = w + h * alpha;
+        if (omega != 0.0) {
+          v = rotate(v, k, cv, sv);
+          w = rotate(w, k, cw, sw);
+        }
+        p_.x[i] += dt * v.x;
+        p_.y[i] += dt * v.y;
+        p_.z[i] += dt * v.z;
+      }
+      p_.vx[i] = v.x;
+      p_.vy[i] = v.y;
+      p_.vz[i] = v.z;
+      p_.wx[i] = w.x;
+      p_.wy[i] = w.y;
+      p_.wz[i] = w.z;
+    }
+    if (!start_next) continue;
+    double* c[3] = {&p_.x[i], &p_.y[i], &p_.z[i]};
+    for (int ax = 0; ax < 3; ++ax) {
+      const PeriodicAxis& pa = per[ax];
+      if (pa.enabled && (*c[ax] < pa.lo || *c[ax] >= pa.hi)) {
+        *c[ax] -= pa.length() * std::floor((*c[ax] - pa.lo) / pa.length());
+      }
+    }
+    if (check) {
+      // A periodic wrap moves a particle by a box length without it having travelled.
+      const double dx = min_image(per[0], p_.x[i] - x0_[i]);
+      const double dy = min_image(per[1], p_.y[i] - y0_[i]);
+      const double dz = min_image(per[2], p_.z[i] - z0_[i]);
+      moved = moved || dx * dx + dy * dy + dz * dz > limit;
+    }
   }
-  return moved;
+  return moved || !list_valid_;
 }
 
 std::vector<System::PairSpring> System::pair_springs() const {
@@ -340,19 +344,14 @@ double System::elastic_energy() const {
   double e = 0.0;
   const int S = species_count(), W = wall_count();
   const auto& per = config_.periodic;
-  const auto min_image = [&](int axis, double d) {
-    return per[axis].enabled ? d - per[axis].length() * std::round(d / per[axis].length()) : d;
-  };
   for (std::size_t i = 0; list_valid_ && i < p_.size(); ++i) {
     const int si = p_.species[i];
     for (std::uint32_t k = nbr_offset_[i]; k < nbr_offset_[i + 1]; ++k) {
       const std::uint32_t j = nbr_index_[k];
-      const int sj = p_.species[j];
-      // Each pair once: mobile pairs from the lower index, pairs with a fixed particle from
-      // the mobile side.
-      if (fixed_[si] || (!fixed_[sj] && j < i)) continue;
-      const double dx = min_image(0, p_.x[j] - p_.x[i]), dy = min_image(1, p_.y[j] - p_.y[i]),
-                   dz = min_image(2, p_.z[j] - p_.z[i]);
+      const int sj = p_.species[j];  // the half list holds each pair once
+      const double dx = min_image(per[0], p_.x[j] - p_.x[i]),
+                   dy = min_image(per[1], p_.y[j] - p_.y[i]),
+                   dz = min_image(per[2], p_.z[j] - p_.z[i]);
       const double overlap = radius_[si] + radius_[sj] - std::sqrt(dx * dx + dy * dy + dz * dz);
       if (overlap <= 0.0) continue;
       const PairCoefficients& c = coeff_pp_[si * S + sj];
@@ -413,8 +412,9 @@ void System::rebuild() {
     for (std::size_t i = 0; i < p_.size(); ++i) {
       for (std::uint32_t k = nbr_offset_[i]; k < nbr_offset_[i + 1]; ++k) {
         const Vec3& s = nbr_spring_[k];
-        if (s.x != 0.0 || s.y != 0.0 || s.z != 0.0) {
+        if (s.x != 0.0 || s.y != 0.0 || s.z != 0.0) {  // the new list may hold it either way round
           carried_[pair_key(p_.id[i], p_.id[nbr_index_[k]])] = s;
+          carried_[pair_key(p_.id[nbr_index_[k]], p_.id[i])] = -s;
         }
       }
     }
@@ -522,9 +522,6 @@ void System::build_neighbor_list() {
   }
   std::partial_sum(cell_start.begin(), cell_start.end(), cell_start.begin());
   const auto& per = config_.periodic;
-  const auto min_image = [&](int axis, double d) {
-    return per[axis].enabled ? d - per[axis].length() * std::round(d / per[axis].length()) : d;
-  };
   const double cut2 = cutoff * cutoff;
   // Neighbouring cells of a cell, wrapped and without duplicates (a periodic axis of two cells
   // reaches the same cell both ways).
@@ -571,11 +568,11 @@ void System::build_neighbor_list() {
       std::uint32_t found = 0;
       for (int c = 0; c < nc; ++c) {
         for (std::uint32_t j = cell_start[cells[c]]; j < cell_start[cells[c] + 1]; ++j) {
-          if (j == i) continue;
+          if (j <= i) continue;  // half list: the pair belongs to its lower index
           if (fixed_i && fixed_[p_.species[j]]) continue;
-          const double dx = min_image(0, p_.x[j] - p_.x[i]);
-          const double dy = min_image(1, p_.y[j] - p_.y[i]);
-          const double dz = min_image(2, p_.z[j] - p_.z[i]);
+          const double dx = min_image(per[0], p_.x[j] - p_.x[i]);
+          const double dy = min_image(per[1], p_.y[j] - p_.y[i]);
+          const double dz = min_image(per[2], p_.z[j] - p_.z[i]);
           if (dx * dx + dy * dy + dz * dz >= cut2) continue;
           ++found;
           if (pass == 1) nbr_index_[k++] = j;
@@ -599,112 +596,142 @@ void System::compute_forces() {
   const double dt = config_.dt_s;
   const int S = species_count(), W = wall_count();
   const auto& per = config_.periodic;
-  const auto min_image = [&](int axis, double d) {
-    return per[axis].enabled ? d - per[axis].length() * std::round(d / per[axis].length()) : d;
-  };
+  const int threads = n > kParallelMin ? omp_get_max_threads() : 1;
+  foreign_.resize(static_cast<std::size_t>(threads));
   std::uint64_t contacts = 0;
-#pragma omp parallel for schedule(dynamic, 256) reduction(+ : contacts) if (n > kParallelMin)
-  for (std::size_t i = 0; i < n; ++i) {
-    const int si = p_.species[i];
-    Vec3 f{}, t{};
-    if (fixed_[si]) {
+  // Each thread owns a contiguous range of the cell-sorted particles. A pair's force goes to
+  // both partners; a partner outside the owner's range gets it through the owner's `foreign`
+  // list, applied after the loop in thread order: no races, no atomics, and a fixed order of
+  // summation for a given thread count.
+#pragma omp parallel num_threads(threads) reduction(+ : contacts)
+  {
+    const int t = omp_get_thread_num();
+    const std::size_t lo = n * t / threads, hi = n * (t + 1) / threads;
+    std::vector<ForeignForce>& foreign = foreign_[t];
+    foreign.clear();
+    for (std::size_t i = lo; i < hi; ++i) {
       p_.fx[i] = p_.fy[i] = p_.fz[i] = p_.tx[i] = p_.ty[i] = p_.tz[i] = 0.0;
-      continue;
     }
-    const double ri = radius_[si];
-    const Vec3 vi{p_.vx[i], p_.vy[i], p_.vz[i]};
-    const Vec3 wi{p_.wx[i], p_.wy[i], p_.wz[i]};
-    // Particle–particle: i gathers its own contacts (the partner computes the mirror image).
-    for (std::uint32_t k = nbr_offset_[i]; k < nbr_offset_[i + 1]; ++k) {
-      const std::uint32_t j = nbr_index_[k];
-      const int sj = p_.species[j];
-      const double rj = radius_[sj];
-      const Vec3 d{min_image(0, p_.x[j] - p_.x[i]), min_image(1, p_.y[j] - p_.y[i]),
-                   min_image(2, p_.z[j] - p_.z[i])};
-      const double d2 = dot(d, d), rsum = ri + rj;
-      if (d2 >= rsum * rsum) {
-        nbr_spring_[k] = Vec3{};  // the contact has ended: its history goes with it
-        continue;
-      }
-      const double dist = std::sqrt(d2);
-      ContactGeometry geo;
-      geo.n = (1.0 / dist) * d;
-      geo.overlap = rsum - dist;
-      const Vec3 wj{p_.wx[j], p_.wy[j], p_.wz[j]};
-      geo.v_rel = vi - Vec3{p_.vx[j], p_.vy[j], p_.vz[j]} + cross(ri * wi + rj * wj, geo.n);
-      geo.w_rel = wi - wj;
-      geo.rolling_radius = ri * rj / rsum;
-      const ContactForce cf =
-          LinearSpringDashpot::evaluate(coeff_pp_[si * S + sj], geo, ri, rj, dt, nbr_spring_[k]);
-      f = f + cf.force;
-      t = t + cf.torque_a;
-      ++contacts;
-    }
-    // Particle–wall: the wall is fixed in the frame and of infinite mass (§3.2).
-    const Vec3 ri_pos{p_.x[i], p_.y[i], p_.z[i]};
-    for (int w = 0; w < W; ++w) {
-      Vec3& spring = p_.wall_spring[i * W + w];
-      ContactGeometry geo;
-      bool touching = false;
-      if (w < static_cast<int>(config_.planes.size())) {
-        const PlaneWall& pw = config_.planes[w];
-        const Vec3 rel = ri_pos - pw.point;
-        const double dn = dot(rel, pw.normal);
-        if (dn < ri && dn > -ri && std::abs(dot(rel, pw.axis1)) <= pw.half_length1 &&
-            std::abs(dot(rel, cross(pw.normal, pw.axis1))) <= pw.half_length2) {
-          touching = true;
-          geo.n = -pw.normal;
-          geo.overlap = ri - dn;
+    for (std::size_t i = lo; i < hi; ++i) {
+      const int si = p_.species[i];
+      const double ri = radius_[si];
+      const Vec3 pi{p_.x[i], p_.y[i], p_.z[i]};
+      const Vec3 vi{p_.vx[i], p_.vy[i], p_.vz[i]};
+      const Vec3 wi{p_.wx[i], p_.wy[i], p_.wz[i]};
+      Vec3 f{}, tq{};
+      for (std::uint32_t k = nbr_offset_[i]; k < nbr_offset_[i + 1]; ++k) {
+        const std::uint32_t j = nbr_index_[k];
+        const int sj = p_.species[j];
+        const double rj = radius_[sj];
+        const Vec3 d{min_image(per[0], p_.x[j] - pi.x), min_image(per[1], p_.y[j] - pi.y),
+                     min_image(per[2], p_.z[j] - pi.z)};
+        const double d2 = dot(d, d), rsum = ri + rj;
+        if (d2 >= rsum * rsum) {
+          nbr_spring_[k] = Vec3{};  // the contact has ended: its history goes with it
+          continue;
         }
-      } else {
-        const HalfCylinderWall& cw = config_.cylinders[w - config_.planes.size()];
-        const Vec3 radial{ri_pos.x, ri_pos.y - cw.radius_m, 0.0};
-        const double rho = norm(radial);
-        if (ri_pos.z >= cw.z_min && ri_pos.z <= cw.z_max && ri_pos.y <= cw.radius_m &&
-            rho + ri > cw.radius_m && rho > 0.0) {
-          touching = true;
-          geo.n = (1.0 / rho) * radial;
-          geo.overlap = rho + ri - cw.radius_m;
+        const double dist = std::sqrt(d2);
+        ContactGeometry geo;
+        geo.n = (1.0 / dist) * d;
+        geo.overlap = rsum - dist;
+        const Vec3 wj{p_.wx[j], p_.wy[j], p_.wz[j]};
+        geo.v_rel = vi - Vec3{p_.vx[j], p_.vy[j], p_.vz[j]} + cross(ri * wi + rj * wj, geo.n);
+        geo.w_rel = wi - wj;
+        geo.rolling_radius = ri * rj / rsum;
+        const ContactForce cf =
+            LinearSpringDashpot::evaluate(coeff_pp_[si * S + sj], geo, ri, rj, dt, nbr_spring_[k]);
+        f = f + cf.force;
+        tq = tq + cf.torque_a;
+        ++contacts;
+        if (j >= lo && j < hi) {
+          p_.fx[j] -= cf.force.x;
+          p_.fy[j] -= cf.force.y;
+          p_.fz[j] -= cf.force.z;
+          p_.tx[j] += cf.torque_b.x;
+          p_.ty[j] += cf.torque_b.y;
+          p_.tz[j] += cf.torque_b.z;
+        } else {
+          foreign.push_back({j, -cf.force, cf.torque_b});
         }
       }
-      if (!touching) {
-        spring = Vec3{};
-        continue;
+      // Particle–wall: the wall is fixed in the frame and of infinite mass (§3.2).
+      for (int w = 0; w < W && !fixed_[si]; ++w) {
+        Vec3& spring = p_.wall_spring[i * W + w];
+        ContactGeometry geo;
+        bool touching = false;
+        if (w < static_cast<int>(config_.planes.size())) {
+          const PlaneWall& pw = config_.planes[w];
+          const Vec3 rel = pi - pw.point;
+          const double dn = dot(rel, pw.normal);
+          if (dn < ri && dn > -ri && std::abs(dot(rel, pw.axis1)) <= pw.half_length1 &&
+              std::abs(dot(rel, cross(pw.normal, pw.axis1))) <= pw.half_length2) {
+            touching = true;
+            geo.n = -pw.normal;
+            geo.overlap = ri - dn;
+          }
+        } else {
+          const HalfCylinderWall& cw = config_.cylinders[w - config_.planes.size()];
+          const Vec3 radial{pi.x, pi.y - cw.radius_m, 0.0};
+          const double rho = norm(radial);
+          if (pi.z >= cw.z_min && pi.z <= cw.z_max && pi.y <= cw.radius_m &&
+              rho + ri > cw.radius_m && rho > 0.0) {
+            touching = true;
+            geo.n = (1.0 / rho) * radial;
+            geo.overlap = rho + ri - cw.radius_m;
+          }
+        }
+        if (!touching) {
+          spring = Vec3{};
+          continue;
+        }
+        geo.v_rel = vi + cross(ri * wi, geo.n);
+        geo.w_rel = wi;
+        geo.rolling_radius = ri;  // eq. 3.14 with Rb → ∞
+        const ContactForce cf =
+            LinearSpringDashpot::evaluate(coeff_pw_[si * W + w], geo, ri, ri, dt, spring);
+        f = f + cf.force;
+        tq = tq + cf.torque_a;
       }
-      geo.v_rel = vi + cross(ri * wi, geo.n);
-      geo.w_rel = wi;
-      geo.rolling_radius = ri;  // eq. 3.14 with Rb → ∞
-      const ContactForce cf =
-          LinearSpringDashpot::evaluate(coeff_pw_[si * W + w], geo, ri, ri, dt, spring);
-      f = f + cf.force;
-      t = t + cf.torque_a;
+      p_.fx[i] += f.x;
+      p_.fy[i] += f.y;
+      p_.fz[i] += f.z;
+      p_.tx[i] += tq.x;
+      p_.ty[i] += tq.y;
+      p_.tz[i] += tq.z;
     }
-    p_.fx[i] = f.x;
-    p_.fy[i] = f.y;
-    p_.fz[i] = f.z;
-    p_.tx[i] = t.x;
-    p_.ty[i] = t.y;
-    p_.tz[i] = t.z;
   }
-  counters_.contacts = contacts / 2;
+  for (const auto& list : foreign_) {  // thread order: the summation order is fixed
+    for (const ForeignForce& ff : list) {
+      p_.fx[ff.index] += ff.force.x;
+      p_.fy[ff.index] += ff.force.y;
+      p_.fz[ff.index] += ff.force.z;
+      p_.tx[ff.index] += ff.torque.x;
+      p_.ty[ff.index] += ff.torque.y;
+      p_.tz[ff.index] += ff.torque.z;
+    }
+  }
+  counters_.contacts = contacts;
 }
 
 void System::run(std::uint64_t steps) {
+  if (steps == 0) return;
   if (!forces_valid_) {
-    if (needs_rebuild()) rebuild();
+    if (!list_valid_) rebuild();
     compute_forces();
     forces_valid_ = true;
   }
   for (std::uint64_t s = 0; s < steps; ++s) {
-    half_kick(false);
-    drift();
-    wrap_periodic();
-    if (needs_rebuild()) rebuild();
+    const bool rebuild_needed = advance(/*finish_previous=*/s > 0, /*start_next=*/true);
+    if (s > 0) {
+      ++counters_.steps;
+      time_ = static_cast<double>(counters_.steps) * config_.dt_s;  // no drift from summing dt
+    }
+    if (rebuild_needed) rebuild();
     compute_forces();
-    half_kick(true);
-    ++counters_.steps;
-    time_ = static_cast<double>(counters_.steps) * config_.dt_s;  // no drift from summing dt
   }
+  advance(/*finish_previous=*/true, /*start_next=*/false);
+  ++counters_.steps;
+  time_ = static_cast<double>(counters_.steps) * config_.dt_s;
 }
 
 }  // namespace chutelab::dem

@@ -161,10 +161,7 @@ class System {
  private:
   int species_count() const { return static_cast<int>(config_.species.size()); }
   int wall_count() const { return static_cast<int>(config_.wall_count()); }
-  void half_kick(bool second_half);
-  void drift();
-  void wrap_periodic();
-  bool needs_rebuild() const;
+  bool advance(bool finish_previous, bool start_next);  // true: the list must be rebuilt
   void rebuild();
   void sort_by_cell();
   void build_neighbor_list();
@@ -184,14 +181,19 @@ class System {
   bool forces_valid_ = false;
   std::unordered_map<std::int64_t, std::uint32_t> index_of_id_;
 
-  // Full Verlet list (every particle gathers its own contacts: no reductions, no atomics, and
-  // results independent of the thread count), CSR over particle indices, entries sorted by
-  // partner index, with the tangential spring of each directed entry.
+  // Half Verlet list (each pair once, at its lower index), CSR over particle indices, entries
+  // sorted by partner index, with the tangential spring of each pair seen from the lower index.
   std::vector<std::uint32_t> nbr_offset_, nbr_index_;
   std::vector<Vec3> nbr_spring_;
   std::vector<double> x0_, y0_, z0_;  // positions at the last rebuild
   // Springs carried across rebuilds and restores, by directed id pair.
   std::unordered_map<std::uint64_t, Vec3> carried_;
+  // Forces on partners outside a thread's range of particles, per thread.
+  struct ForeignForce {
+    std::uint32_t index;
+    Vec3 force, torque;
+  };
+  std::vector<std::vector<ForeignForce>> foreign_;
 };
 
 }  // namespace chutelab::dem
