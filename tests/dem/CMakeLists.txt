@@ -1,1 +1,7 @@
-chutelab_add_test(dem_tests SOURCES contact_test.cpp motion_test.cpp DEPS chutelab::dem)
+chutelab_add_test(dem_tests
+  SOURCES
+    contact_test.cpp
+    motion_test.cpp
+    walls_test.cpp
+  DEPS chutelab::dem
+)
