@@ -637,9 +637,10 @@ void System::compute_forces() {
         const Vec3 wj{p_.wx[j], p_.wy[j], p_.wz[j]};
         geo.v_rel = vi - Vec3{p_.vx[j], p_.vy[j], p_.vz[j]} + cross(ri * wi + rj * wj, geo.n);
         geo.w_rel = wi - wj;
-        geo.rolling_radius = ri * rj / rsum;
+        const PairCoefficients& coeff = coeff_pp_[si * S + sj];
+        geo.rolling_radius = coeff.mu_r > 0.0 ? ri * rj / rsum : 0.0;  // eq. 3.14, when used
         const ContactForce cf =
-            LinearSpringDashpot::evaluate(coeff_pp_[si * S + sj], geo, ri, rj, dt, nbr_spring_[k]);
+            LinearSpringDashpot::evaluate(coeff, geo, ri, rj, dt, nbr_spring_[k]);
         f = f + cf.force;
         tq = tq + cf.torque_a;
         ++contacts;

@@ -32,6 +32,7 @@ struct PairCoefficients {
   double eta_n = 0.0, eta_t = 0.0;  // N·s/m
   double mu = 0.0, mu_r = 0.0;
   double contact_time = 0.0;  // eq. 3.8, s
+  double inv_kt = 0.0;        // 1/kt, for the spring reset when sliding
 };
 
 PairCoefficients pair_coefficients(const ContactParameters& p, double reduced_mass);
@@ -79,9 +80,50 @@ struct ContactForce {
 // The linear spring–dashpot evaluator. `spring` is the tangential spring δt of this contact,
 // kept in the tangent plane as the contact rotates and updated by dt; reset to the sliding
 // length when Coulomb's limit is reached.
+// Inline: it is the innermost step of the force loop.
 struct LinearSpringDashpot {
   static ContactForce evaluate(const PairCoefficients& c, const ContactGeometry& g, double ra,
-                               double rb, double dt, Vec3& spring);
+                               double rb, double dt, Vec3& spring) {
+    const Vec3 n = g.n;
+    // eq. 3.3: normal spring and dashpot on the normal relative velocity.
+    const double vn = dot(g.v_rel, n);
+    const double fn_scalar = -c.kn * g.overlap - c.eta_n * vn;
+    const Vec3 vt = g.v_rel - vn * n;
+    // Keep the spring in the current tangent plane (the contact turns with the particles),
+    // preserving its length so that rotation alone neither stores nor releases energy.
+    const double before2 = dot(spring, spring);
+    if (before2 > 0.0) {
+      spring = spring - dot(spring, n) * n;
+      const double after2 = dot(spring, spring);
+      if (after2 > 0.0) spring = std::sqrt(before2 / after2) * spring;
+    }
+    spring = spring + dt * vt;  // δt is the time integral of vt (eq. 3.5)
+    Vec3 ft = (-c.kt) * spring - c.eta_t * vt;
+    // eq. 3.6–3.7: Coulomb limit. The force keeps the trial direction and the spring is reset
+    // to the length that gives it: sliding stores no more elastic energy than the limit allows.
+    const double fn_mag = std::abs(fn_scalar);
+    const double limit = c.mu * fn_mag;
+    const double ft2 = dot(ft, ft);
+    if (ft2 > limit * limit) {
+      ft = (limit / std::sqrt(ft2)) * ft;
+      spring = (-c.inv_kt) * (ft + c.eta_t * vt);
+    }
+    ContactForce out;
+    out.force = fn_scalar * n + ft;
+    const Vec3 arm = cross(n, ft);
+    out.torque_a = ra * arm;
+    out.torque_b = rb * arm;  // Rb·(−n) × (−Ft)
+    // eq. 3.12: rolling resistance against the relative rotation, on a; the opposite on b.
+    if (c.mu_r > 0.0) {
+      const double w = norm(g.w_rel);
+      if (w > 0.0) {
+        const Vec3 tr = (-c.mu_r * g.rolling_radius * fn_mag / w) * g.w_rel;
+        out.torque_a = out.torque_a + tr;
+        out.torque_b = out.torque_b - tr;
+      }
+    }
+    return out;
+  }
 };
 
 }  // namespace chutelab::dem
