@@ -188,6 +188,20 @@ const Grid2D& PivProcessor::grid() const {
   return passes_.back().grid;
 }
 
+int PivProcessor::total_runs() const {
+  return static_cast<int>(passes_.size()) + options_.final_repeats;
+}
+
+std::size_t PivProcessor::pass_index(int run) const {
+  return std::min(static_cast<std::size_t>(run), passes_.size() - 1);  // repeats use the last
+}
+
+// Peak ratios are reported for the last pass (a repeat may be the last) and computed in every
+// pass only where the peak-ratio test is on: the second peak costs as much as the first.
+bool PivProcessor::wants_second_peak(int run) const {
+  return run + 1 >= static_cast<int>(passes_.size()) || options_.validation.min_peak_ratio > 1.0;
+}
+
 void PivProcessor::set_static_mask(PixelMask mask) {
   CHUTELAB_ASSERT(mask.empty() || mask.size() == static_cast<std::size_t>(width_) * height_);
   static_mask_ = std::move(mask);
@@ -244,18 +258,12 @@ PivField PivProcessor::process_pair(std::span<const float> a, std::span<const fl
   VectorField2D dense;  // predictor of the coming pass
   bool have_predictor = false;
   bool resampling_ready = false;
-  const std::size_t last = passes_.size() - 1;
-  const int total_passes = static_cast<int>(passes_.size()) + options_.final_repeats;
-
-  for (int run = 0; run < total_passes; ++run) {
-    const std::size_t p = std::min(static_cast<std::size_t>(run), last);
+  for (int run = 0; run < total_runs(); ++run) {
+    const std::size_t p = pass_index(run);
     const Pass& pass = passes_[p];
     const Grid2D& g = pass.grid;
     const int n = pass.window;
-    // Peak ratios are reported for the last pass (a repeat may be the last) and tested in
-    // every pass only where the test is on.
-    const bool want_second =
-        run + 1 >= static_cast<int>(passes_.size()) || options_.validation.min_peak_ratio > 1.0;
+    const bool want_second = wants_second_peak(run);
 
     std::span<const float> fa = a, fb = b;
     const bool deformed = options_.deform && have_predictor;
@@ -314,18 +322,12 @@ PivField PivProcessor::process_ensemble(std::size_t pairs, const PairLoader& loa
   PivField result;
   VectorField2D dense;
   bool have_predictor = false;
-  const std::size_t last = passes_.size() - 1;
-  const int total_passes = static_cast<int>(passes_.size()) + options_.final_repeats;
-
-  for (int run = 0; run < total_passes; ++run) {
-    const std::size_t p = std::min(static_cast<std::size_t>(run), last);
+  for (int run = 0; run < total_runs(); ++run) {
+    const std::size_t p = pass_index(run);
     const Pass& pass = passes_[p];
     const Grid2D& g = pass.grid;
     const int n = pass.window;
-    // Peak ratios are reported for the last pass (a repeat may be the last) and tested in
-    // every pass only where the test is on.
-    const bool want_second =
-        run + 1 >= static_cast<int>(passes_.size()) || options_.validation.min_peak_ratio > 1.0;
+    const bool want_second = wants_second_peak(run);
     const std::size_t plane_size = static_cast<std::size_t>(pass.plan->size()) * pass.plan->size();
     const std::vector<std::uint8_t> masked_nodes = node_mask(mask, width_, g, n);
     const bool deformed = options_.deform && have_predictor;

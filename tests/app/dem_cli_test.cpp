@@ -9,6 +9,7 @@
 #include "../core/test_dir.hpp"
 #include "chutelab/core/hdf5.hpp"
 #include "chutelab/dem/run_file.hpp"
+#include "run_program.hpp"
 
 namespace chutelab {
 namespace {
@@ -16,17 +17,7 @@ namespace {
 using chutelab::testing::TempDir;
 
 int run(const std::string& args, std::string* err = nullptr) {
-  const std::string err_file = std::filesystem::temp_directory_path() /
-                               ("chutelab_dem_cli_err_" + std::to_string(::getpid()) + ".txt");
-  const std::string cmd = std::string(CHUTELAB_EXE) + " --quiet " + args + " 2>" + err_file;
-  const int status = std::system(cmd.c_str());
-  if (err) {
-    std::ifstream in(err_file);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    *err = ss.str();
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return chutelab::testing::run_chutelab(args, err);
 }
 
 // A small settling bed on a rotating, periodic chute section.

@@ -11,6 +11,7 @@
 #include "../support/particle_images.hpp"
 #include "chutelab/core/hdf5.hpp"
 #include "chutelab/core/image_io.hpp"
+#include "run_program.hpp"
 
 namespace chutelab {
 namespace {
@@ -18,18 +19,7 @@ namespace {
 using chutelab::testing::TempDir;
 
 int run(const std::string& args, std::string* err = nullptr) {
-  // One file per test process: ctest runs tests in parallel.
-  const std::string err_file = std::filesystem::temp_directory_path() /
-                               ("chutelab_piv_cli_err_" + std::to_string(::getpid()) + ".txt");
-  const std::string cmd = std::string(CHUTELAB_EXE) + " --quiet " + args + " 2>" + err_file;
-  const int status = std::system(cmd.c_str());
-  if (err) {
-    std::ifstream in(err_file);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    *err = ss.str();
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return chutelab::testing::run_chutelab(args, err);
 }
 
 Image to_u8(const std::vector<float>& v, int w, int h) {

@@ -80,6 +80,11 @@ class PivProcessor {
 
  private:
   struct Pass;
+  // The schedule of passes: every window size once, then the repeats of the last.
+  int total_runs() const;
+  std::size_t pass_index(int run) const;
+  bool wants_second_peak(int run) const;
+
   PivOptions options_;
   int width_;
   int height_;
