@@ -9,6 +9,7 @@ configure_file(src/version.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/version.cpp @ONLY)
 chutelab_add_library(core
   SOURCES
     src/atomic_file.cpp
+    src/camera.cpp
     src/case_file.cpp
     src/command.cpp
     src/describe.cpp
@@ -21,6 +22,7 @@ chutelab_add_library(core
     src/run_context.cpp
     ${CMAKE_CURRENT_BINARY_DIR}/version.cpp
   PUBLIC_DEPS
+    Eigen3::Eigen
     tomlplusplus::tomlplusplus
     OpenMP::OpenMP_CXX
   PRIVATE_DEPS

@@ -1,5 +1,6 @@
 chutelab_add_test(core_tests
   SOURCES
+    camera_test.cpp
     case_file_test.cpp
     command_test.cpp
     grid_test.cpp
