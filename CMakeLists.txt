@@ -30,6 +30,7 @@ pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 add_subdirectory(core)
 add_subdirectory(piv)
 add_subdirectory(dem)
+add_subdirectory(data_synthetic)
 add_subdirectory(app)
 
 if(CHUTELAB_BUILD_TESTS)

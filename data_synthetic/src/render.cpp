@@ -1,0 +1,204 @@
+#include "chutelab/data_synthetic/render.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "chutelab/core/error.hpp"
+
+namespace chutelab::synth {
+
+RayTable::RayTable(const PinholeCamera& camera, int supersampling)
+    : camera_(camera), ss_(supersampling), width_(camera.intrinsics().width_px) {
+  CHUTELAB_ASSERT(supersampling >= 1 && supersampling <= 8);
+  const int w = camera.intrinsics().width_px, h = camera.intrinsics().height_px;
+  dirs_.resize(static_cast<std::size_t>(w) * h * ss_ * ss_ * 3);
+#pragma omp parallel for schedule(static)
+  for (int y = 0; y < h; ++y) {
+    for (int sy = 0; sy < ss_; ++sy) {
+      for (int x = 0; x < w; ++x) {
+        for (int sx = 0; sx < ss_; ++sx) {
+          // Sub-pixel centres spread evenly over the pixel's area [x − ½, x + ½].
+          const Eigen::Vector2d p(x - 0.5 + (sx + 0.5) / ss_, y - 0.5 + (sy + 0.5) / ss_);
+          const auto ray = camera.line_of_sight(p);
+          const Eigen::Vector3d d = ray ? ray->direction : Eigen::Vector3d::Zero();
+          const std::size_t k = ((static_cast<std::size_t>(y) * ss_ + sy) * width_ + x) * ss_ + sx;
+          dirs_[3 * k] = static_cast<float>(d.x());
+          dirs_[3 * k + 1] = static_cast<float>(d.y());
+          dirs_[3 * k + 2] = static_cast<float>(d.z());
+        }
+      }
+    }
+  }
+}
+
+namespace {
+
+// Pixel bounds of a sphere's image: its centre's projection ± its apparent radius, with a
+// margin for distortion and blur.
+bool image_bounds(const PinholeCamera& cam, const Eigen::Vector3d& c, double r, int& x0, int& x1,
+                  int& y0, int& y1) {
+  const Eigen::Vector3d in_cam = cam.pose().to_camera(c);
+  if (in_cam.z() <= r) return false;
+  const auto p = cam.project(c);
+  if (!p) return false;
+  const double apparent = cam.intrinsics().focal_px() * r / (in_cam.z() - r) * 1.3 + 2.0;
+  x0 = std::max(0, static_cast<int>(std::floor(p->x() - apparent)));
+  x1 = std::min(cam.intrinsics().width_px - 1, static_cast<int>(std::ceil(p->x() + apparent)));
+  y0 = std::max(0, static_cast<int>(std::floor(p->y() - apparent)));
+  y1 = std::min(cam.intrinsics().height_px - 1, static_cast<int>(std::ceil(p->y() + apparent)));
+  return x0 <= x1 && y0 <= y1;
+}
+
+}  // namespace
+
+RenderResult render_spheres(const RayTable& rays, const SphereScene& scene,
+                            const RenderOptions& o) {
+  const PinholeCamera& cam = rays.camera();
+  const int w = cam.intrinsics().width_px, h = cam.intrinsics().height_px,
+            ss = rays.supersampling();
+  const std::size_t n = scene.size();
+  const Eigen::Vector3d eye = cam.pose().centre();
+  const std::size_t sub = static_cast<std::size_t>(w) * h * ss * ss;
+  std::vector<float> depth(sub);
+  std::vector<std::int32_t> owner(sub);
+  std::vector<float> rgb(static_cast<std::size_t>(w) * h * 3, 0.0f);
+  RenderResult result;
+  result.visible.assign(n, 0);
+  result.projected.assign(n, Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN()));
+  for (std::size_t i = 0; i < n; ++i) {
+    if (const auto p = cam.project(scene.centre[i])) result.projected[i] = *p;
+  }
+  const int times = o.exposure_s > 0.0 && !scene.velocity.empty() ? std::max(1, o.blur_samples) : 1;
+  // Where bead i is at time tau from the middle of the exposure.
+  const auto position_at = [&](std::size_t i, double tau) -> Eigen::Vector3d {
+    if (times == 1) return scene.centre[i];
+    return scene.centre[i] + tau * scene.velocity[i];
+  };
+  const Eigen::Vector3d light = o.light.normalized();
+  const float weight = 1.0f / static_cast<float>(ss * ss * times);
+  const auto sub_index = [&](int x, int y, int sx, int sy) {
+    return ((static_cast<std::size_t>(y) * ss + sy) * w + x) * ss + sx;
+  };
+  for (int s = 0; s < times; ++s) {
+    const double tau = times == 1 ? 0.0 : o.exposure_s * ((s + 0.5) / times - 0.5);
+    std::fill(depth.begin(), depth.end(), std::numeric_limits<float>::infinity());
+    std::fill(owner.begin(), owner.end(), -1);
+    // z-buffer: the nearest intersection along each sub-pixel ray wins (correct occlusion).
+    for (std::size_t i = 0; i < n; ++i) {
+      const Eigen::Vector3d c =
+          position_at(static_cast<std::size_t>(i), tau);
+      const double r = scene.radius[i];
+      int x0, x1, y0, y1;
+      if (!image_bounds(cam, c, r, x0, x1, y0, y1)) continue;
+      const Eigen::Vector3d oc = c - eye;
+      const double oc2 = oc.squaredNorm(), r2 = r * r;
+      for (int y = y0; y <= y1; ++y) {
+        for (int sy = 0; sy < ss; ++sy) {
+          for (int x = x0; x <= x1; ++x) {
+            for (int sx = 0; sx < ss; ++sx) {
+              const Eigen::Vector3d d = rays.direction(x, y, sx, sy).cast<double>();
+              const double b = d.dot(oc);
+              const double disc = b * b - (oc2 - r2);  // |d| = 1
+              if (disc < 0.0) continue;
+              const double t = b - std::sqrt(disc);
+              const std::size_t k = sub_index(x, y, sx, sy);
+              if (t > 0.0 && t < depth[k]) {
+                depth[k] = static_cast<float>(t);
+                owner[k] = static_cast<std::int32_t>(i);
+              }
+            }
+          }
+        }
+      }
+    }
+    // Shade every sub-pixel: the bead it sees, or the base.
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        Eigen::Vector3f acc = Eigen::Vector3f::Zero();
+        for (int sy = 0; sy < ss; ++sy) {
+          for (int sx = 0; sx < ss; ++sx) {
+            const std::size_t k = sub_index(x, y, sx, sy);
+            const std::int32_t i = owner[k];
+            if (i < 0) {
+              acc += o.base_rgb.cast<float>();
+              continue;
+            }
+            if (s == times / 2) result.visible[static_cast<std::size_t>(i)] = 1;
+            const Eigen::Vector3d d = rays.direction(x, y, sx, sy).cast<double>();
+            const Eigen::Vector3d c =
+                position_at(static_cast<std::size_t>(i), tau);
+            const Eigen::Vector3d normal = (eye + depth[k] * d - c).normalized();
+            const Eigen::Vector3d l = o.headlight ? Eigen::Vector3d(-d) : light;
+            const Eigen::Vector3d half = (l - d).normalized();  // Blinn: between light and viewer
+            const double diff = std::max(0.0, normal.dot(l));
+            const double spec = std::pow(std::max(0.0, normal.dot(half)), o.shininess);
+            const bool tracer = !scene.tracer.empty() && scene.tracer[i];
+            const Eigen::Vector3d albedo = tracer ? o.tracer_rgb : o.bead_rgb;
+            acc += (albedo * (o.ambient + o.diffuse * diff) +
+                    Eigen::Vector3d::Constant(o.specular * spec))
+                       .cast<float>();
+          }
+        }
+        float* px = &rgb[(static_cast<std::size_t>(y) * w + x) * 3];
+        for (int ch = 0; ch < 3; ++ch) px[ch] += weight * acc[ch];
+      }
+    }
+  }
+  // Illumination, noise, quantisation. One generator per frame, pixels in order: same bytes
+  // for the same seed.
+  std::mt19937_64 rng(o.seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  const int channels = o.colour ? 3 : 1;
+  Image image(w, h, channels, o.type);
+  const double top = o.type == PixelType::u16 ? 65535.0 : 255.0;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const float* px = &rgb[(static_cast<std::size_t>(y) * w + x) * 3];
+      double value[3] = {px[0], px[1], px[2]};
+      if (o.side_gradient_per_m != 0.0) {
+        // Brightness varies across the chute: x of the base point this pixel sees (ray at y = 0).
+        const Eigen::Vector3d d = rays.direction(x, y, ss / 2, ss / 2).cast<double>();
+        const double along = std::abs(d.y()) > 1e-12 ? -eye.y() / d.y() : 0.0;
+        const double factor =
+            std::max(0.0, 1.0 + o.side_gradient_per_m * (eye.x() + along * d.x()));
+        for (double& v : value) v *= factor;
+      }
+      if (!o.colour) value[0] = 0.299 * value[0] + 0.587 * value[1] + 0.114 * value[2];
+      for (int ch = 0; ch < channels; ++ch) {
+        double v = value[ch] / o.full_scale;
+        if (o.photons_at_full_scale > 0.0) {
+          v += gauss(rng) * std::sqrt(std::max(0.0, v) / o.photons_at_full_scale);
+        }
+        if (o.read_noise > 0.0) v += o.read_noise * gauss(rng);
+        const double q = std::clamp(std::round(v * top), 0.0, top);
+        if (o.type == PixelType::u16) {
+          image.at<std::uint16_t>(x, y, ch) = static_cast<std::uint16_t>(q);
+        } else {
+          image.at<std::uint8_t>(x, y, ch) = static_cast<std::uint8_t>(q);
+        }
+      }
+    }
+  }
+  result.image = std::move(image);
+  return result;
+}
+
+Eigen::Vector2d intensity_centroid(const Image& gray_image, double threshold) {
+  const Image gray = to_gray_f32(gray_image);
+  double sw = 0.0, sx = 0.0, sy = 0.0;
+  for (int y = 0; y < gray.height(); ++y) {
+    for (int x = 0; x < gray.width(); ++x) {
+      const double v = gray.at<float>(x, y) - threshold;
+      if (v <= 0.0) continue;
+      sw += v;
+      sx += v * x;
+      sy += v * y;
+    }
+  }
+  return {sx / sw, sy / sw};
+}
+
+}  // namespace chutelab::synth
