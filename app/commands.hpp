@@ -12,5 +12,6 @@ using Action = std::function<void()>;
 Action add_info_command(CLI::App& sub);
 Action add_piv_command(CLI::App& sub);
 Action add_dem_command(CLI::App& sub);
+Action add_synth_command(CLI::App& sub);
 
 }  // namespace chutelab::app

@@ -22,6 +22,7 @@ constexpr CommandEntry kCommands[] = {
     {"piv", "PIV of an image pair or sequence: multipass FFT correlation with deformation",
      chutelab::app::add_piv_command},
     {"dem", "Soft-sphere DEM in the co-rotating chute frame", chutelab::app::add_dem_command},
+    {"synth", "Synthetic camera images with their truth", chutelab::app::add_synth_command},
 };
 
 std::string quoted_command_line(int argc, char** argv) {

@@ -1,6 +1,8 @@
 chutelab_add_library(data_synthetic
   SOURCES
+    src/piv_scene.cpp
     src/render.cpp
+    src/run.cpp
   PUBLIC_DEPS
     chutelab::core
     chutelab::dem

@@ -88,8 +88,7 @@ RenderResult render_spheres(const RayTable& rays, const SphereScene& scene,
     std::fill(owner.begin(), owner.end(), -1);
     // z-buffer: the nearest intersection along each sub-pixel ray wins (correct occlusion).
     for (std::size_t i = 0; i < n; ++i) {
-      const Eigen::Vector3d c =
-          position_at(static_cast<std::size_t>(i), tau);
+      const Eigen::Vector3d c = position_at(static_cast<std::size_t>(i), tau);
       const double r = scene.radius[i];
       int x0, x1, y0, y1;
       if (!image_bounds(cam, c, r, x0, x1, y0, y1)) continue;
@@ -128,8 +127,7 @@ RenderResult render_spheres(const RayTable& rays, const SphereScene& scene,
             }
             if (s == times / 2) result.visible[static_cast<std::size_t>(i)] = 1;
             const Eigen::Vector3d d = rays.direction(x, y, sx, sy).cast<double>();
-            const Eigen::Vector3d c =
-                position_at(static_cast<std::size_t>(i), tau);
+            const Eigen::Vector3d c = position_at(static_cast<std::size_t>(i), tau);
             const Eigen::Vector3d normal = (eye + depth[k] * d - c).normalized();
             const Eigen::Vector3d l = o.headlight ? Eigen::Vector3d(-d) : light;
             const Eigen::Vector3d half = (l - d).normalized();  // Blinn: between light and viewer

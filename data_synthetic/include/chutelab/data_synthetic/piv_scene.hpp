@@ -1,0 +1,68 @@
+#pragma once
+// Synthetic PIV sequences (issue #5): the rig's PIV camera (§2.2) looking at a monolayer of
+// beads on the base that moves with an analytic surface flow, rendered as double frames with
+// the truth beside them: bead positions, visibility and projected centres per frame, and the
+// true displacement field on the PIV grid from the visible beads.
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "chutelab/core/camera.hpp"
+#include "chutelab/core/case_file.hpp"
+#include "chutelab/data_synthetic/render.hpp"
+
+namespace chutelab::synth {
+
+// Surface velocity (vz streamwise, vx spanwise) at chute (x, z), m/s.
+struct AnalyticFlow {
+  enum class Kind { uniform, shear, vortex, chute } kind = Kind::uniform;
+  double speed_m_s = 2.0;          // uniform / chute inlet / vortex peak speed
+  double shear_per_s = 20.0;       // shear: vz = speed + shear·x
+  double acceleration_m_s2 = 4.9;  // chute: vz = √(speed² + 2·a·(z − z0)), g·sin 30°
+  double z0_m = 0.0;               // chute: where vz = speed
+  double vortex_core_m = 0.02;     // vortex (Lamb–Oseen) core radius, centred at (0, centre_z)
+  double centre_z_m = 0.45;
+  double spanwise_m_s = 0.0;  // a uniform spanwise drift added to every kind
+
+  Eigen::Vector2d velocity(double x, double z) const;  // (vx, vz)
+};
+
+struct PivSceneOptions {
+  CameraIntrinsics intrinsics;   // defaults: the rig's PIV camera (rig_piv_camera)
+  double camera_height_m = 1.6;  // above the base, looking straight down (§2.2)
+  double camera_z_m = 0.45;      // chute z under the camera (half way down a 0.9 m chute)
+  double bead_diameter_m = 0.003;
+  double coverage = 0.6;                // fraction of the base covered by beads (projected area)
+  double tracer_fraction = 1.0 / 30.0;  // 1 kg of blue tracers in 30 kg (§4.2)
+  double chute_width_m = 0.08;          // beads only between the side walls
+  AnalyticFlow flow;
+  int pairs = 4;
+  double dt_s = 1.2e-3;           // between the frames of a pair (§2.2)
+  double pair_interval_s = 0.01;  // 100 Hz
+  int piv_window = 16;            // truth grid: this window, 50 % overlap
+  RenderOptions render;           // defaults set by default_piv_render()
+  std::uint64_t seed = 1;
+};
+
+// The rig's PIV camera: 28 mm lens, 1080 × 170 px covering about 0.75 m × 0.08 m at 1.6 m,
+// beads of 3 mm about 4.3 px across.
+CameraIntrinsics rig_piv_camera();
+RenderOptions default_piv_render();
+
+// Reads [camera], [beads], [flow], [sequence] and [render] of a synth case (docs/synthetic.md).
+PivSceneOptions read_piv_scene(const CaseSection& root);
+
+PinholeCamera piv_camera(const PivSceneOptions& o);
+
+// Writes DIR/frame_000000.png … (pairs × 2 frames, `--pairing ab`) and DIR/truth.h5.
+struct SynthSummary {
+  std::size_t frames = 0;
+  std::size_t beads = 0;
+  double visible_fraction = 0.0;
+};
+SynthSummary write_piv_sequence(const PivSceneOptions& options, const std::filesystem::path& dir,
+                                const std::string& parameters);
+
+}  // namespace chutelab::synth

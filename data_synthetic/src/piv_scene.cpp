@@ -1,0 +1,345 @@
+#include "chutelab/data_synthetic/piv_scene.hpp"
+
+#include <omp.h>
+
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <random>
+
+#include "chutelab/core/error.hpp"
+#include "chutelab/core/grid.hpp"
+#include "chutelab/core/hdf5.hpp"
+#include "chutelab/core/image_io.hpp"
+#include "chutelab/core/parallel.hpp"
+#include "chutelab/core/progress.hpp"
+
+namespace chutelab::synth {
+
+Eigen::Vector2d AnalyticFlow::velocity(double x, double z) const {
+  double vx = spanwise_m_s, vz = speed_m_s;
+  switch (kind) {
+    case Kind::uniform:
+      break;
+    case Kind::shear:
+      vz = speed_m_s + shear_per_s * x;
+      break;
+    case Kind::chute:  // a bead accelerating down a frictionless incline from z0
+      vz = std::sqrt(std::max(0.0, speed_m_s * speed_m_s + 2.0 * acceleration_m_s2 * (z - z0_m)));
+      break;
+    case Kind::vortex: {
+      // Lamb–Oseen: tangential u = U·(rc/r)·(1 − exp(−r²/rc²))/0.638 peaks at U near r = 1.12 rc.
+      const double dx = x, dz = z - centre_z_m, r2 = dx * dx + dz * dz;
+      if (r2 < 1e-18) return {vx, 0.0};
+      const double rc = vortex_core_m;
+      const double u = speed_m_s / 0.6382 * rc * (1.0 - std::exp(-r2 / (rc * rc))) / std::sqrt(r2);
+      const double r = std::sqrt(r2);
+      return {vx - u * dz / r, u * dx / r};
+    }
+  }
+  return {vx, vz};
+}
+
+CameraIntrinsics rig_piv_camera() {
+  CameraIntrinsics in;
+  in.width_px = 1080;
+  in.height_px = 170;
+  in.focal_length_m = 0.028;
+  // 0.75 m over 1080 px at 1.6 m: f/pitch = 1.6·1080/0.75 = 2304 px, pitch = 12.2 µm.
+  in.pixel_pitch_m = 0.028 / (1.6 * 1080.0 / 0.75);
+  in.cx_px = 539.5;
+  in.cy_px = 84.5;
+  return in;
+}
+
+RenderOptions default_piv_render() {
+  RenderOptions r;
+  r.supersampling = 3;
+  r.exposure_s = 0.3e-3;  // §2.2
+  r.blur_samples = 3;
+  r.base_rgb = {0.02, 0.02, 0.02};  // black base for PIV
+  r.read_noise = 0.01;
+  r.photons_at_full_scale = 4000;
+  return r;
+}
+
+PivSceneOptions read_piv_scene(const CaseSection& root) {
+  PivSceneOptions o;
+  o.intrinsics = rig_piv_camera();
+  o.render = default_piv_render();
+  const CaseSection cam = root.section("camera");
+  o.camera_height_m = cam.number("height", 1.6, Range::positive());
+  o.camera_z_m = cam.number("z", 0.45);
+  o.intrinsics.focal_length_m =
+      cam.number("focal_length", o.intrinsics.focal_length_m, Range::positive());
+  o.intrinsics.pixel_pitch_m =
+      cam.number("pixel_pitch", o.intrinsics.pixel_pitch_m, Range::positive());
+  o.intrinsics.width_px = static_cast<int>(cam.integer("width_px", 1080, Range::closed(16, 16384)));
+  o.intrinsics.height_px =
+      static_cast<int>(cam.integer("height_px", 170, Range::closed(16, 16384)));
+  o.intrinsics.cx_px = cam.number("cx", 0.5 * (o.intrinsics.width_px - 1));
+  o.intrinsics.cy_px = cam.number("cy", 0.5 * (o.intrinsics.height_px - 1));
+  o.intrinsics.k1 = cam.number("k1", 0.0);
+  o.intrinsics.k2 = cam.number("k2", 0.0);
+  o.intrinsics.k3 = cam.number("k3", 0.0);
+  o.intrinsics.p1 = cam.number("p1", 0.0);
+  o.intrinsics.p2 = cam.number("p2", 0.0);
+  const CaseSection beads = root.section("beads");
+  o.bead_diameter_m = beads.number("diameter", 0.003, Range::positive());
+  o.coverage = beads.number("coverage", 0.6, Range{0.0, 0.9, false, true});
+  o.tracer_fraction = beads.number("tracer_fraction", 1.0 / 30.0, Range::closed(0, 1));
+  o.chute_width_m = beads.number("chute_width", 0.08, Range::positive());
+  const CaseSection flow = root.section("flow");
+  const std::string kind = flow.string("type", "uniform", {"uniform", "shear", "vortex", "chute"});
+  o.flow.kind = kind == "shear"    ? AnalyticFlow::Kind::shear
+                : kind == "vortex" ? AnalyticFlow::Kind::vortex
+                : kind == "chute"  ? AnalyticFlow::Kind::chute
+                                   : AnalyticFlow::Kind::uniform;
+  o.flow.speed_m_s = flow.number("speed", 2.0);
+  o.flow.shear_per_s = flow.number("shear", 20.0);
+  o.flow.acceleration_m_s2 = flow.number("acceleration", 4.9);
+  o.flow.z0_m = flow.number("z0", 0.0);
+  o.flow.vortex_core_m = flow.number("core_radius", 0.02, Range::positive());
+  o.flow.centre_z_m = flow.number("centre_z", o.camera_z_m);
+  o.flow.spanwise_m_s = flow.number("spanwise", 0.0);
+  const CaseSection seq = root.section("sequence");
+  o.pairs = static_cast<int>(seq.integer("pairs", 4, Range::closed(1, 100000)));
+  o.dt_s = seq.number("dt", 1.2e-3, Range::positive());
+  o.pair_interval_s = seq.number("pair_interval", 0.01, Range::positive());
+  o.piv_window = static_cast<int>(seq.integer("truth_window", 16, Range::closed(8, 256)));
+  const CaseSection r = root.section("render");
+  o.render.supersampling = static_cast<int>(r.integer("supersampling", 3, Range::closed(1, 8)));
+  o.render.exposure_s = r.number("exposure", 0.3e-3, Range::non_negative());
+  o.render.blur_samples = static_cast<int>(r.integer("blur_samples", 3, Range::closed(1, 64)));
+  o.render.read_noise = r.number("read_noise", 0.01, Range::non_negative());
+  o.render.photons_at_full_scale = r.number("photons", 4000.0, Range::non_negative());
+  o.render.side_gradient_per_m = r.number("side_gradient", 0.0);
+  o.render.colour = r.boolean("colour", false);
+  o.render.type =
+      r.integer("bit_depth", 8, Range::closed(8, 16)) > 8 ? PixelType::u16 : PixelType::u8;
+  o.seed = static_cast<std::uint64_t>(
+      root.section("sequence").integer("seed", 1, Range::closed(0, 1e15)));
+  o.render.seed = o.seed;
+  return o;
+}
+
+PinholeCamera piv_camera(const PivSceneOptions& o) {
+  // Straight down on the base; image "up" towards the left wall so image x runs downstream.
+  const Eigen::Vector3d eye(0.0, o.camera_height_m, o.camera_z_m);
+  return PinholeCamera(o.intrinsics, look_at(eye, {0.0, 0.0, o.camera_z_m}, {1.0, 0.0, 0.0}));
+}
+
+namespace {
+
+// Beads scattered over the base under the camera, without overlaps (dart throwing in cells).
+std::vector<Eigen::Vector2d> scatter_beads(const PivSceneOptions& o, double z_lo, double z_hi,
+                                           std::mt19937_64& rng) {
+  const double d = o.bead_diameter_m, half = 0.5 * o.chute_width_m - 0.5 * d;
+  const double area = (2.0 * half) * (z_hi - z_lo);
+  const auto target =
+      static_cast<std::size_t>(o.coverage * area / (std::numbers::pi * d * d / 4.0));
+  std::uniform_real_distribution<double> ux(-half, half), uz(z_lo, z_hi);
+  const int nx = std::max(1, static_cast<int>(2.0 * half / d)),
+            nz = std::max(1, static_cast<int>((z_hi - z_lo) / d));
+  std::vector<std::vector<std::size_t>> cells(static_cast<std::size_t>(nx) * nz);
+  std::vector<Eigen::Vector2d> beads;
+  const auto cell = [&](double x, double z, int& i, int& k) {
+    i = std::clamp(static_cast<int>((x + half) / d), 0, nx - 1);
+    k = std::clamp(static_cast<int>((z - z_lo) / d), 0, nz - 1);
+  };
+  for (std::size_t attempt = 0; attempt < 30 * target && beads.size() < target; ++attempt) {
+    const Eigen::Vector2d p(ux(rng), uz(rng));
+    int ci, ck;
+    cell(p.x(), p.y(), ci, ck);
+    bool free = true;
+    for (int dk = -1; dk <= 1 && free; ++dk) {
+      for (int di = -1; di <= 1 && free; ++di) {
+        const int i = ci + di, k = ck + dk;
+        if (i < 0 || k < 0 || i >= nx || k >= nz) continue;
+        for (std::size_t b : cells[static_cast<std::size_t>(k) * nx + i]) {
+          if ((beads[b] - p).squaredNorm() < d * d) free = false;
+        }
+      }
+    }
+    if (!free) continue;
+    cells[static_cast<std::size_t>(ck) * nx + ci].push_back(beads.size());
+    beads.push_back(p);
+  }
+  return beads;
+}
+
+}  // namespace
+
+SynthSummary write_piv_sequence(const PivSceneOptions& o, const std::filesystem::path& dir,
+                                const std::string& parameters) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec || !std::filesystem::is_directory(dir))
+    throw UserError("cannot create output directory", dir.string());
+  const PinholeCamera camera = piv_camera(o);
+  const RayTable rays(camera, o.render.supersampling);
+  // The field of view along the chute, with a margin for beads entering during the run.
+  const double half_view =
+      0.5 * o.intrinsics.width_px * o.camera_height_m / o.intrinsics.focal_px();
+  const double travel =
+      2.0 * std::abs(o.flow.speed_m_s) * (o.pairs * o.pair_interval_s + o.dt_s) + 0.05;
+  std::mt19937_64 rng(o.seed);
+  const std::vector<Eigen::Vector2d> start =
+      scatter_beads(o, o.camera_z_m - half_view - travel, o.camera_z_m + half_view + 0.02, rng);
+  std::bernoulli_distribution is_tracer(o.tracer_fraction);
+  std::vector<std::uint8_t> tracer(start.size());
+  for (auto& t : tracer) t = is_tracer(rng) ? 1 : 0;
+  const double r = 0.5 * o.bead_diameter_m;
+  // Bead paths: advected by the surface flow with RK4 steps of 0.1 ms, stored at frame times.
+  const int frames = 2 * o.pairs;
+  std::vector<double> times(static_cast<std::size_t>(frames));
+  for (int f = 0; f < frames; ++f) times[f] = (f / 2) * o.pair_interval_s + (f % 2) * o.dt_s;
+  std::vector<std::vector<Eigen::Vector2d>> at(static_cast<std::size_t>(frames), start);
+#pragma omp parallel for schedule(static)
+  for (std::size_t b = 0; b < start.size(); ++b) {
+    Eigen::Vector2d p = start[b];  // (x, z)
+    double t = 0.0;
+    const auto v = [&](const Eigen::Vector2d& q) { return o.flow.velocity(q.x(), q.y()); };
+    for (int f = 0; f < frames; ++f) {
+      while (t < times[f] - 1e-12) {
+        const double h = std::min(1e-4, times[f] - t);
+        const Eigen::Vector2d k1 = v(p), k2 = v(p + 0.5 * h * k1), k3 = v(p + 0.5 * h * k2),
+                              k4 = v(p + h * k3);
+        p += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+        t += h;
+      }
+      at[f][b] = p;
+    }
+  }
+  // Render every frame; OpenMP over frames, each frame its own seed.
+  std::vector<RenderResult> results(static_cast<std::size_t>(frames));
+  Progress progress("synth", static_cast<std::uint64_t>(frames), "frames");
+  FirstError errors;
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int f = 0; f < frames; ++f) {
+    errors.run(static_cast<std::size_t>(f), [&] {
+      SphereScene scene;
+      scene.centre.resize(start.size());
+      scene.velocity.resize(start.size());
+      scene.radius.assign(start.size(), r);
+      scene.tracer = tracer;
+      for (std::size_t b = 0; b < start.size(); ++b) {
+        const Eigen::Vector2d p = at[f][b];
+        const Eigen::Vector2d v = o.flow.velocity(p.x(), p.y());
+        scene.centre[b] = {p.x(), r, p.y()};
+        scene.velocity[b] = {v.x(), 0.0, v.y()};
+      }
+      RenderOptions ro = o.render;
+      ro.seed = o.seed * 1000003ULL + static_cast<std::uint64_t>(f);
+      results[f] = render_spheres(rays, scene, ro);
+      char name[64];
+      std::snprintf(name, sizeof name, "frame_%06d.png", f);
+      write_image(dir / name, results[f].image);
+      progress.advance();
+    });
+  }
+  errors.rethrow();
+  progress.finish();
+
+  // Truth. Per frame: positions, visibility, projected centres. Per pair: the displacement
+  // field on the PIV grid, the mean projected displacement of the beads visible in both frames
+  // whose mid-point lies in each window.
+  H5Writer out(dir / "truth.h5");
+  out.write_provenance(parameters);
+  out.set_attribute("/", "format", std::string("chutelab-synth-piv 1"));
+  const auto& in = o.intrinsics;
+  out.write<double>("camera/intrinsics",
+                    std::vector<double>{in.focal_length_m, in.pixel_pitch_m, in.cx_px, in.cy_px,
+                                        in.k1, in.k2, in.k3, in.p1, in.p2},
+                    {9},
+                    {"", "focal length (m), pixel pitch (m), cx, cy (px), k1, k2, k3, p1, p2"});
+  std::vector<double> rot(9), tr(3);
+  for (int i = 0; i < 3; ++i) {
+    tr[i] = camera.pose().cam_from_world_translation[i];
+    for (int j = 0; j < 3; ++j) rot[3 * i + j] = camera.pose().cam_from_world_rotation(i, j);
+  }
+  out.write<double>("camera/cam_from_world_rotation", rot, {3, 3}, {"1", "x_cam = R x_world + t"});
+  out.write<double>("camera/cam_from_world_translation", tr, {3}, {"m", "x_cam = R x_world + t"});
+  const std::size_t n = start.size();
+  std::vector<std::int64_t> ids(n);
+  for (std::size_t b = 0; b < n; ++b) ids[b] = static_cast<std::int64_t>(b);
+  out.write<std::int64_t>("beads/id", ids, {n}, {"", "bead ids"});
+  out.write<std::uint8_t>("beads/tracer", tracer, {n}, {"", "1: blue tracer"});
+  out.write<double>("frames/time", times, {static_cast<std::size_t>(frames)},
+                    {"s", "time of each frame"});
+  std::size_t visible_total = 0;
+  for (int f = 0; f < frames; ++f) {
+    std::vector<double> pos(3 * n), proj(2 * n);
+    for (std::size_t b = 0; b < n; ++b) {
+      pos[3 * b] = at[f][b].x();
+      pos[3 * b + 1] = r;
+      pos[3 * b + 2] = at[f][b].y();
+      proj[2 * b] = results[f].projected[b].x();
+      proj[2 * b + 1] = results[f].projected[b].y();
+      visible_total += results[f].visible[b];
+    }
+    char g[32];
+    std::snprintf(g, sizeof g, "frames/%06d", f);
+    out.write<double>(std::string(g) + "/position", pos, {n, 3},
+                      {"m", "bead centres, chute frame"});
+    out.write<double>(std::string(g) + "/projected", proj, {n, 2}, {"px", "image of each centre"});
+    out.write<std::uint8_t>(std::string(g) + "/visible", results[f].visible, {n},
+                            {"", "1: seen by the camera"});
+  }
+  // The truth grid of `chutelab piv --window W` at 50 % overlap, final pass.
+  const int win = o.piv_window, step = std::max(1, win / 2);
+  Grid2D grid;
+  grid.nx = (in.width_px - win) / step + 1;
+  grid.ny = (in.height_px - win) / step + 1;
+  grid.dx = grid.dy = step;
+  grid.x0 = (in.width_px - ((grid.nx - 1) * step + win)) / 2 + 0.5 * (win - 1);
+  grid.y0 = (in.height_px - ((grid.ny - 1) * step + win)) / 2 + 0.5 * (win - 1);
+  std::vector<double> u(static_cast<std::size_t>(o.pairs) * grid.size(), std::nan("")), v = u;
+  std::vector<std::int32_t> count(u.size(), 0);
+  for (int p = 0; p < o.pairs; ++p) {
+    std::vector<double> su(grid.size(), 0.0), sv(grid.size(), 0.0);
+    for (std::size_t b = 0; b < n; ++b) {
+      if (!results[2 * p].visible[b] || !results[2 * p + 1].visible[b]) continue;
+      const Eigen::Vector2d a = results[2 * p].projected[b], c = results[2 * p + 1].projected[b];
+      const Eigen::Vector2d mid = 0.5 * (a + c);
+      for (int j = 0; j < grid.ny; ++j) {
+        if (std::abs(mid.y() - grid.y(j)) > 0.5 * win) continue;
+        for (int i = 0; i < grid.nx; ++i) {
+          if (std::abs(mid.x() - grid.x(i)) > 0.5 * win) continue;
+          const std::size_t k = grid.index(i, j);
+          su[k] += c.x() - a.x();
+          sv[k] += c.y() - a.y();
+          ++count[p * grid.size() + k];
+        }
+      }
+    }
+    for (std::size_t k = 0; k < grid.size(); ++k) {
+      const std::int32_t m = count[p * grid.size() + k];
+      if (m == 0) continue;
+      u[p * grid.size() + k] = su[k] / m;
+      v[p * grid.size() + k] = sv[k] / m;
+    }
+  }
+  std::vector<double> gx(grid.nx), gy(grid.ny);
+  for (int i = 0; i < grid.nx; ++i) gx[i] = grid.x(i);
+  for (int j = 0; j < grid.ny; ++j) gy[j] = grid.y(j);
+  const std::vector<std::size_t> shape = {static_cast<std::size_t>(o.pairs),
+                                          static_cast<std::size_t>(grid.ny),
+                                          static_cast<std::size_t>(grid.nx)};
+  out.write<double>("piv/grid_x", gx, {gx.size()}, {"px", "window centres"});
+  out.write<double>("piv/grid_y", gy, {gy.size()}, {"px", "window centres"});
+  out.write<double>("piv/u", u, shape,
+                    {"px", "true displacement A→B: mean over the visible beads in each window"});
+  out.write<double>("piv/v", v, shape, {"px", "true displacement A→B"});
+  out.write<std::int32_t>("piv/count", count, shape, {"", "visible beads averaged per window"});
+  out.commit();
+
+  SynthSummary s;
+  s.frames = static_cast<std::size_t>(frames);
+  s.beads = n;
+  s.visible_fraction =
+      n ? static_cast<double>(visible_total) / (static_cast<double>(n) * frames) : 0.0;
+  return s;
+}
+
+}  // namespace chutelab::synth

@@ -1,0 +1,15 @@
+#include "chutelab/data_synthetic/run.hpp"
+
+#include "chutelab/core/error.hpp"
+
+namespace chutelab::synth {
+
+SynthSummary run_synth_piv(const SynthRunOptions& o) {
+  if (o.out_dir.empty()) throw UserError("give the output directory with --out DIR", "--out");
+  const CaseFile file = CaseFile::load(o.case_path);
+  const PivSceneOptions scene = read_piv_scene(file.root());
+  file.reject_unknown_keys();  // before anything is written
+  return write_piv_sequence(scene, o.out_dir, file.text());
+}
+
+}  // namespace chutelab::synth
