@@ -2,3 +2,7 @@
 add_executable(piv_bench piv_bench.cpp)
 target_link_libraries(piv_bench PRIVATE chutelab::piv benchmark::benchmark)
 chutelab_target_settings(piv_bench)
+
+add_executable(synth_bench synth_bench.cpp)
+target_link_libraries(synth_bench PRIVATE chutelab::data_synthetic benchmark::benchmark)
+chutelab_target_settings(synth_bench)

@@ -1,0 +1,54 @@
+// Rendering throughput (not a test): frames/s of a 1024 × 128 px PTV-sized frame with about
+// 3000 visible beads, the size of the rig's PTV cameras (§4.2).
+#include <benchmark/benchmark.h>
+
+#include <random>
+
+#include "chutelab/data_synthetic/render.hpp"
+
+namespace {
+
+using namespace chutelab;
+
+void BM_RenderPtvFrame(benchmark::State& state) {
+  CameraIntrinsics in;
+  in.width_px = 1024;
+  in.height_px = 128;
+  in.cx_px = 511.5;
+  in.cy_px = 63.5;
+  // 0.9 m of chute on 1024 px from 1.6 m: 0.88 mm per px, 3 mm beads 3.4 px across.
+  in.pixel_pitch_m = in.focal_length_m / (1.6 * 1024.0 / 0.9);
+  const PinholeCamera cam(in, look_at({0.0, 1.6, 0.45}, {0.0, 0.0, 0.45}, {1.0, 0.0, 0.0}));
+  const int ss = static_cast<int>(state.range(0));
+  const synth::RayTable rays(cam, ss);
+  synth::SphereScene scene;
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> x(-0.0385, 0.0385), z(0.0, 0.9);
+  for (int k = 0; k < 3000; ++k) {
+    scene.centre.push_back({x(rng), 0.0015, z(rng)});
+    scene.radius.push_back(0.0015);
+  }
+  synth::RenderOptions o;
+  o.supersampling = ss;
+  o.base_rgb = {0.9, 0.9, 0.9};  // white base for PTV (§4.2)
+  o.read_noise = 0.01;
+  std::size_t visible = 0;
+  for (auto _ : state) {
+    const auto r = synth::render_spheres(rays, scene, o);
+    visible = 0;
+    for (auto v : r.visible) visible += v;
+    benchmark::DoNotOptimize(r.image.bytes().data());
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["visible_beads"] = static_cast<double>(visible);
+}
+BENCHMARK(BM_RenderPtvFrame)
+    ->ArgName("supersampling")
+    ->Arg(1)
+    ->Arg(2)
+    ->Arg(3)
+    ->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
