@@ -350,6 +350,8 @@ DemCase parse_dem_case(const std::string& text, const std::string& source_name) 
   out.system.frame.gravity_m_s2 = frame.number("gravity", 9.81, Range::non_negative());
   const CaseSection output = root.section("output");
   out.output.snapshot_interval_s = output.number("snapshot_interval", 0.01, Range::positive());
+  out.output.double_frame_dt_s =
+      output.number("double_frame_dt", 0.0, Range::half_open(0.0, out.output.snapshot_interval_s));
   out.output.checkpoint_interval_s =
       output.number("checkpoint_interval", 0.0, Range::non_negative());
   read_species(root, out);

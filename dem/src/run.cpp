@@ -70,6 +70,21 @@ DemRunSummary run_dem(const DemRunOptions& o) {
                     "--restart/--duration");
   }
   const std::uint64_t snap_every = steps_per(dem_case.output.snapshot_interval_s, dt);
+  // Double frames: a second snapshot `second` steps after each regular one.
+  const std::uint64_t second = dem_case.output.double_frame_dt_s > 0.0
+                                   ? steps_per(dem_case.output.double_frame_dt_s, dt)
+                                   : 0;
+  const auto is_snapshot = [&](std::uint64_t step) {
+    return step % snap_every == 0 || (second > 0 && step % snap_every == second);
+  };
+  const auto next_snapshot_after = [&](std::uint64_t step) {
+    std::uint64_t next = (step / snap_every + 1) * snap_every;
+    if (second > 0) {
+      const std::uint64_t partner = (step / snap_every) * snap_every + second;
+      if (partner > step) next = std::min(next, partner);
+    }
+    return next;
+  };
   const std::uint64_t ckpt_every = steps_per(dem_case.output.checkpoint_interval_s, dt);
   const std::string checkpoint =
       o.checkpoint.empty() ? default_checkpoint_path(o.out) : o.checkpoint;
@@ -95,7 +110,7 @@ DemRunSummary run_dem(const DemRunOptions& o) {
     const std::uint64_t now = system.step_count();
     // Run to the next snapshot, checkpoint or end, at most 1000 steps for progress reports.
     std::uint64_t next = std::min<std::uint64_t>(total, now + 1000);
-    next = std::min(next, (now / snap_every + 1) * snap_every);
+    next = std::min(next, next_snapshot_after(now));
     if (ckpt_every) next = std::min(next, (now / ckpt_every + 1) * ckpt_every);
     system.run(next - now);
     progress.advance(next - now);
@@ -108,7 +123,7 @@ DemRunSummary run_dem(const DemRunOptions& o) {
                   system.time(), system.particles().size(), rate);
     progress.set_detail(detail);
     const std::uint64_t step = system.step_count();
-    if (step % snap_every == 0) snapshot();
+    if (is_snapshot(step)) snapshot();
     if (ckpt_every && step % ckpt_every == 0 && step < total) {
       system.prepare_checkpoint();
       write_checkpoint(checkpoint, system, next_snapshot + run.snapshots(), dem_case.text);

@@ -109,6 +109,21 @@ TEST(DemCli, RunWritesSnapshotsSidecarAndTrajectory) {
   EXPECT_TRUE(std::filesystem::exists(dir / "run.checkpoint.h5"));
 }
 
+TEST(DemCli, DoubleFrameSnapshotsFollowThePivCameraTiming) {
+  TempDir dir;
+  // Pairs every 2 ms with 0.3 ms between their frames, over 5 ms: 0, 0.3, 2, 2.3, 4, 4.3 ms.
+  write(dir / "case.toml", replace(kCase, "snapshot_interval = 0.001",
+                                   "snapshot_interval = 0.002\ndouble_frame_dt = 0.0003"));
+  std::string err;
+  ASSERT_EQ(
+      run("dem " + (dir / "case.toml").string() + " --out " + (dir / "run.h5").string(), &err), 0)
+      << err;
+  const dem::RunReader reader(dir / "run.h5");
+  ASSERT_EQ(reader.snapshot_count(), 6u);
+  const double expected[6] = {0.0, 0.0003, 0.002, 0.0023, 0.004, 0.0043};
+  for (std::size_t k = 0; k < 6; ++k) EXPECT_NEAR(reader.read(k).time, expected[k], 1e-12) << k;
+}
+
 TEST(DemCli, RestartFromTheMidRunCheckpointIsBitwiseIdentical) {
   TempDir dir;
   write(dir / "case.toml", kCase);

@@ -15,7 +15,10 @@
 namespace chutelab::dem {
 
 struct OutputOptions {
-  double snapshot_interval_s = 0.01;   // RUN.h5 snapshots
+  double snapshot_interval_s = 0.01;  // RUN.h5 snapshots
+  // Snapshots at a camera's timing: 0 for evenly spaced ones; > 0 for PIV double frames, a
+  // second snapshot this long after each regular one (1.2 ms at 100 Hz on the rig, §2.2).
+  double double_frame_dt_s = 0.0;
   double checkpoint_interval_s = 0.0;  // 0: only the final checkpoint
 };
 
