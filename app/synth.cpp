@@ -16,6 +16,8 @@ Action add_synth_command(CLI::App& sub) {
   piv->add_option("case", o->case_path, "Case file (TOML, keys in docs/synthetic.md)")->required();
   piv->add_option("--out", o->out_dir, "Output directory: frame_NNNNNN.png and truth.h5")
       ->required();
+  piv->add_option("--from", o->from_run,
+                  "Render the snapshots of this DEM run (consecutive snapshots form the pairs)");
   return [o] {
     const synth::SynthSummary s = synth::run_synth_piv(*o);
     if (!run_context().quiet) {

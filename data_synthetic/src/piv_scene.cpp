@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <numbers>
 #include <random>
+#include <unordered_map>
 
 #include "chutelab/core/error.hpp"
 #include "chutelab/core/grid.hpp"
@@ -170,14 +171,22 @@ std::vector<Eigen::Vector2d> scatter_beads(const PivSceneOptions& o, double z_lo
 
 }  // namespace
 
-SynthSummary write_piv_sequence(const PivSceneOptions& o, const std::filesystem::path& dir,
-                                const std::string& parameters) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec || !std::filesystem::is_directory(dir))
-    throw UserError("cannot create output directory", dir.string());
-  const PinholeCamera camera = piv_camera(o);
-  const RayTable rays(camera, o.render.supersampling);
+namespace {
+
+// Deterministic tracer choice for DEM particles: a hash of the id, so a particle keeps its
+// colour in every frame (splitmix64).
+bool tracer_of(std::int64_t id, std::uint64_t seed, double fraction) {
+  std::uint64_t z =
+      static_cast<std::uint64_t>(id) + seed * 0x9e3779b97f4a7c15ULL + 0x9e3779b97f4a7c15ULL;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  z ^= z >> 31;
+  return static_cast<double>(z >> 11) * 0x1.0p-53 < fraction;
+}
+
+}  // namespace
+
+std::vector<FrameScene> analytic_frames(const PivSceneOptions& o) {
   // The field of view along the chute, with a margin for beads entering during the run.
   const double half_view =
       0.5 * o.intrinsics.width_px * o.camera_height_m / o.intrinsics.focal_px();
@@ -190,48 +199,88 @@ SynthSummary write_piv_sequence(const PivSceneOptions& o, const std::filesystem:
   std::vector<std::uint8_t> tracer(start.size());
   for (auto& t : tracer) t = is_tracer(rng) ? 1 : 0;
   const double r = 0.5 * o.bead_diameter_m;
-  // Bead paths: advected by the surface flow with RK4 steps of 0.1 ms, stored at frame times.
   const int frames = 2 * o.pairs;
-  std::vector<double> times(static_cast<std::size_t>(frames));
-  for (int f = 0; f < frames; ++f) times[f] = (f / 2) * o.pair_interval_s + (f % 2) * o.dt_s;
-  std::vector<std::vector<Eigen::Vector2d>> at(static_cast<std::size_t>(frames), start);
+  std::vector<FrameScene> out(static_cast<std::size_t>(frames));
+  for (int f = 0; f < frames; ++f) {
+    FrameScene& fs = out[f];
+    fs.time = (f / 2) * o.pair_interval_s + (f % 2) * o.dt_s;
+    fs.id.resize(start.size());
+    for (std::size_t b = 0; b < start.size(); ++b) fs.id[b] = static_cast<std::int64_t>(b);
+    fs.spheres.centre.resize(start.size());
+    fs.spheres.velocity.resize(start.size());
+    fs.spheres.radius.assign(start.size(), r);
+    fs.spheres.tracer = tracer;
+  }
+  // Bead paths: advected by the surface flow with RK4 steps of 0.1 ms, stored at frame times.
 #pragma omp parallel for schedule(static)
   for (std::size_t b = 0; b < start.size(); ++b) {
     Eigen::Vector2d p = start[b];  // (x, z)
     double t = 0.0;
     const auto v = [&](const Eigen::Vector2d& q) { return o.flow.velocity(q.x(), q.y()); };
     for (int f = 0; f < frames; ++f) {
-      while (t < times[f] - 1e-12) {
-        const double h = std::min(1e-4, times[f] - t);
+      while (t < out[f].time - 1e-12) {
+        const double h = std::min(1e-4, out[f].time - t);
         const Eigen::Vector2d k1 = v(p), k2 = v(p + 0.5 * h * k1), k3 = v(p + 0.5 * h * k2),
                               k4 = v(p + h * k3);
         p += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
         t += h;
       }
-      at[f][b] = p;
+      const Eigen::Vector2d vel = v(p);
+      out[f].spheres.centre[b] = {p.x(), r, p.y()};
+      out[f].spheres.velocity[b] = {vel.x(), 0.0, vel.y()};
     }
   }
+  return out;
+}
+
+std::vector<FrameScene> dem_frames(const dem::RunReader& run, const PivSceneOptions& o) {
+  const std::size_t n = run.snapshot_count();
+  if (n < 2)
+    throw UserError("a DEM run with at least two snapshots (one pair) is needed", "--from");
+  std::vector<FrameScene> out;
+  for (std::size_t k = 0; k + 1 < n; k += 2) {  // consecutive snapshots are the frames of a pair
+    for (std::size_t f = k; f < k + 2; ++f) {
+      const dem::Snapshot s = run.read(f);
+      FrameScene fs;
+      fs.time = s.time;
+      fs.id = s.id;
+      const std::size_t m = s.id.size();
+      fs.spheres.centre.resize(m);
+      fs.spheres.velocity.resize(m);
+      fs.spheres.radius.resize(m);
+      fs.spheres.tracer.resize(m);
+      for (std::size_t i = 0; i < m; ++i) {
+        fs.spheres.centre[i] = {s.position[3 * i], s.position[3 * i + 1], s.position[3 * i + 2]};
+        fs.spheres.velocity[i] = {s.velocity[3 * i], s.velocity[3 * i + 1], s.velocity[3 * i + 2]};
+        fs.spheres.radius[i] = 0.5 * run.species()[s.species[i]].diameter_m;
+        fs.spheres.tracer[i] = tracer_of(s.id[i], o.seed, o.tracer_fraction) ? 1 : 0;
+      }
+      out.push_back(std::move(fs));
+    }
+  }
+  return out;
+}
+
+SynthSummary render_piv_frames(const std::vector<FrameScene>& frames, const PivSceneOptions& o,
+                               const std::filesystem::path& dir, const std::string& parameters) {
+  CHUTELAB_ASSERT(frames.size() % 2 == 0);
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec || !std::filesystem::is_directory(dir))
+    throw UserError("cannot create output directory", dir.string());
+  const PinholeCamera camera = piv_camera(o);
+  const RayTable rays(camera, o.render.supersampling);
+  const int count_frames = static_cast<int>(frames.size());
   // Render every frame; OpenMP over frames, each frame its own seed.
-  std::vector<RenderResult> results(static_cast<std::size_t>(frames));
-  Progress progress("synth", static_cast<std::uint64_t>(frames), "frames");
+  std::vector<RenderResult> results(frames.size());
+  Progress progress("synth", frames.size(), "frames");
   FirstError errors;
 #pragma omp parallel for schedule(dynamic, 1)
-  for (int f = 0; f < frames; ++f) {
+  for (int f = 0; f < count_frames; ++f) {
     errors.run(static_cast<std::size_t>(f), [&] {
-      SphereScene scene;
-      scene.centre.resize(start.size());
-      scene.velocity.resize(start.size());
-      scene.radius.assign(start.size(), r);
-      scene.tracer = tracer;
-      for (std::size_t b = 0; b < start.size(); ++b) {
-        const Eigen::Vector2d p = at[f][b];
-        const Eigen::Vector2d v = o.flow.velocity(p.x(), p.y());
-        scene.centre[b] = {p.x(), r, p.y()};
-        scene.velocity[b] = {v.x(), 0.0, v.y()};
-      }
       RenderOptions ro = o.render;
       ro.seed = o.seed * 1000003ULL + static_cast<std::uint64_t>(f);
-      results[f] = render_spheres(rays, scene, ro);
+      results[f] = render_spheres(rays, frames[f].spheres, ro);
       char name[64];
       std::snprintf(name, sizeof name, "frame_%06d.png", f);
       write_image(dir / name, results[f].image);
@@ -241,9 +290,9 @@ SynthSummary write_piv_sequence(const PivSceneOptions& o, const std::filesystem:
   errors.rethrow();
   progress.finish();
 
-  // Truth. Per frame: positions, visibility, projected centres. Per pair: the displacement
-  // field on the PIV grid, the mean projected displacement of the beads visible in both frames
-  // whose mid-point lies in each window.
+  // Truth. Per frame: ids, positions, visibility, projected centres. Per pair: the
+  // displacement field on the PIV grid, the mean projected displacement of the beads visible
+  // in both frames (matched by id) whose mid-point lies in each window.
   H5Writer out(dir / "truth.h5");
   out.write_provenance(parameters);
   out.set_attribute("/", "format", std::string("chutelab-synth-piv 1"));
@@ -260,26 +309,25 @@ SynthSummary write_piv_sequence(const PivSceneOptions& o, const std::filesystem:
   }
   out.write<double>("camera/cam_from_world_rotation", rot, {3, 3}, {"1", "x_cam = R x_world + t"});
   out.write<double>("camera/cam_from_world_translation", tr, {3}, {"m", "x_cam = R x_world + t"});
-  const std::size_t n = start.size();
-  std::vector<std::int64_t> ids(n);
-  for (std::size_t b = 0; b < n; ++b) ids[b] = static_cast<std::int64_t>(b);
-  out.write<std::int64_t>("beads/id", ids, {n}, {"", "bead ids"});
-  out.write<std::uint8_t>("beads/tracer", tracer, {n}, {"", "1: blue tracer"});
-  out.write<double>("frames/time", times, {static_cast<std::size_t>(frames)},
-                    {"s", "time of each frame"});
-  std::size_t visible_total = 0;
-  for (int f = 0; f < frames; ++f) {
+  std::vector<double> times(frames.size());
+  for (std::size_t f = 0; f < frames.size(); ++f) times[f] = frames[f].time;
+  out.write<double>("frames/time", times, {frames.size()}, {"s", "time of each frame"});
+  std::size_t visible_total = 0, beads_total = 0;
+  for (std::size_t f = 0; f < frames.size(); ++f) {
+    const std::size_t n = frames[f].id.size();
     std::vector<double> pos(3 * n), proj(2 * n);
     for (std::size_t b = 0; b < n; ++b) {
-      pos[3 * b] = at[f][b].x();
-      pos[3 * b + 1] = r;
-      pos[3 * b + 2] = at[f][b].y();
+      for (int a = 0; a < 3; ++a) pos[3 * b + a] = frames[f].spheres.centre[b][a];
       proj[2 * b] = results[f].projected[b].x();
       proj[2 * b + 1] = results[f].projected[b].y();
       visible_total += results[f].visible[b];
     }
+    beads_total += n;
     char g[32];
-    std::snprintf(g, sizeof g, "frames/%06d", f);
+    std::snprintf(g, sizeof g, "frames/%06zu", f);
+    out.write<std::int64_t>(std::string(g) + "/id", frames[f].id, {n}, {"", "bead ids"});
+    out.write<std::uint8_t>(std::string(g) + "/tracer", frames[f].spheres.tracer, {n},
+                            {"", "1: blue tracer"});
     out.write<double>(std::string(g) + "/position", pos, {n, 3},
                       {"m", "bead centres, chute frame"});
     out.write<double>(std::string(g) + "/projected", proj, {n, 2}, {"px", "image of each centre"});
@@ -294,21 +342,37 @@ SynthSummary write_piv_sequence(const PivSceneOptions& o, const std::filesystem:
   grid.dx = grid.dy = step;
   grid.x0 = (in.width_px - ((grid.nx - 1) * step + win)) / 2 + 0.5 * (win - 1);
   grid.y0 = (in.height_px - ((grid.ny - 1) * step + win)) / 2 + 0.5 * (win - 1);
-  std::vector<double> u(static_cast<std::size_t>(o.pairs) * grid.size(), std::nan("")), v = u;
+  const std::size_t pairs = frames.size() / 2;
+  std::vector<double> u(pairs * grid.size(), std::nan("")), v = u;
   std::vector<std::int32_t> count(u.size(), 0);
-  for (int p = 0; p < o.pairs; ++p) {
+  for (std::size_t p = 0; p < pairs; ++p) {
+    const FrameScene &fa = frames[2 * p], &fb = frames[2 * p + 1];
+    std::unordered_map<std::int64_t, std::size_t> in_b;
+    for (std::size_t b = 0; b < fb.id.size(); ++b) in_b[fb.id[b]] = b;
     std::vector<double> su(grid.size(), 0.0), sv(grid.size(), 0.0);
-    for (std::size_t b = 0; b < n; ++b) {
-      if (!results[2 * p].visible[b] || !results[2 * p + 1].visible[b]) continue;
-      const Eigen::Vector2d a = results[2 * p].projected[b], c = results[2 * p + 1].projected[b];
-      const Eigen::Vector2d mid = 0.5 * (a + c);
+    for (std::size_t a = 0; a < fa.id.size(); ++a) {
+      const auto it = in_b.find(fa.id[a]);
+      if (it == in_b.end() || !results[2 * p].visible[a] || !results[2 * p + 1].visible[it->second])
+        continue;
+      const Eigen::Vector2d pa = results[2 * p].projected[a],
+                            pb = results[2 * p + 1].projected[it->second];
+      // A particle wrapped across a periodic boundary between the frames jumps by the period:
+      // not a motion. Keep pairs whose image displacement agrees with the bead's velocity.
+      const double gap = fb.time - fa.time;
+      Eigen::Vector3d ahead = fa.spheres.centre[a];
+      if (!fa.spheres.velocity.empty()) ahead += gap * fa.spheres.velocity[a];
+      const auto ahead_px = camera.project(ahead);
+      if (!ahead_px) continue;
+      const Eigen::Vector2d expected = *ahead_px - pa;
+      if ((pb - pa - expected).norm() > 1.0 + 0.5 * expected.norm()) continue;
+      const Eigen::Vector2d mid = 0.5 * (pa + pb);
       for (int j = 0; j < grid.ny; ++j) {
         if (std::abs(mid.y() - grid.y(j)) > 0.5 * win) continue;
         for (int i = 0; i < grid.nx; ++i) {
           if (std::abs(mid.x() - grid.x(i)) > 0.5 * win) continue;
           const std::size_t k = grid.index(i, j);
-          su[k] += c.x() - a.x();
-          sv[k] += c.y() - a.y();
+          su[k] += pb.x() - pa.x();
+          sv[k] += pb.y() - pa.y();
           ++count[p * grid.size() + k];
         }
       }
@@ -323,8 +387,7 @@ SynthSummary write_piv_sequence(const PivSceneOptions& o, const std::filesystem:
   std::vector<double> gx(grid.nx), gy(grid.ny);
   for (int i = 0; i < grid.nx; ++i) gx[i] = grid.x(i);
   for (int j = 0; j < grid.ny; ++j) gy[j] = grid.y(j);
-  const std::vector<std::size_t> shape = {static_cast<std::size_t>(o.pairs),
-                                          static_cast<std::size_t>(grid.ny),
+  const std::vector<std::size_t> shape = {pairs, static_cast<std::size_t>(grid.ny),
                                           static_cast<std::size_t>(grid.nx)};
   out.write<double>("piv/grid_x", gx, {gx.size()}, {"px", "window centres"});
   out.write<double>("piv/grid_y", gy, {gy.size()}, {"px", "window centres"});
@@ -335,10 +398,10 @@ SynthSummary write_piv_sequence(const PivSceneOptions& o, const std::filesystem:
   out.commit();
 
   SynthSummary s;
-  s.frames = static_cast<std::size_t>(frames);
-  s.beads = n;
+  s.frames = frames.size();
+  s.beads = frames.empty() ? 0 : frames.front().id.size();
   s.visible_fraction =
-      n ? static_cast<double>(visible_total) / (static_cast<double>(n) * frames) : 0.0;
+      beads_total ? static_cast<double>(visible_total) / static_cast<double>(beads_total) : 0.0;
   return s;
 }
 

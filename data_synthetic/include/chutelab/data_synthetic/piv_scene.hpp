@@ -12,6 +12,7 @@
 #include "chutelab/core/camera.hpp"
 #include "chutelab/core/case_file.hpp"
 #include "chutelab/data_synthetic/render.hpp"
+#include "chutelab/dem/run_file.hpp"
 
 namespace chutelab::synth {
 
@@ -56,13 +57,27 @@ PivSceneOptions read_piv_scene(const CaseSection& root);
 
 PinholeCamera piv_camera(const PivSceneOptions& o);
 
-// Writes DIR/frame_000000.png … (pairs × 2 frames, `--pairing ab`) and DIR/truth.h5.
+// What one frame shows: beads (with stable ids) at the frame's time.
+struct FrameScene {
+  double time = 0.0;
+  std::vector<std::int64_t> id;
+  SphereScene spheres;
+};
+
+// Beads scattered on the base and moved along the analytic flow: 2·pairs frames.
+std::vector<FrameScene> analytic_frames(const PivSceneOptions& options);
+// The snapshots of a DEM run, consecutive ones forming the pairs (write the run with
+// output.double_frame_dt for the rig's timing). Tracers are chosen by a hash of the id.
+std::vector<FrameScene> dem_frames(const dem::RunReader& run, const PivSceneOptions& options);
+
+// Renders the frames as DIR/frame_000000.png … (pairing `ab`) and writes DIR/truth.h5.
 struct SynthSummary {
   std::size_t frames = 0;
   std::size_t beads = 0;
   double visible_fraction = 0.0;
 };
-SynthSummary write_piv_sequence(const PivSceneOptions& options, const std::filesystem::path& dir,
-                                const std::string& parameters);
+SynthSummary render_piv_frames(const std::vector<FrameScene>& frames,
+                               const PivSceneOptions& options, const std::filesystem::path& dir,
+                               const std::string& parameters);
 
 }  // namespace chutelab::synth

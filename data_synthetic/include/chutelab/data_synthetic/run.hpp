@@ -10,6 +10,7 @@ namespace chutelab::synth {
 struct SynthRunOptions {
   std::string case_path;
   std::string out_dir;
+  std::string from_run;  // a DEM run file: render its snapshots instead of the analytic flow
 };
 
 SynthSummary run_synth_piv(const SynthRunOptions& options);
