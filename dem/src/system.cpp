@@ -328,8 +328,12 @@ std::vector<System::PairSpring> System::pair_springs() const {
     for (std::size_t i = 0; i < p_.size(); ++i) {
       for (std::uint32_t k = nbr_offset_[i]; k < nbr_offset_[i + 1]; ++k) {
         const std::uint32_t j = nbr_index_[k];
-        if (p_.id[i] < p_.id[j] && nonzero(nbr_spring_[k])) {
+        if (!nonzero(nbr_spring_[k])) continue;
+        // The half list holds each pair once, at its lower index, whichever id that has.
+        if (p_.id[i] < p_.id[j]) {
           out.push_back({p_.id[i], p_.id[j], nbr_spring_[k]});
+        } else {
+          out.push_back({p_.id[j], p_.id[i], -nbr_spring_[k]});
         }
       }
     }

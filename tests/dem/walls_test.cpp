@@ -157,3 +157,44 @@ TEST(InitialOverlap, FindsOverlapsAboveOnePercentOfTheRadius) {
 
 }  // namespace
 }  // namespace chutelab::dem
+
+namespace chutelab::dem {
+namespace {
+
+TEST(Checkpoint, SpringsSurviveWhateverTheOrderOfIds) {
+  // Ids that run against the engine's cell order: every contact's lower index holds the
+  // higher id. The springs must all reach the checkpoint, with the orientation of the pair.
+  SystemConfig c = glass_config();
+  c.frame.gravity_m_s2 = 9.81;
+  c.frame.inclination_rad = 0.4;
+  ContactParameters wall;
+  wall.mu = 0.5;
+  add_plane(c, PlaneWall{"base", {0, 0, 0}, {0, 1, 0}, {0, 0, 1}}, wall);
+  System s(c);
+  std::vector<ParticleInit> init;
+  for (int k = 0; k < 6; ++k) {  // a touching row along z, ids descending downstream
+    init.push_back(particle(100 - k, {0, 0.0015, 0.00299 * k}, {0, 0, 0.3 - 0.05 * k}));
+  }
+  s.add_particles(init);
+  s.run(60);
+  s.prepare_checkpoint();
+  const auto springs = s.pair_springs();
+  ASSERT_GE(springs.size(), 3u);
+  for (const auto& p : springs) {
+    EXPECT_LT(p.id_a, p.id_b);
+    EXPECT_GT(norm(p.spring), 0.0);
+  }
+  // Restored from the checkpoint, the run goes on bit for bit.
+  const ParticleData saved = s.particles();
+  System restored(c);
+  restored.restore(saved, 0.0, s.step_count(), springs);
+  s.run(200);
+  restored.run(200);
+  for (std::int64_t id = 95; id <= 100; ++id) {
+    EXPECT_EQ(velocity(s, id).z, velocity(restored, id).z) << id;
+    EXPECT_EQ(spin(s, id).x, spin(restored, id).x) << id;
+  }
+}
+
+}  // namespace
+}  // namespace chutelab::dem
