@@ -1,5 +1,6 @@
 chutelab_add_library(data_synthetic
   SOURCES
+    src/calibration_plate.cpp
     src/piv_scene.cpp
     src/render.cpp
     src/run.cpp

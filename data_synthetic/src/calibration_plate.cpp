@@ -1,0 +1,98 @@
+#include "chutelab/data_synthetic/calibration_plate.hpp"
+
+#include <cmath>
+#include <random>
+
+namespace chutelab::synth {
+
+std::vector<PlateDot> plate_dots(const CalibrationPlate& p, double height_m,
+                                 const Eigen::Vector3d& offset) {
+  const int origin_row = p.rows / 2, origin_column = p.columns / 2 - 1;
+  std::vector<PlateDot> dots;
+  for (int r = 0; r < p.rows; ++r) {
+    for (int c = 0; c < p.columns; ++c) {
+      PlateDot d;
+      d.row = r;
+      d.column = c;
+      const int dr = r - origin_row, dc = c - origin_column;
+      d.marker = (dr == 0 && dc == 0) || (dr == 0 && dc == 2) || (dr == 1 && dc == 0);
+      d.diameter_m = d.marker ? p.marker_diameter_m : p.dot_diameter_m;
+      d.centre = Eigen::Vector3d(dr * p.pitch_m, height_m, p.z_centre_m + dc * p.pitch_m) + offset;
+      dots.push_back(d);
+    }
+  }
+  return dots;
+}
+
+Image render_plate(const RayTable& rays, const CalibrationPlate& p, double height_m,
+                   const Eigen::Vector3d& offset, const RenderOptions& o) {
+  const PinholeCamera& cam = rays.camera();
+  const int w = cam.intrinsics().width_px, h = cam.intrinsics().height_px,
+            ss = rays.supersampling();
+  const Eigen::Vector3d eye = cam.pose().centre();
+  const double plane_y = height_m + offset.y();
+  const int origin_row = p.rows / 2, origin_column = p.columns / 2 - 1;
+  // Plate coordinates of the origin dot; the plate spans the dot grid plus a margin.
+  const double x0 = offset.x(), z0 = p.z_centre_m + offset.z();
+  const double half_w = 0.5 * p.width_m;
+  const double z_first = z0 - origin_column * p.pitch_m,
+               z_last = z_first + (p.columns - 1) * p.pitch_m;
+  const double margin_z = 0.5 * (p.length_m - (z_last - z_first));
+  std::vector<float> value(static_cast<std::size_t>(w) * h);
+#pragma omp parallel for schedule(static)
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      double acc = 0.0;
+      for (int sy = 0; sy < ss; ++sy) {
+        for (int sx = 0; sx < ss; ++sx) {
+          const Eigen::Vector3d d = rays.direction(x, y, sx, sy).cast<double>();
+          if (std::abs(d.y()) < 1e-12 || (plane_y - eye.y()) / d.y() <= 0.0) {
+            acc += p.background_rgb;
+            continue;
+          }
+          const Eigen::Vector3d q = eye + (plane_y - eye.y()) / d.y() * d;  // on the plate's plane
+          const double u = q.x() - x0, v = q.z() - z0;
+          if (std::abs(u) > half_w || q.z() < z_first - margin_z || q.z() > z_last + margin_z) {
+            acc += p.background_rgb;
+            continue;
+          }
+          // The nearest grid point is the only dot (or marker) this point can lie in.
+          const int dr = static_cast<int>(std::lround(u / p.pitch_m));
+          const int dc = static_cast<int>(std::lround(v / p.pitch_m));
+          const int r = dr + origin_row, c = dc + origin_column;
+          double shade = p.plate_rgb;
+          if (r >= 0 && r < p.rows && c >= 0 && c < p.columns) {
+            const bool marker =
+                (dr == 0 && dc == 0) || (dr == 0 && dc == 2) || (dr == 1 && dc == 0);
+            const double radius = 0.5 * (marker ? p.marker_diameter_m : p.dot_diameter_m);
+            const double du = u - dr * p.pitch_m, dv = v - dc * p.pitch_m;
+            if (du * du + dv * dv <= radius * radius) shade = p.dot_rgb;
+          }
+          acc += shade;
+        }
+      }
+      value[static_cast<std::size_t>(y) * w + x] = static_cast<float>(acc / (ss * ss));
+    }
+  }
+  std::mt19937_64 rng(o.seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  Image image(w, h, 1, o.type);
+  const double top = o.type == PixelType::u16 ? 65535.0 : 255.0;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      double v = value[static_cast<std::size_t>(y) * w + x] / o.full_scale;
+      if (o.photons_at_full_scale > 0.0)
+        v += gauss(rng) * std::sqrt(std::max(0.0, v) / o.photons_at_full_scale);
+      if (o.read_noise > 0.0) v += o.read_noise * gauss(rng);
+      const double q = std::clamp(std::round(v * top), 0.0, top);
+      if (o.type == PixelType::u16) {
+        image.at<std::uint16_t>(x, y) = static_cast<std::uint16_t>(q);
+      } else {
+        image.at<std::uint8_t>(x, y) = static_cast<std::uint8_t>(q);
+      }
+    }
+  }
+  return image;
+}
+
+}  // namespace chutelab::synth
