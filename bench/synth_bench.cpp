@@ -10,6 +10,59 @@ namespace {
 
 using namespace chutelab;
 
+struct PtvScene {
+  synth::RayTable rays;
+  synth::SphereScene scene;
+};
+
+// A PTV-sized camera over 3000 beads; the rays for `supersampling`.
+PtvScene ptv_scene(int supersampling) {
+  CameraIntrinsics in;
+  in.width_px = 1024;
+  in.height_px = 128;
+  in.cx_px = 511.5;
+  in.cy_px = 63.5;
+  in.pixel_pitch_m = in.focal_length_m / (1.6 * 1024.0 / 0.9);
+  const PinholeCamera cam(in, look_at({0.0, 1.6, 0.45}, {0.0, 0.0, 0.45}, {1.0, 0.0, 0.0}));
+  synth::SphereScene scene;
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> x(-0.0385, 0.0385), z(0.0, 0.9);
+  for (int k = 0; k < 3000; ++k) {
+    scene.centre.push_back({x(rng), 0.0015, z(rng)});
+    scene.radius.push_back(0.0015);
+  }
+  return {synth::RayTable(cam, supersampling), std::move(scene)};
+}
+
+// Frames of a sequence, spread over threads as `synth` renders them.
+void BM_RenderPtvFramesParallel(benchmark::State& state) {
+  const int ss = static_cast<int>(state.range(0)), threads = static_cast<int>(state.range(1));
+  const PtvScene s = ptv_scene(ss);
+  synth::RenderOptions o;
+  o.supersampling = ss;
+  o.base_rgb = {0.9, 0.9, 0.9};
+  o.read_noise = 0.01;
+  constexpr int kFrames = 16;
+  for (auto _ : state) {
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+    for (int f = 0; f < kFrames; ++f) {
+      synth::RenderOptions fo = o;
+      fo.seed = static_cast<std::uint64_t>(f);
+      const auto r = synth::render_spheres(s.rays, s.scene, fo);
+      benchmark::DoNotOptimize(r.image.bytes().data());
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * kFrames);
+}
+BENCHMARK(BM_RenderPtvFramesParallel)
+    ->ArgNames({"supersampling", "threads"})
+    ->Args({1, 1})
+    ->Args({1, 2})
+    ->Args({2, 1})
+    ->Args({2, 2})
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+
 void BM_RenderPtvFrame(benchmark::State& state) {
   CameraIntrinsics in;
   in.width_px = 1024;
