@@ -22,6 +22,7 @@ PtvScene ptv_scene(int supersampling) {
   in.height_px = 128;
   in.cx_px = 511.5;
   in.cy_px = 63.5;
+  // 0.9 m of chute on 1024 px from 1.6 m: 0.88 mm per px, 3 mm beads 3.4 px across.
   in.pixel_pitch_m = in.focal_length_m / (1.6 * 1024.0 / 0.9);
   const PinholeCamera cam(in, look_at({0.0, 1.6, 0.45}, {0.0, 0.0, 0.45}, {1.0, 0.0, 0.0}));
   synth::SphereScene scene;
@@ -34,14 +35,19 @@ PtvScene ptv_scene(int supersampling) {
   return {synth::RayTable(cam, supersampling), std::move(scene)};
 }
 
+synth::RenderOptions ptv_options(int supersampling) {
+  synth::RenderOptions o;
+  o.supersampling = supersampling;
+  o.base_rgb = {0.9, 0.9, 0.9};  // white base for PTV (§4.2)
+  o.read_noise = 0.01;
+  return o;
+}
+
 // Frames of a sequence, spread over threads as `synth` renders them.
 void BM_RenderPtvFramesParallel(benchmark::State& state) {
   const int ss = static_cast<int>(state.range(0)), threads = static_cast<int>(state.range(1));
   const PtvScene s = ptv_scene(ss);
-  synth::RenderOptions o;
-  o.supersampling = ss;
-  o.base_rgb = {0.9, 0.9, 0.9};
-  o.read_noise = 0.01;
+  const synth::RenderOptions o = ptv_options(ss);
   constexpr int kFrames = 16;
   for (auto _ : state) {
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
@@ -64,30 +70,12 @@ BENCHMARK(BM_RenderPtvFramesParallel)
     ->Unit(benchmark::kMillisecond);
 
 void BM_RenderPtvFrame(benchmark::State& state) {
-  CameraIntrinsics in;
-  in.width_px = 1024;
-  in.height_px = 128;
-  in.cx_px = 511.5;
-  in.cy_px = 63.5;
-  // 0.9 m of chute on 1024 px from 1.6 m: 0.88 mm per px, 3 mm beads 3.4 px across.
-  in.pixel_pitch_m = in.focal_length_m / (1.6 * 1024.0 / 0.9);
-  const PinholeCamera cam(in, look_at({0.0, 1.6, 0.45}, {0.0, 0.0, 0.45}, {1.0, 0.0, 0.0}));
   const int ss = static_cast<int>(state.range(0));
-  const synth::RayTable rays(cam, ss);
-  synth::SphereScene scene;
-  std::mt19937 rng(1);
-  std::uniform_real_distribution<double> x(-0.0385, 0.0385), z(0.0, 0.9);
-  for (int k = 0; k < 3000; ++k) {
-    scene.centre.push_back({x(rng), 0.0015, z(rng)});
-    scene.radius.push_back(0.0015);
-  }
-  synth::RenderOptions o;
-  o.supersampling = ss;
-  o.base_rgb = {0.9, 0.9, 0.9};  // white base for PTV (§4.2)
-  o.read_noise = 0.01;
+  const PtvScene s = ptv_scene(ss);
+  const synth::RenderOptions o = ptv_options(ss);
   std::size_t visible = 0;
   for (auto _ : state) {
-    const auto r = synth::render_spheres(rays, scene, o);
+    const auto r = synth::render_spheres(s.rays, s.scene, o);
     visible = 0;
     for (auto v : r.visible) visible += v;
     benchmark::DoNotOptimize(r.image.bytes().data());
