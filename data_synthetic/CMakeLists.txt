@@ -1,9 +1,13 @@
 chutelab_add_library(data_synthetic
   SOURCES
     src/calibration_plate.cpp
+    src/cameras.cpp
+    src/frame_scene.cpp
     src/piv_scene.cpp
+    src/ptv_scene.cpp
     src/render.cpp
     src/run.cpp
+    src/scatter.cpp
   PUBLIC_DEPS
     chutelab::core
     chutelab::dem

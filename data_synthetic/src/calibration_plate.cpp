@@ -1,7 +1,6 @@
 #include "chutelab/data_synthetic/calibration_plate.hpp"
 
 #include <cmath>
-#include <random>
 
 namespace chutelab::synth {
 
@@ -74,25 +73,10 @@ Image render_plate(const RayTable& rays, const CalibrationPlate& p, double heigh
       value[static_cast<std::size_t>(y) * w + x] = static_cast<float>(acc / (ss * ss));
     }
   }
-  std::mt19937_64 rng(o.seed);
-  std::normal_distribution<double> gauss(0.0, 1.0);
-  Image image(w, h, 1, o.type);
-  const double top = o.type == PixelType::u16 ? 65535.0 : 255.0;
-  for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) {
-      double v = value[static_cast<std::size_t>(y) * w + x] / o.full_scale;
-      if (o.photons_at_full_scale > 0.0)
-        v += gauss(rng) * std::sqrt(std::max(0.0, v) / o.photons_at_full_scale);
-      if (o.read_noise > 0.0) v += o.read_noise * gauss(rng);
-      const double q = std::clamp(std::round(v * top), 0.0, top);
-      if (o.type == PixelType::u16) {
-        image.at<std::uint16_t>(x, y) = static_cast<std::uint16_t>(q);
-      } else {
-        image.at<std::uint8_t>(x, y) = static_cast<std::uint8_t>(q);
-      }
-    }
-  }
-  return image;
+  std::vector<float> rgb(value.size() * 3);
+  for (std::size_t k = 0; k < value.size(); ++k)
+    rgb[3 * k] = rgb[3 * k + 1] = rgb[3 * k + 2] = value[k];
+  return expose(rays, rgb, o);
 }
 
 }  // namespace chutelab::synth

@@ -14,6 +14,8 @@
 #include "chutelab/core/image_io.hpp"
 #include "chutelab/core/parallel.hpp"
 #include "chutelab/core/progress.hpp"
+#include "chutelab/data_synthetic/cameras.hpp"
+#include "scatter.hpp"
 
 namespace chutelab::synth {
 
@@ -71,20 +73,7 @@ PivSceneOptions read_piv_scene(const CaseSection& root) {
   const CaseSection cam = root.section("camera");
   o.camera_height_m = cam.number("height", 1.6, Range::positive());
   o.camera_z_m = cam.number("z", 0.45);
-  o.intrinsics.focal_length_m =
-      cam.number("focal_length", o.intrinsics.focal_length_m, Range::positive());
-  o.intrinsics.pixel_pitch_m =
-      cam.number("pixel_pitch", o.intrinsics.pixel_pitch_m, Range::positive());
-  o.intrinsics.width_px = static_cast<int>(cam.integer("width_px", 1080, Range::closed(16, 16384)));
-  o.intrinsics.height_px =
-      static_cast<int>(cam.integer("height_px", 170, Range::closed(16, 16384)));
-  o.intrinsics.cx_px = cam.number("cx", 0.5 * (o.intrinsics.width_px - 1));
-  o.intrinsics.cy_px = cam.number("cy", 0.5 * (o.intrinsics.height_px - 1));
-  o.intrinsics.k1 = cam.number("k1", 0.0);
-  o.intrinsics.k2 = cam.number("k2", 0.0);
-  o.intrinsics.k3 = cam.number("k3", 0.0);
-  o.intrinsics.p1 = cam.number("p1", 0.0);
-  o.intrinsics.p2 = cam.number("p2", 0.0);
+  o.intrinsics = read_intrinsics(cam, rig_piv_camera());
   const CaseSection beads = root.section("beads");
   o.bead_diameter_m = beads.number("diameter", 0.003, Range::positive());
   o.coverage = beads.number("coverage", 0.6, Range{0.0, 0.9, false, true});
@@ -109,15 +98,7 @@ PivSceneOptions read_piv_scene(const CaseSection& root) {
   o.pair_interval_s = seq.number("pair_interval", 0.01, Range::positive());
   o.piv_window = static_cast<int>(seq.integer("truth_window", 16, Range::closed(8, 256)));
   const CaseSection r = root.section("render");
-  o.render.supersampling = static_cast<int>(r.integer("supersampling", 3, Range::closed(1, 8)));
-  o.render.exposure_s = r.number("exposure", 0.3e-3, Range::non_negative());
-  o.render.blur_samples = static_cast<int>(r.integer("blur_samples", 3, Range::closed(1, 64)));
-  o.render.read_noise = r.number("read_noise", 0.01, Range::non_negative());
-  o.render.photons_at_full_scale = r.number("photons", 4000.0, Range::non_negative());
-  o.render.side_gradient_per_m = r.number("side_gradient", 0.0);
-  o.render.colour = r.boolean("colour", false);
-  o.render.type =
-      r.integer("bit_depth", 8, Range::closed(8, 16)) > 8 ? PixelType::u16 : PixelType::u8;
+  read_render_options(r, o.render);
   o.seed = static_cast<std::uint64_t>(
       root.section("sequence").integer("seed", 1, Range::closed(0, 1e15)));
   o.render.seed = o.seed;
@@ -130,62 +111,6 @@ PinholeCamera piv_camera(const PivSceneOptions& o) {
   return PinholeCamera(o.intrinsics, look_at(eye, {0.0, 0.0, o.camera_z_m}, {1.0, 0.0, 0.0}));
 }
 
-namespace {
-
-// Beads scattered over the base under the camera, without overlaps (dart throwing in cells).
-std::vector<Eigen::Vector2d> scatter_beads(const PivSceneOptions& o, double z_lo, double z_hi,
-                                           std::mt19937_64& rng) {
-  const double d = o.bead_diameter_m, half = 0.5 * o.chute_width_m - 0.5 * d;
-  const double area = (2.0 * half) * (z_hi - z_lo);
-  const auto target =
-      static_cast<std::size_t>(o.coverage * area / (std::numbers::pi * d * d / 4.0));
-  std::uniform_real_distribution<double> ux(-half, half), uz(z_lo, z_hi);
-  const int nx = std::max(1, static_cast<int>(2.0 * half / d)),
-            nz = std::max(1, static_cast<int>((z_hi - z_lo) / d));
-  std::vector<std::vector<std::size_t>> cells(static_cast<std::size_t>(nx) * nz);
-  std::vector<Eigen::Vector2d> beads;
-  const auto cell = [&](double x, double z, int& i, int& k) {
-    i = std::clamp(static_cast<int>((x + half) / d), 0, nx - 1);
-    k = std::clamp(static_cast<int>((z - z_lo) / d), 0, nz - 1);
-  };
-  for (std::size_t attempt = 0; attempt < 30 * target && beads.size() < target; ++attempt) {
-    const Eigen::Vector2d p(ux(rng), uz(rng));
-    int ci, ck;
-    cell(p.x(), p.y(), ci, ck);
-    bool free = true;
-    for (int dk = -1; dk <= 1 && free; ++dk) {
-      for (int di = -1; di <= 1 && free; ++di) {
-        const int i = ci + di, k = ck + dk;
-        if (i < 0 || k < 0 || i >= nx || k >= nz) continue;
-        for (std::size_t b : cells[static_cast<std::size_t>(k) * nx + i]) {
-          if ((beads[b] - p).squaredNorm() < d * d) free = false;
-        }
-      }
-    }
-    if (!free) continue;
-    cells[static_cast<std::size_t>(ck) * nx + ci].push_back(beads.size());
-    beads.push_back(p);
-  }
-  return beads;
-}
-
-}  // namespace
-
-namespace {
-
-// Deterministic tracer choice for DEM particles: a hash of the id, so a particle keeps its
-// colour in every frame (splitmix64).
-bool tracer_of(std::int64_t id, std::uint64_t seed, double fraction) {
-  std::uint64_t z =
-      static_cast<std::uint64_t>(id) + seed * 0x9e3779b97f4a7c15ULL + 0x9e3779b97f4a7c15ULL;
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  z ^= z >> 31;
-  return static_cast<double>(z >> 11) * 0x1.0p-53 < fraction;
-}
-
-}  // namespace
-
 std::vector<FrameScene> analytic_frames(const PivSceneOptions& o) {
   // The field of view along the chute, with a margin for beads entering during the run.
   const double half_view =
@@ -193,12 +118,15 @@ std::vector<FrameScene> analytic_frames(const PivSceneOptions& o) {
   const double travel =
       2.0 * std::abs(o.flow.speed_m_s) * (o.pairs * o.pair_interval_s + o.dt_s) + 0.05;
   std::mt19937_64 rng(o.seed);
-  const std::vector<Eigen::Vector2d> start =
-      scatter_beads(o, o.camera_z_m - half_view - travel, o.camera_z_m + half_view + 0.02, rng);
+  const double d = o.bead_diameter_m, r = 0.5 * d, half = 0.5 * o.chute_width_m - r;
+  const double z_lo = o.camera_z_m - half_view - travel, z_hi = o.camera_z_m + half_view + 0.02;
+  const auto target = static_cast<std::size_t>(o.coverage * (2.0 * half) * (z_hi - z_lo) /
+                                               (std::numbers::pi * d * d / 4.0));
+  const std::vector<Eigen::Vector3d> start =
+      scatter_spheres({-half, r, z_lo}, {half, r, z_hi}, d, target, rng);
   std::bernoulli_distribution is_tracer(o.tracer_fraction);
   std::vector<std::uint8_t> tracer(start.size());
   for (auto& t : tracer) t = is_tracer(rng) ? 1 : 0;
-  const double r = 0.5 * o.bead_diameter_m;
   const int frames = 2 * o.pairs;
   std::vector<FrameScene> out(static_cast<std::size_t>(frames));
   for (int f = 0; f < frames; ++f) {
@@ -206,6 +134,7 @@ std::vector<FrameScene> analytic_frames(const PivSceneOptions& o) {
     fs.time = (f / 2) * o.pair_interval_s + (f % 2) * o.dt_s;
     fs.id.resize(start.size());
     for (std::size_t b = 0; b < start.size(); ++b) fs.id[b] = static_cast<std::int64_t>(b);
+    fs.species.assign(start.size(), 0);
     fs.spheres.centre.resize(start.size());
     fs.spheres.velocity.resize(start.size());
     fs.spheres.radius.assign(start.size(), r);
@@ -214,7 +143,7 @@ std::vector<FrameScene> analytic_frames(const PivSceneOptions& o) {
   // Bead paths: advected by the surface flow with RK4 steps of 0.1 ms, stored at frame times.
 #pragma omp parallel for schedule(static)
   for (std::size_t b = 0; b < start.size(); ++b) {
-    Eigen::Vector2d p = start[b];  // (x, z)
+    Eigen::Vector2d p(start[b].x(), start[b].z());
     double t = 0.0;
     const auto v = [&](const Eigen::Vector2d& q) { return o.flow.velocity(q.x(), q.y()); };
     for (int f = 0; f < frames; ++f) {
@@ -239,24 +168,8 @@ std::vector<FrameScene> dem_frames(const dem::RunReader& run, const PivSceneOpti
     throw UserError("a DEM run with at least two snapshots (one pair) is needed", "--from");
   std::vector<FrameScene> out;
   for (std::size_t k = 0; k + 1 < n; k += 2) {  // consecutive snapshots are the frames of a pair
-    for (std::size_t f = k; f < k + 2; ++f) {
-      const dem::Snapshot s = run.read(f);
-      FrameScene fs;
-      fs.time = s.time;
-      fs.id = s.id;
-      const std::size_t m = s.id.size();
-      fs.spheres.centre.resize(m);
-      fs.spheres.velocity.resize(m);
-      fs.spheres.radius.resize(m);
-      fs.spheres.tracer.resize(m);
-      for (std::size_t i = 0; i < m; ++i) {
-        fs.spheres.centre[i] = {s.position[3 * i], s.position[3 * i + 1], s.position[3 * i + 2]};
-        fs.spheres.velocity[i] = {s.velocity[3 * i], s.velocity[3 * i + 1], s.velocity[3 * i + 2]};
-        fs.spheres.radius[i] = 0.5 * run.species()[s.species[i]].diameter_m;
-        fs.spheres.tracer[i] = tracer_of(s.id[i], o.seed, o.tracer_fraction) ? 1 : 0;
-      }
-      out.push_back(std::move(fs));
-    }
+    out.push_back(dem_frame(run, k, o.seed, o.tracer_fraction));
+    out.push_back(dem_frame(run, k + 1, o.seed, o.tracer_fraction));
   }
   return out;
 }
@@ -296,19 +209,8 @@ SynthSummary render_piv_frames(const std::vector<FrameScene>& frames, const PivS
   H5Writer out(dir / "truth.h5");
   out.write_provenance(parameters);
   out.set_attribute("/", "format", std::string("chutelab-synth-piv 1"));
+  write_camera(out, "camera", camera);
   const auto& in = o.intrinsics;
-  out.write<double>("camera/intrinsics",
-                    std::vector<double>{in.focal_length_m, in.pixel_pitch_m, in.cx_px, in.cy_px,
-                                        in.k1, in.k2, in.k3, in.p1, in.p2},
-                    {9},
-                    {"", "focal length (m), pixel pitch (m), cx, cy (px), k1, k2, k3, p1, p2"});
-  std::vector<double> rot(9), tr(3);
-  for (int i = 0; i < 3; ++i) {
-    tr[i] = camera.pose().cam_from_world_translation[i];
-    for (int j = 0; j < 3; ++j) rot[3 * i + j] = camera.pose().cam_from_world_rotation(i, j);
-  }
-  out.write<double>("camera/cam_from_world_rotation", rot, {3, 3}, {"1", "x_cam = R x_world + t"});
-  out.write<double>("camera/cam_from_world_translation", tr, {3}, {"m", "x_cam = R x_world + t"});
   std::vector<double> times(frames.size());
   for (std::size_t f = 0; f < frames.size(); ++f) times[f] = frames[f].time;
   out.write<double>("frames/time", times, {frames.size()}, {"s", "time of each frame"});
@@ -398,8 +300,8 @@ SynthSummary render_piv_frames(const std::vector<FrameScene>& frames, const PivS
   out.commit();
 
   SynthSummary s;
-  s.frames = frames.size();
-  s.beads = frames.empty() ? 0 : frames.front().id.size();
+  s.images = frames.size();
+  s.objects = frames.empty() ? 0 : frames.front().id.size();
   s.visible_fraction =
       beads_total ? static_cast<double>(visible_total) / static_cast<double>(beads_total) : 0.0;
   return s;

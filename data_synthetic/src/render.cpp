@@ -54,6 +54,80 @@ bool image_bounds(const PinholeCamera& cam, const Eigen::Vector3d& c, double r, 
 
 }  // namespace
 
+namespace {
+
+Eigen::Vector3d rgb_key(const CaseSection& r, const char* key, const Eigen::Vector3d& fallback) {
+  const std::vector<double> v =
+      r.numbers(key, {fallback.x(), fallback.y(), fallback.z()}, Range::closed(0, 1));
+  if (v.size() != 3)
+    throw UserError("key '" + r.key_path(key) + "' needs three numbers (red, green, blue)",
+                    r.location(key));
+  return {v[0], v[1], v[2]};
+}
+
+}  // namespace
+
+void read_render_options(const CaseSection& r, RenderOptions& o) {
+  o.supersampling =
+      static_cast<int>(r.integer("supersampling", o.supersampling, Range::closed(1, 8)));
+  o.exposure_s = r.number("exposure", o.exposure_s, Range::non_negative());
+  o.blur_samples =
+      static_cast<int>(r.integer("blur_samples", o.blur_samples, Range::closed(1, 64)));
+  o.read_noise = r.number("read_noise", o.read_noise, Range::non_negative());
+  o.photons_at_full_scale = r.number("photons", o.photons_at_full_scale, Range::non_negative());
+  o.side_gradient_per_m = r.number("side_gradient", o.side_gradient_per_m);
+  o.colour = r.boolean("colour", o.colour);
+  const bool wide =
+      r.integer("bit_depth", o.type == PixelType::u16 ? 16 : 8, Range::closed(8, 16)) > 8;
+  o.type = wide ? PixelType::u16 : PixelType::u8;
+  o.base_rgb = rgb_key(r, "base_rgb", o.base_rgb);
+  o.bead_rgb = rgb_key(r, "bead_rgb", o.bead_rgb);
+  o.tracer_rgb = rgb_key(r, "tracer_rgb", o.tracer_rgb);
+}
+
+Image expose(const RayTable& rays, const std::vector<float>& rgb, const RenderOptions& o) {
+  const PinholeCamera& cam = rays.camera();
+  const int w = cam.intrinsics().width_px, h = cam.intrinsics().height_px,
+            ss = rays.supersampling();
+  CHUTELAB_ASSERT(rgb.size() == static_cast<std::size_t>(w) * h * 3);
+  const Eigen::Vector3d eye = cam.pose().centre();
+  // One generator per frame, pixels in order: same bytes for the same seed.
+  std::mt19937_64 rng(o.seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  const int channels = o.colour ? 3 : 1;
+  Image image(w, h, channels, o.type);
+  const double top = o.type == PixelType::u16 ? 65535.0 : 255.0;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const float* px = &rgb[(static_cast<std::size_t>(y) * w + x) * 3];
+      double value[3] = {px[0], px[1], px[2]};
+      if (o.side_gradient_per_m != 0.0) {
+        // Brightness varies across the chute: x of the base point this pixel sees (ray at y = 0).
+        const Eigen::Vector3d d = rays.direction(x, y, ss / 2, ss / 2).cast<double>();
+        const double along = std::abs(d.y()) > 1e-12 ? -eye.y() / d.y() : 0.0;
+        const double factor =
+            std::max(0.0, 1.0 + o.side_gradient_per_m * (eye.x() + along * d.x()));
+        for (double& v : value) v *= factor;
+      }
+      if (!o.colour) value[0] = 0.299 * value[0] + 0.587 * value[1] + 0.114 * value[2];
+      for (int ch = 0; ch < channels; ++ch) {
+        double v = value[ch] / o.full_scale;
+        if (o.photons_at_full_scale > 0.0) {
+          v += gauss(rng) * std::sqrt(std::max(0.0, v) / o.photons_at_full_scale);
+        }
+        if (o.read_noise > 0.0) v += o.read_noise * gauss(rng);
+        const double q = std::clamp(std::round(v * top), 0.0, top);
+        if (o.type == PixelType::u16) {
+          image.at<std::uint16_t>(x, y, ch) = static_cast<std::uint16_t>(q);
+        } else {
+          image.at<std::uint8_t>(x, y, ch) = static_cast<std::uint8_t>(q);
+        }
+      }
+    }
+  }
+  return image;
+}
+
 RenderResult render_spheres(const RayTable& rays, const SphereScene& scene,
                             const RenderOptions& o) {
   const PinholeCamera& cam = rays.camera();
@@ -145,42 +219,7 @@ RenderResult render_spheres(const RayTable& rays, const SphereScene& scene,
       }
     }
   }
-  // Illumination, noise, quantisation. One generator per frame, pixels in order: same bytes
-  // for the same seed.
-  std::mt19937_64 rng(o.seed);
-  std::normal_distribution<double> gauss(0.0, 1.0);
-  const int channels = o.colour ? 3 : 1;
-  Image image(w, h, channels, o.type);
-  const double top = o.type == PixelType::u16 ? 65535.0 : 255.0;
-  for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) {
-      const float* px = &rgb[(static_cast<std::size_t>(y) * w + x) * 3];
-      double value[3] = {px[0], px[1], px[2]};
-      if (o.side_gradient_per_m != 0.0) {
-        // Brightness varies across the chute: x of the base point this pixel sees (ray at y = 0).
-        const Eigen::Vector3d d = rays.direction(x, y, ss / 2, ss / 2).cast<double>();
-        const double along = std::abs(d.y()) > 1e-12 ? -eye.y() / d.y() : 0.0;
-        const double factor =
-            std::max(0.0, 1.0 + o.side_gradient_per_m * (eye.x() + along * d.x()));
-        for (double& v : value) v *= factor;
-      }
-      if (!o.colour) value[0] = 0.299 * value[0] + 0.587 * value[1] + 0.114 * value[2];
-      for (int ch = 0; ch < channels; ++ch) {
-        double v = value[ch] / o.full_scale;
-        if (o.photons_at_full_scale > 0.0) {
-          v += gauss(rng) * std::sqrt(std::max(0.0, v) / o.photons_at_full_scale);
-        }
-        if (o.read_noise > 0.0) v += o.read_noise * gauss(rng);
-        const double q = std::clamp(std::round(v * top), 0.0, top);
-        if (o.type == PixelType::u16) {
-          image.at<std::uint16_t>(x, y, ch) = static_cast<std::uint16_t>(q);
-        } else {
-          image.at<std::uint8_t>(x, y, ch) = static_cast<std::uint8_t>(q);
-        }
-      }
-    }
-  }
-  result.image = std::move(image);
+  result.image = expose(rays, rgb, o);
   return result;
 }
 

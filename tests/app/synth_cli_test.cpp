@@ -2,10 +2,13 @@
 // truth is known, `chutelab piv` measures it, and the two must agree.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <fstream>
 #include <random>
+#include <sstream>
+#include <string>
 #include <vector>
 
 #include "../core/test_dir.hpp"
@@ -177,6 +180,214 @@ csv = "beads.csv"
   const double rms = std::sqrt(sq / (2.0 * n));
   std::printf("DEM sheet: PIV vs truth rms %.4f px over %d vectors\n", rms, n);
   EXPECT_LT(rms, 0.1);  // as for the analytic flows: O(0.1) px on realistic images (§2.2)
+}
+
+// A small PTV case: the shipped rig's cameras, 12 frames of a short bed section.
+std::string small_ptv_case() {
+  std::ifstream rig(std::string(CHUTELAB_SOURCE_DIR) + "/examples/synth_ptv_rig.toml");
+  std::stringstream text;
+  std::string line;
+  bool skip = false;
+  while (std::getline(rig, line)) {  // the rig's [[camera]] sections, the rest replaced
+    if (line.rfind("[", 0) == 0) skip = line != "[[camera]]";
+    if (!skip) text << line << "\n";
+  }
+  text << R"(
+[bed]
+volume_fraction = 0.2
+[sequence]
+frames = 6
+seed = 4
+[render]
+side_gradient = 3.0
+[plate]
+heights = [0.009, 0.034]
+max_offset = 0.5e-3
+)";
+  return text.str();
+}
+
+TEST(SynthCli, PtvImagesShowTheTruthsTracersWhereItProjectsThem) {
+  TempDir dir;
+  std::ofstream(dir / "case.toml") << small_ptv_case();
+  std::string err;
+  for (const char* threads : {"1", "2"}) {
+    ASSERT_EQ(run_chutelab(std::string("--threads ") + threads + " synth ptv " +
+                               (dir / "case.toml").string() + " --out " +
+                               (dir / (std::string("out") + threads)).string(),
+                           &err),
+              0)
+        << err;
+  }
+  const std::array<std::string, 3> names = {"upstream", "middle", "downstream"};
+  const H5Reader truth(dir / "out1" / "truth.h5");
+  EXPECT_EQ(truth.attribute_string("cameras", "names"), "upstream,middle,downstream");
+  EXPECT_EQ(truth.read<double>("frames/time").size(), 6u);
+  std::size_t tracers_seen = 0, on_blue = 0, beads_seen = 0, beads_on_blue = 0;
+  for (std::size_t cam = 0; cam < 3; ++cam) {
+    const ImageSequence seq = ImageSequence::open((dir / "out1" / names[cam]).string());
+    ASSERT_EQ(seq.size(), 6u);
+    for (std::size_t f = 0; f < 6; ++f) {
+      char g[32];
+      std::snprintf(g, sizeof g, "frames/%06zu", f);
+      const auto tracer = truth.read<std::uint8_t>(std::string(g) + "/tracer");
+      const std::int64_t n = static_cast<std::int64_t>(tracer.size());
+      const auto visible = truth.read<std::uint8_t>(std::string(g) + "/visible", {3, n});
+      const auto proj = truth.read<double>(std::string(g) + "/projected", {3, n, 2});
+      const Image img = seq.read(f);
+      ASSERT_EQ(img.channels(), 3);  // colour: the tracers are blue
+      // Same seed, same bytes, whatever the thread count.
+      const Image again = read_image(
+          (dir / "out2" / names[cam] / std::filesystem::path(seq.frame_name(f)).filename())
+              .string());
+      ASSERT_TRUE(std::equal(img.bytes().begin(), img.bytes().end(), again.bytes().begin()));
+      for (std::int64_t b = 0; b < n; ++b) {
+        if (!visible[cam * n + b]) continue;
+        const int x = static_cast<int>(std::lround(proj[(cam * n + b) * 2])),
+                  y = static_cast<int>(std::lround(proj[(cam * n + b) * 2 + 1]));
+        ASSERT_TRUE(x >= 0 && y >= 0 && x < img.width() && y < img.height());
+        const bool blue = img.at<std::uint8_t>(x, y, 2) - img.at<std::uint8_t>(x, y, 0) > 60;
+        if (tracer[b]) {
+          ++tracers_seen;
+          on_blue += blue;
+        } else {
+          ++beads_seen;
+          beads_on_blue += blue;
+        }
+      }
+    }
+  }
+  std::printf("tracers: %zu of %zu visible centres blue; beads: %zu of %zu\n", on_blue,
+              tracers_seen, beads_on_blue, beads_seen);
+  ASSERT_GT(tracers_seen, 300u);
+  // A visible bead can be mostly covered by a neighbour above it, so not every centre shows
+  // its own colour; nearly all must.
+  EXPECT_GT(on_blue, 0.9 * tracers_seen);
+  EXPECT_LT(beads_on_blue, 0.01 * beads_seen);
+}
+
+TEST(SynthCli, CalibrationViewsOfThePlateAtEachHeight) {
+  TempDir dir;
+  std::ofstream(dir / "case.toml") << small_ptv_case();
+  std::string err;
+  ASSERT_EQ(run_chutelab("synth calib " + (dir / "case.toml").string() + " --out " +
+                             (dir / "calib").string(),
+                         &err),
+            0)
+      << err;
+  for (const char* cam : {"upstream", "middle", "downstream"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / "calib" / cam / "plate_000000.png")) << cam;
+    EXPECT_TRUE(std::filesystem::exists(dir / "calib" / cam / "plate_000001.png")) << cam;
+    EXPECT_FALSE(std::filesystem::exists(dir / "calib" / cam / "plate_000002.png")) << cam;
+  }
+  const H5Reader truth(dir / "calib" / "truth.h5");
+  const auto height = truth.read<double>("plate/height", {2});
+  const auto offset = truth.read<double>("plate/offset", {2, 3});
+  EXPECT_EQ(height[1], 0.034);
+  for (double e : offset) EXPECT_LE(std::abs(e), 0.5e-3);
+  EXPECT_GT(std::abs(offset[0]) + std::abs(offset[4]), 0.0);  // an error was applied
+  const auto marker = truth.read<std::uint8_t>("plate/marker", {310});
+  EXPECT_EQ(std::count(marker.begin(), marker.end(), 1), 3);
+  // Each dot sits at its nominal height plus the placement's error.
+  const auto pos = truth.read<double>("views/000001/position", {310, 3});
+  EXPECT_NEAR(pos[1], 0.034 + offset[4], 1e-15);
+  // The middle camera sees nearly every dot at the lower height: the plate spans the chute.
+  const auto in_image = truth.read<std::uint8_t>("views/000000/in_image", {3, 310});
+  EXPECT_GT(std::count(in_image.begin() + 310, in_image.begin() + 620, 1), 300);
+}
+
+TEST(SynthCli, PtvRendersEverySnapshotOfADemRun) {
+  TempDir dir;
+  std::ofstream(dir / "dem.toml") << R"([dem]
+dt = 2e-6
+duration = 0.002
+[output]
+snapshot_interval = 0.0005
+[[species]]
+name = "glass"
+diameter = 0.003
+density = 2550
+[[wall]]
+name = "base"
+type = "plane"
+[[contact]]
+species_a = "*"
+species_b = "*"
+kn = 1000
+en = 0.9
+et = 0.3
+mu = 0.1
+[[wall_contact]]
+species = "*"
+wall = "*"
+kn = 1000
+en = 0.9
+et = 0.3
+mu = 0.1
+[[particle]]
+id = 0
+species = "glass"
+position = [0.0, 0.0015, 0.5]
+velocity = [0.0, 0.0, 1.0]
+[[particle]]
+id = 1
+species = "glass"
+position = [0.01, 0.0015, 0.45]
+velocity = [0.0, 0.0, 1.0]
+)";
+  std::ofstream(dir / "case.toml") << small_ptv_case();
+  std::string err;
+  ASSERT_EQ(run_chutelab(
+                "dem " + (dir / "dem.toml").string() + " --out " + (dir / "run.h5").string(), &err),
+            0)
+      << err;
+  ASSERT_EQ(run_chutelab("synth ptv " + (dir / "case.toml").string() + " --from " +
+                             (dir / "run.h5").string() + " --out " + (dir / "img").string(),
+                         &err),
+            0)
+      << err;
+  const H5Reader run(dir / "run.h5"), truth(dir / "img" / "truth.h5");
+  const auto times = truth.read<double>("frames/time");
+  ASSERT_EQ(times.size(), 5u);  // t = 0, 0.5, 1, 1.5, 2 ms
+  EXPECT_EQ(ImageSequence::open((dir / "img" / "middle").string()).size(), 5u);
+  const auto pos = truth.read<double>("frames/000004/position", {2, 3});
+  const auto vis = truth.read<std::uint8_t>("frames/000004/visible", {3, 2});
+  const auto id = truth.read<std::int64_t>("frames/000004/id", {2});
+  const std::size_t first = id[0] == 0 ? 0 : 1;  // the run stores particles in cell order
+  EXPECT_NEAR(pos[3 * first + 2], 0.502, 1e-4);  // 2 ms at 1 m/s down the chute
+  EXPECT_NEAR(pos[3 * (1 - first) + 2], 0.452, 1e-4);
+  for (auto v : vis) EXPECT_EQ(v, 1);  // two beads alone on the base: every camera sees both
+}
+
+TEST(SynthCli, BadPtvCasesAreOneLineErrors) {
+  TempDir dir;
+  struct Case {
+    std::string text, message;
+  };
+  const std::string cam =
+      "[[camera]]\nname = \"a\"\nposition = [0, 1.6, 0.5]\nlook_at = [0, 0, 0.5]\n";
+  const std::string lens =
+      "focal_length = 0.028\npixel_pitch = 17e-6\nwidth_px = 1024\nheight_px = 128\n";
+  const std::vector<Case> cases = {
+      {"[bed]\ndepth = 0.006\n", "no [[camera]] sections"},
+      {cam, "missing key 'camera[0].focal_length'"},
+      {cam + lens + cam + lens, "key 'camera[1].name' = 'a' names two cameras"},
+      {cam + lens + "[render]\nexposure = 0.001\n", "longer than a frame"},
+      {cam + lens + "look_x = 1\n", "unknown key 'camera[0].look_x'"},
+      {cam + lens + "[bed]\ndepth = 0.001\n", "key 'bed.depth' = 0.001 is less than one bead"},
+  };
+  for (const Case& c : cases) {
+    std::ofstream(dir / "case.toml") << c.text;
+    std::string err;
+    EXPECT_EQ(
+        run_chutelab(
+            "synth ptv " + (dir / "case.toml").string() + " --out " + (dir / "out").string(), &err),
+        1)
+        << c.text;
+    EXPECT_NE(err.find(c.message), std::string::npos) << err;
+    EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "out")) << c.text;
+  }
 }
 
 TEST(SynthCli, BadCaseIsAOneLineErrorAndWritesNothing) {

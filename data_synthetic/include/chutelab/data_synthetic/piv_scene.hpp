@@ -11,8 +11,8 @@
 
 #include "chutelab/core/camera.hpp"
 #include "chutelab/core/case_file.hpp"
+#include "chutelab/data_synthetic/frame_scene.hpp"
 #include "chutelab/data_synthetic/render.hpp"
-#include "chutelab/dem/run_file.hpp"
 
 namespace chutelab::synth {
 
@@ -57,13 +57,6 @@ PivSceneOptions read_piv_scene(const CaseSection& root);
 
 PinholeCamera piv_camera(const PivSceneOptions& o);
 
-// What one frame shows: beads (with stable ids) at the frame's time.
-struct FrameScene {
-  double time = 0.0;
-  std::vector<std::int64_t> id;
-  SphereScene spheres;
-};
-
 // Beads scattered on the base and moved along the analytic flow: 2·pairs frames.
 std::vector<FrameScene> analytic_frames(const PivSceneOptions& options);
 // The snapshots of a DEM run, consecutive ones forming the pairs (write the run with
@@ -72,9 +65,10 @@ std::vector<FrameScene> dem_frames(const dem::RunReader& run, const PivSceneOpti
 
 // Renders the frames as DIR/frame_000000.png … (pairing `ab`) and writes DIR/truth.h5.
 struct SynthSummary {
-  std::size_t frames = 0;
-  std::size_t beads = 0;
-  double visible_fraction = 0.0;
+  std::size_t images = 0;
+  std::size_t objects = 0;  // beads of a frame, or dots of the plate
+  std::string object_name = "beads";
+  double visible_fraction = 0.0;  // of objects × images: seen (beads), in the image (dots)
 };
 SynthSummary render_piv_frames(const std::vector<FrameScene>& frames,
                                const PivSceneOptions& options, const std::filesystem::path& dir,

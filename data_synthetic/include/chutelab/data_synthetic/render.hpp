@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "chutelab/core/camera.hpp"
+#include "chutelab/core/case_file.hpp"
 #include "chutelab/core/image.hpp"
 
 namespace chutelab::synth {
@@ -69,6 +70,13 @@ class RayTable {
 
 RenderResult render_spheres(const RayTable& rays, const SphereScene& scene,
                             const RenderOptions& options);
+
+// The keys of a [render] section (docs/synthetic.md) over the defaults already in `options`.
+void read_render_options(const CaseSection& section, RenderOptions& options);
+
+// The sensor: linear RGB radiance per pixel (w·h·3, row-major) to an image, with the side-light
+// gradient, gray or colour, shot and read noise and quantisation of `options`.
+Image expose(const RayTable& rays, const std::vector<float>& rgb, const RenderOptions& options);
 
 // Intensity-weighted centroid of a gray image above a threshold, px (for tests and PTV checks).
 Eigen::Vector2d intensity_centroid(const Image& gray, double threshold);

@@ -1,6 +1,6 @@
 #pragma once
-// `chutelab synth piv CASE.toml --out DIR`: the program parses flags into SynthRunOptions and
-// calls run_synth_piv; the tests do the same.
+// `chutelab synth piv|ptv|calib CASE.toml --out DIR [--from RUN.h5]`: the program parses flags
+// into SynthRunOptions and calls these; the tests do the same.
 #include <string>
 
 #include "chutelab/data_synthetic/piv_scene.hpp"
@@ -10,9 +10,12 @@ namespace chutelab::synth {
 struct SynthRunOptions {
   std::string case_path;
   std::string out_dir;
-  std::string from_run;  // a DEM run file: render its snapshots instead of the analytic flow
+  std::string from_run;  // a DEM run file: render its snapshots instead of the analytic scene
 };
 
 SynthSummary run_synth_piv(const SynthRunOptions& options);
+// Every snapshot of the run (--from) or sequence.frames frames of the analytic bed.
+SynthSummary run_synth_ptv(const SynthRunOptions& options);
+SynthSummary run_synth_calib(const SynthRunOptions& options);
 
 }  // namespace chutelab::synth
