@@ -32,6 +32,7 @@ add_subdirectory(piv)
 add_subdirectory(dem)
 add_subdirectory(data_synthetic)
 add_subdirectory(app)
+add_subdirectory(tools)
 
 if(CHUTELAB_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -4,6 +4,7 @@
 
 #include <random>
 
+#include "chutelab/data_synthetic/ptv_scene.hpp"
 #include "chutelab/data_synthetic/render.hpp"
 
 namespace {
@@ -88,6 +89,38 @@ BENCHMARK(BM_RenderPtvFrame)
     ->Arg(1)
     ->Arg(2)
     ->Arg(3)
+    ->Unit(benchmark::kMillisecond);
+
+// The shipped rig case as `synth ptv` renders it: three cameras, about 6200 beads with motion
+// blur (3 samples), frames × cameras spread over threads.
+void BM_RenderRigPtvImages(benchmark::State& state) {
+  const int threads = static_cast<int>(state.range(0));
+  const CaseFile file = CaseFile::load(std::string(CHUTELAB_EXAMPLES_DIR) + "/synth_ptv_rig.toml");
+  const synth::PtvCase c = synth::read_ptv_case(file.root());
+  const synth::AnalyticBed bed(c);
+  std::vector<synth::RayTable> rays;
+  for (const auto& cam : c.cameras) rays.emplace_back(cam.camera, c.render.supersampling);
+  constexpr int kFrames = 8;
+  std::vector<synth::FrameScene> frames;
+  for (int f = 0; f < kFrames; ++f) frames.push_back(bed.frame(f / c.fps));
+  const int cams = static_cast<int>(rays.size()), jobs = kFrames * cams;
+  for (auto _ : state) {
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+    for (int k = 0; k < jobs; ++k) {
+      synth::RenderOptions o = c.render;
+      o.seed = static_cast<std::uint64_t>(k);
+      const auto r = synth::render_spheres(rays[k % cams], frames[k / cams].spheres, o);
+      benchmark::DoNotOptimize(r.image.bytes().data());
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * jobs);
+  state.counters["beads"] = static_cast<double>(bed.size());
+}
+BENCHMARK(BM_RenderRigPtvImages)
+    ->ArgName("threads")
+    ->Arg(1)
+    ->Arg(2)
+    ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace

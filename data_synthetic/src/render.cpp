@@ -14,7 +14,10 @@ RayTable::RayTable(const PinholeCamera& camera, int supersampling)
     : camera_(camera), ss_(supersampling), width_(camera.intrinsics().width_px) {
   CHUTELAB_ASSERT(supersampling >= 1 && supersampling <= 8);
   const int w = camera.intrinsics().width_px, h = camera.intrinsics().height_px;
-  dirs_.resize(static_cast<std::size_t>(w) * h * ss_ * ss_ * 3);
+  const std::size_t count = static_cast<std::size_t>(w) * h * ss_ * ss_;
+  dx_.resize(count);
+  dy_.resize(count);
+  dz_.resize(count);
 #pragma omp parallel for schedule(static)
   for (int y = 0; y < h; ++y) {
     for (int sy = 0; sy < ss_; ++sy) {
@@ -24,10 +27,10 @@ RayTable::RayTable(const PinholeCamera& camera, int supersampling)
           const Eigen::Vector2d p(x - 0.5 + (sx + 0.5) / ss_, y - 0.5 + (sy + 0.5) / ss_);
           const auto ray = camera.line_of_sight(p);
           const Eigen::Vector3d d = ray ? ray->direction : Eigen::Vector3d::Zero();
-          const std::size_t k = ((static_cast<std::size_t>(y) * ss_ + sy) * width_ + x) * ss_ + sx;
-          dirs_[3 * k] = static_cast<float>(d.x());
-          dirs_[3 * k + 1] = static_cast<float>(d.y());
-          dirs_[3 * k + 2] = static_cast<float>(d.z());
+          const std::size_t k = sub_row(y, sy) + static_cast<std::size_t>(x) * ss_ + sx;
+          dx_[k] = static_cast<float>(d.x());
+          dy_[k] = static_cast<float>(d.y());
+          dz_[k] = static_cast<float>(d.z());
         }
       }
     }
@@ -44,7 +47,20 @@ bool image_bounds(const PinholeCamera& cam, const Eigen::Vector3d& c, double r, 
   if (in_cam.z() <= r) return false;
   const auto p = cam.project(c);
   if (!p) return false;
-  const double apparent = cam.intrinsics().focal_px() * r / (in_cam.z() - r) * 1.3 + 2.0;
+  // The silhouette is the image of the tangent cone (half-angle α) around the ray at angle θ
+  // from the axis: its radial half-extent on the normalised plane is tan(θ + α) − tan θ. The
+  // lens stretches it by at most the radial derivative of the distortion there.
+  const double dist = (c - cam.pose().centre()).norm();
+  const double alpha = std::asin(std::min(1.0, r / dist));
+  const double theta = std::acos(std::clamp(in_cam.z() / dist, -1.0, 1.0));
+  if (theta + alpha >= 1.4) return false;  // beyond 80° off axis: outside any sane view
+  const double spread = std::tan(theta + alpha) - std::tan(theta);
+  const CameraIntrinsics& in = cam.intrinsics();
+  const double rho = std::tan(theta + alpha), rho2 = rho * rho;
+  const double stretch =
+      std::abs(1.0 + rho2 * (3.0 * in.k1 + rho2 * (5.0 * in.k2 + 7.0 * rho2 * in.k3))) +
+      6.0 * (std::abs(in.p1) + std::abs(in.p2)) * rho;
+  const double apparent = in.focal_px() * spread * std::max(1.0, stretch) * 1.05 + 1.0;
   x0 = std::max(0, static_cast<int>(std::floor(p->x() - apparent)));
   x1 = std::min(cam.intrinsics().width_px - 1, static_cast<int>(std::ceil(p->x() + apparent)));
   y0 = std::max(0, static_cast<int>(std::floor(p->y() - apparent)));
@@ -112,10 +128,12 @@ Image expose(const RayTable& rays, const std::vector<float>& rgb, const RenderOp
       if (!o.colour) value[0] = 0.299 * value[0] + 0.587 * value[1] + 0.114 * value[2];
       for (int ch = 0; ch < channels; ++ch) {
         double v = value[ch] / o.full_scale;
-        if (o.photons_at_full_scale > 0.0) {
-          v += gauss(rng) * std::sqrt(std::max(0.0, v) / o.photons_at_full_scale);
-        }
-        if (o.read_noise > 0.0) v += o.read_noise * gauss(rng);
+        // Shot (Poisson, as a Gaussian of variance v/photons) and read noise are independent
+        // Gaussians: one draw of their summed variance.
+        const double shot =
+            o.photons_at_full_scale > 0.0 ? std::max(0.0, v) / o.photons_at_full_scale : 0.0;
+        const double variance = shot + o.read_noise * o.read_noise;
+        if (variance > 0.0) v += std::sqrt(variance) * gauss(rng);
         const double q = std::clamp(std::round(v * top), 0.0, top);
         if (o.type == PixelType::u16) {
           image.at<std::uint16_t>(x, y, ch) = static_cast<std::uint16_t>(q);
@@ -136,9 +154,12 @@ RenderResult render_spheres(const RayTable& rays, const SphereScene& scene,
   const std::size_t n = scene.size();
   const Eigen::Vector3d eye = cam.pose().centre();
   const std::size_t sub = static_cast<std::size_t>(w) * h * ss * ss;
-  std::vector<float> depth(sub);
-  std::vector<std::int32_t> owner(sub);
-  std::vector<float> rgb(static_cast<std::size_t>(w) * h * 3, 0.0f);
+  // Per-thread buffers, kept between frames: a frame allocates nothing this large.
+  thread_local std::vector<float> depth, rgb;
+  thread_local std::vector<std::int32_t> owner;
+  depth.resize(sub);
+  owner.resize(sub);
+  rgb.assign(static_cast<std::size_t>(w) * h * 3, 0.0f);
   RenderResult result;
   result.visible.assign(n, 0);
   result.projected.assign(n, Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN()));
@@ -152,9 +173,22 @@ RenderResult render_spheres(const RayTable& rays, const SphereScene& scene,
     return scene.centre[i] + tau * scene.velocity[i];
   };
   const Eigen::Vector3d light = o.light.normalized();
+  // Below this n·h the highlight is under 1e-6 of full scale: skip the pow.
+  const double highlight_cut = std::exp(std::log(1e-6) / std::max(1.0, o.shininess));
+  // x^shininess; by squaring for whole exponents (pow was a sixth of a frame's time).
+  const int whole = static_cast<int>(o.shininess);
+  const bool by_squaring = whole == o.shininess && whole >= 1 && whole <= 1024;
+  const auto highlight = [&](double x) {
+    if (!by_squaring) return std::pow(x, o.shininess);
+    double out = 1.0;
+    for (int e = whole; e > 0; e >>= 1, x *= x) {
+      if (e & 1) out *= x;
+    }
+    return out;
+  };
   const float weight = 1.0f / static_cast<float>(ss * ss * times);
   const auto sub_index = [&](int x, int y, int sx, int sy) {
-    return ((static_cast<std::size_t>(y) * ss + sy) * w + x) * ss + sx;
+    return rays.sub_row(y, sy) + static_cast<std::size_t>(x) * ss + sx;
   };
   for (int s = 0; s < times; ++s) {
     const double tau = times == 1 ? 0.0 : o.exposure_s * ((s + 0.5) / times - 0.5);
@@ -166,23 +200,28 @@ RenderResult render_spheres(const RayTable& rays, const SphereScene& scene,
       const double r = scene.radius[i];
       int x0, x1, y0, y1;
       if (!image_bounds(cam, c, r, x0, x1, y0, y1)) continue;
-      const Eigen::Vector3d oc = c - eye;
-      const double oc2 = oc.squaredNorm(), r2 = r * r;
+      // Single precision with the stable form of the ray–sphere test: the squared distance q
+      // of the centre from the ray, not b² − (|oc|² − r²), which cancels at 1.6 m.
+      const Eigen::Vector3f oc = (c - eye).cast<float>();
+      const float r2 = static_cast<float>(r * r);
+      const auto id = static_cast<std::int32_t>(i);
+      const float *DX = rays.dx(), *DY = rays.dy(), *DZ = rays.dz();
+      float* dep = depth.data();
+      std::int32_t* own = owner.data();
       for (int y = y0; y <= y1; ++y) {
         for (int sy = 0; sy < ss; ++sy) {
-          for (int x = x0; x <= x1; ++x) {
-            for (int sx = 0; sx < ss; ++sx) {
-              const Eigen::Vector3d d = rays.direction(x, y, sx, sy).cast<double>();
-              const double b = d.dot(oc);
-              const double disc = b * b - (oc2 - r2);  // |d| = 1
-              if (disc < 0.0) continue;
-              const double t = b - std::sqrt(disc);
-              const std::size_t k = sub_index(x, y, sx, sy);
-              if (t > 0.0 && t < depth[k]) {
-                depth[k] = static_cast<float>(t);
-                owner[k] = static_cast<std::int32_t>(i);
-              }
-            }
+          const std::size_t row = rays.sub_row(y, sy);
+          const std::size_t j0 = row + static_cast<std::size_t>(x0) * ss,
+                            j1 = row + static_cast<std::size_t>(x1 + 1) * ss;
+#pragma omp simd
+          for (std::size_t j = j0; j < j1; ++j) {
+            const float b = DX[j] * oc.x() + DY[j] * oc.y() + DZ[j] * oc.z();
+            const float px = oc.x() - b * DX[j], py = oc.y() - b * DY[j], pz = oc.z() - b * DZ[j];
+            const float q = px * px + py * py + pz * pz;
+            const float t = b - std::sqrt(std::max(0.0f, r2 - q));
+            const bool closer = q < r2 && t > 0.0f && t < dep[j];
+            dep[j] = closer ? t : dep[j];
+            own[j] = closer ? id : own[j];
           }
         }
       }
@@ -206,7 +245,8 @@ RenderResult render_spheres(const RayTable& rays, const SphereScene& scene,
             const Eigen::Vector3d l = o.headlight ? Eigen::Vector3d(-d) : light;
             const Eigen::Vector3d half = (l - d).normalized();  // Blinn: between light and viewer
             const double diff = std::max(0.0, normal.dot(l));
-            const double spec = std::pow(std::max(0.0, normal.dot(half)), o.shininess);
+            const double nh = normal.dot(half);
+            const double spec = nh > highlight_cut ? highlight(nh) : 0.0;
             const bool tracer = !scene.tracer.empty() && scene.tracer[i];
             const Eigen::Vector3d albedo = tracer ? o.tracer_rgb : o.bead_rgb;
             acc += (albedo * (o.ambient + o.diffuse * diff) +

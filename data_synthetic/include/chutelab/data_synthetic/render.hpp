@@ -57,15 +57,24 @@ class RayTable {
   int supersampling() const { return ss_; }
   // Unit direction of sub-pixel (sx, sy) of pixel (x, y), world frame.
   Eigen::Vector3f direction(int x, int y, int sx, int sy) const {
-    const std::size_t k = ((static_cast<std::size_t>(y) * ss_ + sy) * width_ + x) * ss_ + sx;
-    return {dirs_[3 * k], dirs_[3 * k + 1], dirs_[3 * k + 2]};
+    const std::size_t k = sub_row(y, sy) + static_cast<std::size_t>(x) * ss_ + sx;
+    return {dx_[k], dy_[k], dz_[k]};
   }
+  // Sub-pixel rays are stored by sub-row, x then sx fastest, one array per component, so a
+  // run of a sub-row is contiguous for vector loops: sub-pixel (x, sx) of the row is at
+  // sub_row(y, sy) + x·ss + sx.
+  std::size_t sub_row(int y, int sy) const {
+    return (static_cast<std::size_t>(y) * ss_ + sy) * width_ * ss_;
+  }
+  const float* dx() const { return dx_.data(); }
+  const float* dy() const { return dy_.data(); }
+  const float* dz() const { return dz_.data(); }
 
  private:
   PinholeCamera camera_;
   int ss_;
   int width_;
-  std::vector<float> dirs_;
+  std::vector<float> dx_, dy_, dz_;
 };
 
 RenderResult render_spheres(const RayTable& rays, const SphereScene& scene,
