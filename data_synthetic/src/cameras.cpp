@@ -48,6 +48,13 @@ bool usable_as_folder(const std::string& name) {
 
 }  // namespace
 
+void require_keys(const CaseSection& section, std::initializer_list<const char*> keys) {
+  for (const char* key : keys) {
+    if (!section.has(key))
+      throw UserError("missing key '" + section.key_path(key) + "'", section.location(key));
+  }
+}
+
 std::vector<NamedCamera> read_cameras(const CaseSection& root) {
   const std::vector<CaseSection> sections = root.sections("camera");
   if (sections.empty())
@@ -65,9 +72,7 @@ std::vector<NamedCamera> read_cameras(const CaseSection& root) {
       throw UserError("key '" + s.key_path("name") + "' = '" + name + "' names two cameras",
                       s.location("name"));
     // Lens, pitch and size have no defaults here: a preset is the case file's, not the code's.
-    for (const char* key : {"focal_length", "pixel_pitch", "width_px", "height_px"}) {
-      if (!s.has(key)) throw UserError("missing key '" + s.key_path(key) + "'", s.location(key));
-    }
+    require_keys(s, {"focal_length", "pixel_pitch", "width_px", "height_px"});
     const CameraIntrinsics in = read_intrinsics(s, CameraIntrinsics{});
     const Eigen::Vector3d eye = point_key(s, "position", {});
     const Eigen::Vector3d target = point_key(s, "look_at", {});

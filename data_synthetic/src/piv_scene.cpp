@@ -43,18 +43,6 @@ Eigen::Vector2d AnalyticFlow::velocity(double x, double z) const {
   return {vx, vz};
 }
 
-CameraIntrinsics rig_piv_camera() {
-  CameraIntrinsics in;
-  in.width_px = 1080;
-  in.height_px = 170;
-  in.focal_length_m = 0.028;
-  // 0.75 m over 1080 px at 1.6 m: f/pitch = 1.6·1080/0.75 = 2304 px, pitch = 12.2 µm.
-  in.pixel_pitch_m = 0.028 / (1.6 * 1080.0 / 0.75);
-  in.cx_px = 539.5;
-  in.cy_px = 84.5;
-  return in;
-}
-
 RenderOptions default_piv_render() {
   RenderOptions r;
   r.supersampling = 3;
@@ -68,12 +56,13 @@ RenderOptions default_piv_render() {
 
 PivSceneOptions read_piv_scene(const CaseSection& root) {
   PivSceneOptions o;
-  o.intrinsics = rig_piv_camera();
   o.render = default_piv_render();
+  // The camera is the case's (examples/synth_piv_chute.toml holds the rig's), not the code's.
   const CaseSection cam = root.section("camera");
-  o.camera_height_m = cam.number("height", 1.6, Range::positive());
-  o.camera_z_m = cam.number("z", 0.45);
-  o.intrinsics = read_intrinsics(cam, rig_piv_camera());
+  require_keys(cam, {"height", "z", "focal_length", "pixel_pitch", "width_px", "height_px"});
+  o.camera_height_m = cam.number("height", Range::positive());
+  o.camera_z_m = cam.number("z");
+  o.intrinsics = read_intrinsics(cam, CameraIntrinsics{});
   const CaseSection beads = root.section("beads");
   o.bead_diameter_m = beads.number("diameter", 0.003, Range::positive());
   o.coverage = beads.number("coverage", 0.6, Range{0.0, 0.9, false, true});

@@ -22,9 +22,27 @@ namespace {
 using chutelab::testing::run_chutelab;
 using chutelab::testing::TempDir;
 
+// The sections of a shipped example named `keep` (e.g. "[camera]"), as text: the tests use the
+// rig's camera presets, which live in the examples, not in code.
+std::string example_sections(const std::string& file, const std::string& keep) {
+  std::ifstream in(std::string(CHUTELAB_SOURCE_DIR) + "/examples/" + file);
+  std::stringstream text;
+  std::string line;
+  bool skip = true;
+  while (std::getline(in, line)) {
+    if (line.rfind("[", 0) == 0) skip = line != keep;
+    if (!skip) text << line << "\n";
+  }
+  return text.str();
+}
+
+std::string piv_camera() {
+  return example_sections("synth_piv_chute.toml", "[camera]");
+}
+
 TEST(SynthCli, PivOfASyntheticShearFlowMatchesItsTruth) {
   TempDir dir;
-  std::ofstream(dir / "case.toml") << R"([flow]
+  std::ofstream(dir / "case.toml") << piv_camera() << R"([flow]
 type = "shear"
 speed = 2.0
 shear = 10.0
@@ -135,7 +153,7 @@ csv = "beads.csv"
       csv << k << ",glass," << beads[k][0] << ",0.0015," << beads[k][1] << ",0.1,0,2.0,0,0,0\n";
     }
   }
-  std::ofstream(dir / "synth.toml") << "[sequence]\nseed = 5\n";
+  std::ofstream(dir / "synth.toml") << piv_camera() << "[sequence]\nseed = 5\n";
   std::string err;
   ASSERT_EQ(run_chutelab(
                 "dem " + (dir / "dem.toml").string() + " --out " + (dir / "run.h5").string(), &err),
@@ -184,14 +202,8 @@ csv = "beads.csv"
 
 // A small PTV case: the shipped rig's cameras, 12 frames of a short bed section.
 std::string small_ptv_case() {
-  std::ifstream rig(std::string(CHUTELAB_SOURCE_DIR) + "/examples/synth_ptv_rig.toml");
   std::stringstream text;
-  std::string line;
-  bool skip = false;
-  while (std::getline(rig, line)) {  // the rig's [[camera]] sections, the rest replaced
-    if (line.rfind("[", 0) == 0) skip = line != "[[camera]]";
-    if (!skip) text << line << "\n";
-  }
+  text << example_sections("synth_ptv_rig.toml", "[[camera]]");
   text << R"(
 [bed]
 volume_fraction = 0.2
@@ -392,7 +404,7 @@ TEST(SynthCli, BadPtvCasesAreOneLineErrors) {
 
 TEST(SynthCli, BadCaseIsAOneLineErrorAndWritesNothing) {
   TempDir dir;
-  std::ofstream(dir / "case.toml") << "[flow]\ntype = \"tornado\"\n";
+  std::ofstream(dir / "case.toml") << piv_camera() << "[flow]\ntype = \"tornado\"\n";
   std::string err;
   EXPECT_EQ(
       run_chutelab("synth piv " + (dir / "case.toml").string() + " --out " + (dir / "out").string(),
@@ -401,6 +413,14 @@ TEST(SynthCli, BadCaseIsAOneLineErrorAndWritesNothing) {
   EXPECT_NE(err.find("key 'flow.type' = 'tornado' is not one of: uniform, shear, vortex, chute"),
             std::string::npos)
       << err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out"));
+  // The camera preset is the case's: without it there is no camera.
+  std::ofstream(dir / "case.toml") << "[flow]\ntype = \"shear\"\n";
+  EXPECT_EQ(
+      run_chutelab("synth piv " + (dir / "case.toml").string() + " --out " + (dir / "out").string(),
+                   &err),
+      1);
+  EXPECT_NE(err.find("missing key 'camera.height'"), std::string::npos) << err;
   EXPECT_FALSE(std::filesystem::exists(dir / "out"));
   EXPECT_EQ(run_chutelab("synth", &err), 1);  // which scene?
 }

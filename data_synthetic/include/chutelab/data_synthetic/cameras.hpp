@@ -3,6 +3,7 @@
 // case files (examples/synth_ptv_rig.toml holds the three PTV cameras of Fig. 4.1), and written
 // into the truth files in one layout (docs/formats.md "Cameras in truth files").
 
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,10 @@ struct NamedCamera {
 // focal_length, pixel_pitch, width_px, height_px, cx, cy, k1, k2, k3, p1, p2 of a camera section,
 // each falling back to `defaults` (cx, cy to the image centre when the size changes).
 CameraIntrinsics read_intrinsics(const CaseSection& section, const CameraIntrinsics& defaults);
+
+// A missing one of `keys` is a "missing key" error naming it: the keys of a camera preset
+// have no defaults in code.
+void require_keys(const CaseSection& section, std::initializer_list<const char*> keys);
 
 // The [[camera]] sections: name, position and look_at (chute frame, m), up (default +x, so that
 // image x runs downstream) and the intrinsics, of which the lens, pixel pitch and image size are

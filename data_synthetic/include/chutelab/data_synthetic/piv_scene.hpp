@@ -31,7 +31,7 @@ struct AnalyticFlow {
 };
 
 struct PivSceneOptions {
-  CameraIntrinsics intrinsics;   // defaults: the rig's PIV camera (rig_piv_camera)
+  CameraIntrinsics intrinsics;   // [camera]: examples/synth_piv_chute.toml has the rig's
   double camera_height_m = 1.6;  // above the base, looking straight down (§2.2)
   double camera_z_m = 0.45;      // chute z under the camera (half way down a 0.9 m chute)
   double bead_diameter_m = 0.003;
@@ -47,9 +47,7 @@ struct PivSceneOptions {
   std::uint64_t seed = 1;
 };
 
-// The rig's PIV camera: 28 mm lens, 1080 × 170 px covering about 0.75 m × 0.08 m at 1.6 m,
-// beads of 3 mm about 4.3 px across.
-CameraIntrinsics rig_piv_camera();
+// Black base, gray images, supersampling 3, the 0.3 ms exposure of §2.2.
 RenderOptions default_piv_render();
 
 // Reads [camera], [beads], [flow], [sequence] and [render] of a synth case (docs/synthetic.md).
