@@ -181,9 +181,10 @@ CorrelationPeak find_correlation_peak(std::span<const float> plane, int size, in
   CorrelationPeak peak;
   // Maximum first (a vectorised reduction), then where it is.
   const std::size_t m2 = static_cast<std::size_t>(m) * m;
+  // A ternary, not std::max: with -fno-trapping-math GCC vectorises this form of the reduction.
   float top = -std::numeric_limits<float>::infinity();
 #pragma omp simd reduction(max : top)
-  for (std::size_t k = 0; k < m2; ++k) top = std::max(top, plane[k]);
+  for (std::size_t k = 0; k < m2; ++k) top = plane[k] > top ? plane[k] : top;
   std::size_t at_top = 0;
   while (plane[at_top] != top) ++at_top;
   const int best_x = to_shift(static_cast<int>(at_top % m));
@@ -202,19 +203,35 @@ CorrelationPeak find_correlation_peak(std::span<const float> plane, int size, in
   peak.height = best * norm;
   if (!want_second) return peak;
   // Second peak: the highest local maximum outside the 5×5 neighbourhood of the first.
-  double second = 0.0;
+  float second = 0.0f;
   for (int iy = 0; iy < m; ++iy) {
     const float* row = plane.data() + static_cast<std::size_t>(iy) * m;
     const float* up = plane.data() + static_cast<std::size_t>(iy == 0 ? m - 1 : iy - 1) * m;
     const float* down = plane.data() + static_cast<std::size_t>(iy == m - 1 ? 0 : iy + 1) * m;
     const bool near_row = std::abs(to_shift(iy) - best_y) <= 2;
-    for (int ix = 0; ix < m; ++ix) {
+    const auto local_max = [&](int ix) {
       const float r = row[ix];
-      if (r <= second) continue;
-      if (near_row && std::abs(to_shift(ix) - best_x) <= 2) continue;
       const float left = row[ix == 0 ? m - 1 : ix - 1];
       const float right = row[ix == m - 1 ? 0 : ix + 1];
-      if (r >= left && r >= right && r >= up[ix] && r >= down[ix]) second = r;
+      return r >= left && r >= right && r >= up[ix] && r >= down[ix];
+    };
+    if (near_row) {  // the first peak's neighbourhood is excluded: pixel by pixel
+      for (int ix = 0; ix < m; ++ix) {
+        if (std::abs(to_shift(ix) - best_x) > 2 && row[ix] > second && local_max(ix))
+          second = row[ix];
+      }
+      continue;
+    }
+    for (int ix : {0, m - 1}) {  // the columns whose neighbours wrap
+      if (row[ix] > second && local_max(ix)) second = row[ix];
+    }
+    // Interior columns as one vector reduction.
+#pragma omp simd reduction(max : second)
+    for (int ix = 1; ix < m - 1; ++ix) {
+      const float r = row[ix];
+      const bool is_max = r >= row[ix - 1] && r >= row[ix + 1] && r >= up[ix] && r >= down[ix];
+      const float candidate = is_max ? r : 0.0f;
+      second = candidate > second ? candidate : second;
     }
   }
   peak.second = second * norm;

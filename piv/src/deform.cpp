@@ -18,35 +18,36 @@ int mirror(int k, int n) {
   return k < n ? k : period - k;
 }
 
-// Stencil weights for samples floor(x)−1 … floor(x)+2 at fraction t (4-tap kernels).
-inline void weights4(Interpolation method, float t, float w[4]) {
+// Stencil weights for samples floor(x)−1 … floor(x)+2 at fraction t (4-tap kernels), written
+// to w[k·stride] (a stride lets a vector loop store them straight into per-tap rows).
+inline void weights4(Interpolation method, float t, float* w, std::size_t stride = 1) {
   const float t2 = t * t, t3 = t2 * t;
   if (method == Interpolation::bspline3) {
     const float s = 1.0f - t;
     w[0] = s * s * s / 6.0f;
-    w[1] = (3.0f * t3 - 6.0f * t2 + 4.0f) / 6.0f;
-    w[2] = (-3.0f * t3 + 3.0f * t2 + 3.0f * t + 1.0f) / 6.0f;
-    w[3] = t3 / 6.0f;
+    w[stride] = (3.0f * t3 - 6.0f * t2 + 4.0f) / 6.0f;
+    w[2 * stride] = (-3.0f * t3 + 3.0f * t2 + 3.0f * t + 1.0f) / 6.0f;
+    w[3 * stride] = t3 / 6.0f;
   } else {  // Keys (1981), a = −0.5
     w[0] = -0.5f * t3 + t2 - 0.5f * t;
-    w[1] = 1.5f * t3 - 2.5f * t2 + 1.0f;
-    w[2] = -1.5f * t3 + 2.0f * t2 + 0.5f * t;
-    w[3] = 0.5f * t3 - 0.5f * t2;
+    w[stride] = 1.5f * t3 - 2.5f * t2 + 1.0f;
+    w[2 * stride] = -1.5f * t3 + 2.0f * t2 + 0.5f * t;
+    w[3 * stride] = 0.5f * t3 - 0.5f * t2;
   }
 }
 
 // Quintic B-spline weights for samples floor(x)−2 … floor(x)+3: β⁵(t + 2 − k), expanded from
 // β⁵(x) = (1/120) Σₖ (−1)ᵏ C(6,k) (x + 3 − k)₊⁵ on [0, 1).
-inline void weights6(float t, float w[6]) {
+inline void weights6(float t, float* w, std::size_t stride = 1) {
   const float t2 = t * t, t3 = t2 * t, t4 = t3 * t, t5 = t4 * t;
   const float s = 1.0f - t, s2 = s * s;
   constexpr float k = 1.0f / 120.0f;
   w[0] = k * s2 * s2 * s;
-  w[1] = k * (26.0f - 50.0f * t + 20.0f * t2 + 20.0f * t3 - 20.0f * t4 + 5.0f * t5);
-  w[2] = k * (66.0f - 60.0f * t2 + 30.0f * t4 - 10.0f * t5);
-  w[3] = k * (26.0f + 50.0f * t + 20.0f * t2 - 20.0f * t3 - 20.0f * t4 + 10.0f * t5);
-  w[4] = k * (1.0f + 5.0f * t + 10.0f * t2 + 10.0f * t3 + 5.0f * t4 - 5.0f * t5);
-  w[5] = k * t5;
+  w[stride] = k * (26.0f - 50.0f * t + 20.0f * t2 + 20.0f * t3 - 20.0f * t4 + 5.0f * t5);
+  w[2 * stride] = k * (66.0f - 60.0f * t2 + 30.0f * t4 - 10.0f * t5);
+  w[3 * stride] = k * (26.0f + 50.0f * t + 20.0f * t2 - 20.0f * t3 - 20.0f * t4 + 10.0f * t5);
+  w[4 * stride] = k * (1.0f + 5.0f * t + 10.0f * t2 + 10.0f * t3 + 5.0f * t4 - 5.0f * t5);
+  w[5 * stride] = k * t5;
 }
 
 // One causal + anti-causal pass of the recursive filter 1/((1 − z q)(1 − z/q)) with mirror
@@ -339,15 +340,13 @@ struct PredictorRows {
 };
 
 struct RowScratch {
-  std::vector<int> ox, oy;     // integer stencil offsets per pixel
-  std::vector<float> wx, wy;   // K weights per pixel, stored K rows of width
-  std::vector<float> partial;  // Σ_i wx·c of one stencil row, per pixel of a run
+  std::vector<int> ox, oy;    // integer stencil offsets per pixel
+  std::vector<float> wx, wy;  // K weights per pixel, stored K rows of width
   explicit RowScratch(int width, int k)
       : ox(width),
         oy(width),
         wx(static_cast<std::size_t>(k) * width),
-        wy(static_cast<std::size_t>(k) * width),
-        partial(width) {}
+        wy(static_cast<std::size_t>(k) * width) {}
 };
 
 // Resamples row y of img at (x + sign·hu[x], y + sign·hv[x]). The stencil's integer offset is
@@ -358,23 +357,30 @@ void resample_row(const ResamplingImage& img, int y, float sign, const float* hu
                   float* out, RowScratch& s) {
   const int w = img.width;
   const float xmax = static_cast<float>(img.width), ymax = static_cast<float>(img.height);
+  // Plain pointers: the vectoriser does not hoist loads of the vectors' own pointers.
+  int* const ox = s.ox.data();
+  int* const oy = s.oy.data();
+  float* const wxs = s.wx.data();
+  float* const wys = s.wy.data();
+#pragma omp simd
   for (int x = 0; x < w; ++x) {
-    const float px = std::clamp(static_cast<float>(x) + sign * hu[x], -1.0f, xmax);
-    const float py = std::clamp(static_cast<float>(y) + sign * hv[x], -1.0f, ymax);
-    const float fx = std::floor(px), fy = std::floor(py);
-    s.ox[x] = static_cast<int>(fx) - x;
-    s.oy[x] = static_cast<int>(fy);
-    float wx[K], wy[K];
+    // By value, not std::clamp: its reference result blocks vectorisation.
+    const float ux = static_cast<float>(x) + sign * hu[x],
+                uy = static_cast<float>(y) + sign * hv[x];
+    const float px = ux < -1.0f ? -1.0f : (ux > xmax ? xmax : ux);
+    const float py = uy < -1.0f ? -1.0f : (uy > ymax ? ymax : uy);
+    // floor as truncation of a positive number (p ≥ −1): floorf itself does not vectorise.
+    const int ix = static_cast<int>(px + 2.0f) - 2, iy = static_cast<int>(py + 2.0f) - 2;
+    const float fx = static_cast<float>(ix), fy = static_cast<float>(iy);
+    ox[x] = ix - x;
+    oy[x] = iy;
+    const auto row = static_cast<std::size_t>(w);
     if constexpr (K == 6) {
-      weights6(px - fx, wx);
-      weights6(py - fy, wy);
+      weights6(px - fx, wxs + x, row);
+      weights6(py - fy, wys + x, row);
     } else {
-      weights4(img.method, px - fx, wx);
-      weights4(img.method, py - fy, wy);
-    }
-    for (int k = 0; k < K; ++k) {
-      s.wx[static_cast<std::size_t>(k) * w + x] = wx[k];
-      s.wy[static_cast<std::size_t>(k) * w + x] = wy[k];
+      weights4(img.method, px - fx, wxs + x, row);
+      weights4(img.method, py - fy, wys + x, row);
     }
   }
   constexpr int h = K / 2 - 1;  // taps left of (and above) the sample
@@ -387,18 +393,22 @@ void resample_row(const ResamplingImage& img, int y, float sign, const float* hu
                         (x + s.ox[x] - h + P);
     const int n = end - x;
     float* acc = out + x;
-    std::fill(acc, acc + n, 0.0f);
-    for (int j = 0; j < K; ++j) {
-      const float* row = base + static_cast<std::size_t>(j) * stride;
-      float* part = s.partial.data();
-      std::fill(part, part + n, 0.0f);
-      for (int i = 0; i < K; ++i) {
-        const float* wxi = s.wx.data() + static_cast<std::size_t>(i) * w + x;
-        const float* src = row + i;
-        for (int q = 0; q < n; ++q) part[q] += wxi[q] * src[q];
+    const float* wx = s.wx.data() + x;
+    const float* wy = s.wy.data() + x;
+    // All K×K taps of a pixel in registers, pixels across the vector lanes: each tap is one
+    // contiguous load, with no partial sums going through memory.
+#pragma omp simd
+    for (int q = 0; q < n; ++q) {
+      float sum = 0.0f;
+#pragma GCC unroll 6
+      for (int j = 0; j < K; ++j) {
+        const float* row = base + static_cast<std::size_t>(j) * stride + q;
+        float part = 0.0f;
+#pragma GCC unroll 6
+        for (int i = 0; i < K; ++i) part += wx[static_cast<std::size_t>(i) * w + q] * row[i];
+        sum += wy[static_cast<std::size_t>(j) * w + q] * part;
       }
-      const float* wyj = s.wy.data() + static_cast<std::size_t>(j) * w + x;
-      for (int q = 0; q < n; ++q) acc[q] += wyj[q] * part[q];
+      acc[q] = sum;
     }
     x = end;
   }
