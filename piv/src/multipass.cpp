@@ -269,8 +269,14 @@ PivField PivProcessor::process_pair(std::span<const float> a, std::span<const fl
     const bool deformed = options_.deform && have_predictor;
     if (deformed) {
       if (!resampling_ready) {  // prefilter once per pair, reuse for every later pass
-        prepare_resampling(a, width_, height_, options_.interpolation, ws.resample_a);
-        prepare_resampling(b, width_, height_, options_.interpolation, ws.resample_b);
+        // The two frames side by side: each prefilter is a serial recursion.
+#pragma omp parallel sections num_threads(2) if (parallel)
+        {
+#pragma omp section
+          prepare_resampling(a, width_, height_, options_.interpolation, ws.resample_a);
+#pragma omp section
+          prepare_resampling(b, width_, height_, options_.interpolation, ws.resample_b);
+        }
         resampling_ready = true;
       }
       deform_symmetric(ws.resample_a, ws.resample_b, dense, ws.warped_a, ws.warped_b);

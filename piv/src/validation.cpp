@@ -1,5 +1,7 @@
 #include "chutelab/piv/validation.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -42,6 +44,8 @@ int normalized_median_test(VectorField2D& field, const MedianTestOptions& option
   if (!options.enabled) return 0;
   const Grid2D& g = field.grid;
   std::vector<std::uint8_t> reject(g.size(), 0);
+  // Rows are independent (each node reads its neighbours' values, writes only its own flag).
+#pragma omp parallel for schedule(static) if (!omp_in_parallel() && g.size() > 1000)
   for (int j = 0; j < g.ny; ++j) {
     for (int i = 0; i < g.nx; ++i) {
       const std::size_t c = g.index(i, j);
