@@ -74,6 +74,7 @@ BENCHMARK(BM_PivPair)
 // A sequence as `chutelab piv --sequence` runs it: pairs spread over the threads.
 void BM_PivSequence(benchmark::State& state) {
   const int threads = static_cast<int>(state.range(0));
+  omp_set_num_threads(threads);  // else a one-thread team would still split each pair's windows
   std::vector<const testing::ImagePair*> pairs;
   for (unsigned s = 1; s <= 8; ++s) pairs.push_back(&rig_pair(s));
   piv::PivProcessor piv(bench_options(static_cast<int>(state.range(1))), 1080, 170);
