@@ -3,10 +3,11 @@ function(chutelab_target_settings target)
   target_compile_features(${target} PUBLIC cxx_std_20)
   set_target_properties(${target} PROPERTIES CXX_EXTENSIONS OFF)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Werror)
-  # Nothing here traps on floating-point exceptions; without this GCC will not if-convert float
-  # comparisons and conversions, which keeps loops such as the resampling weights scalar.
-  # Values are unchanged (no reassociation, no fast-math).
-  target_compile_options(${target} PRIVATE -fno-trapping-math)
+  # Nothing here traps on floating-point exceptions or reads errno after sqrt; without these
+  # GCC will not if-convert float compares and conversions, nor vectorise sqrt, which keeps
+  # loops such as the resampling weights and the contact kernel scalar. Values are unchanged
+  # (no reassociation, no fast-math).
+  target_compile_options(${target} PRIVATE -fno-trapping-math -fno-math-errno)
   # GCC 12 reports -Wrestrict on ordinary std::string concatenation at -O2/-O3 (GCC bug 105329,
   # fixed in 13); the warning is off for that compiler only.
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)

@@ -2,6 +2,7 @@ chutelab_add_library(dem
   SOURCES
     src/case.cpp
     src/contact.cpp
+    src/contact_batch.cpp
     src/run.cpp
     src/run_file.cpp
     src/system.cpp

@@ -105,6 +105,14 @@ System::System(SystemConfig config) : config_(std::move(config)) {
       min_contact_time_ = std::min(min_contact_time_, coeff_pp_[a * S + b].contact_time);
     }
   }
+  for (const PairCoefficients& c : coeff_pp_) {
+    pp_kn_.push_back(c.kn);
+    pp_kt_.push_back(c.kt);
+    pp_eta_n_.push_back(c.eta_n);
+    pp_eta_t_.push_back(c.eta_t);
+    pp_mu_.push_back(c.mu);
+    pp_mu_r_.push_back(c.mu_r);
+  }
   coeff_pw_.resize(static_cast<std::size_t>(S) * W);
   for (int s = 0; s < S; ++s) {
     for (int w = 0; w < W; ++w) {
@@ -602,20 +610,56 @@ void System::compute_forces() {
   const auto& per = config_.periodic;
   const int threads = n > kParallelMin ? omp_get_max_threads() : 1;
   foreign_.resize(static_cast<std::size_t>(threads));
+  batches_.resize(static_cast<std::size_t>(threads));
+  const ParticleMotion motion{p_.vx.data(), p_.vy.data(), p_.vz.data(),
+                              p_.wx.data(), p_.wy.data(), p_.wz.data()};
+  const CoefficientTable table{pp_kn_.data(),    pp_kt_.data(), pp_eta_n_.data(),
+                               pp_eta_t_.data(), pp_mu_.data(), pp_mu_r_.data()};
   std::uint64_t contacts = 0;
   // Each thread owns a contiguous range of the cell-sorted particles. A pair's force goes to
   // both partners; a partner outside the owner's range gets it through the owner's `foreign`
   // list, applied after the loop in thread order: no races, no atomics, and a fixed order of
-  // summation for a given thread count.
+  // summation for a given thread count. Touching pairs are collected in a batch and their
+  // forces computed together by the vectorised kernel (contact_batch.hpp), then applied in
+  // the order they were found.
 #pragma omp parallel num_threads(threads) reduction(+ : contacts)
   {
     const int t = omp_get_thread_num();
     const std::size_t lo = n * t / threads, hi = n * (t + 1) / threads;
     std::vector<ForeignForce>& foreign = foreign_[t];
+    ContactBatch& batch = batches_[t];
+    int queued = 0;  // a local, not batch.size: stores into the batch's arrays may alias it
     foreign.clear();
     for (std::size_t i = lo; i < hi; ++i) {
       p_.fx[i] = p_.fy[i] = p_.fz[i] = p_.tx[i] = p_.ty[i] = p_.tz[i] = 0.0;
     }
+    const auto flush = [&] {
+      batch.size = queued;
+      evaluate_contact_batch(batch, motion, table, dt);
+      for (int q = 0; q < queued; ++q) {
+        const std::uint32_t i = batch.i[q], j = batch.j[q];
+        nbr_spring_[batch.k[q]] = Vec3{batch.sx[q], batch.sy[q], batch.sz[q]};
+        p_.fx[i] += batch.fx[q];
+        p_.fy[i] += batch.fy[q];
+        p_.fz[i] += batch.fz[q];
+        p_.tx[i] += batch.tax[q];
+        p_.ty[i] += batch.tay[q];
+        p_.tz[i] += batch.taz[q];
+        if (j >= lo && j < hi) {
+          p_.fx[j] -= batch.fx[q];
+          p_.fy[j] -= batch.fy[q];
+          p_.fz[j] -= batch.fz[q];
+          p_.tx[j] += batch.tbx[q];
+          p_.ty[j] += batch.tby[q];
+          p_.tz[j] += batch.tbz[q];
+        } else {
+          foreign.push_back({j, Vec3{-batch.fx[q], -batch.fy[q], -batch.fz[q]},
+                             Vec3{batch.tbx[q], batch.tby[q], batch.tbz[q]}});
+        }
+      }
+      contacts += static_cast<std::uint64_t>(queued);
+      queued = 0;
+    };
     for (std::size_t i = lo; i < hi; ++i) {
       const int si = p_.species[i];
       const double ri = radius_[si];
@@ -634,30 +678,21 @@ void System::compute_forces() {
           nbr_spring_[k] = Vec3{};  // the contact has ended: its history goes with it
           continue;
         }
-        const double dist = std::sqrt(d2);
-        ContactGeometry geo;
-        geo.n = (1.0 / dist) * d;
-        geo.overlap = rsum - dist;
-        const Vec3 wj{p_.wx[j], p_.wy[j], p_.wz[j]};
-        geo.v_rel = vi - Vec3{p_.vx[j], p_.vy[j], p_.vz[j]} + cross(ri * wi + rj * wj, geo.n);
-        geo.w_rel = wi - wj;
-        const PairCoefficients& coeff = coeff_pp_[si * S + sj];
-        geo.rolling_radius = coeff.mu_r > 0.0 ? ri * rj / rsum : 0.0;  // eq. 3.14, when used
-        const ContactForce cf =
-            LinearSpringDashpot::evaluate(coeff, geo, ri, rj, dt, nbr_spring_[k]);
-        f = f + cf.force;
-        tq = tq + cf.torque_a;
-        ++contacts;
-        if (j >= lo && j < hi) {
-          p_.fx[j] -= cf.force.x;
-          p_.fy[j] -= cf.force.y;
-          p_.fz[j] -= cf.force.z;
-          p_.tx[j] += cf.torque_b.x;
-          p_.ty[j] += cf.torque_b.y;
-          p_.tz[j] += cf.torque_b.z;
-        } else {
-          foreign.push_back({j, -cf.force, cf.torque_b});
-        }
+        const int q = queued++;
+        batch.i[q] = static_cast<std::uint32_t>(i);
+        batch.j[q] = j;
+        batch.k[q] = k;
+        batch.type[q] = static_cast<std::uint32_t>(si * S + sj);
+        batch.dx[q] = d.x;
+        batch.dy[q] = d.y;
+        batch.dz[q] = d.z;
+        batch.d2[q] = d2;
+        batch.ri[q] = ri;
+        batch.rj[q] = rj;
+        batch.sx[q] = nbr_spring_[k].x;
+        batch.sy[q] = nbr_spring_[k].y;
+        batch.sz[q] = nbr_spring_[k].z;
+        if (queued == ContactBatch::kCapacity) flush();
       }
       // Particle–wall: the wall is fixed in the frame and of infinite mass (§3.2).
       for (int w = 0; w < W && !fixed_[si]; ++w) {
@@ -704,6 +739,7 @@ void System::compute_forces() {
       p_.ty[i] += tq.y;
       p_.tz[i] += tq.z;
     }
+    flush();
   }
   for (const auto& list : foreign_) {  // thread order: the summation order is fixed
     for (const ForeignForce& ff : list) {

@@ -3,9 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 #include <random>
+#include <vector>
 
 #include "chutelab/dem/contact.hpp"
+#include "chutelab/dem/contact_batch.hpp"
 #include "dem_test_util.hpp"
 
 namespace chutelab::dem {
@@ -138,6 +141,113 @@ TEST(PairCoefficients, FollowEquations38And39) {
               1e-15);
   // The damped oscillator with these η loses exactly en per bounce: exp(−η tc / 2m) = en.
   EXPECT_NEAR(std::exp(-c.eta_n * c.contact_time / (2 * m)), 0.96, 1e-12);
+}
+
+}  // namespace
+}  // namespace chutelab::dem
+
+namespace chutelab::dem {
+namespace {
+
+// The vectorised batch kernel against the scalar contact law it mirrors, over random contacts
+// of two pair types: sticking and sliding, fresh and loaded springs, with rolling friction.
+TEST(ContactBatch, MatchesTheScalarContactLaw) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  PairCoefficients types[2];
+  ContactParameters p;
+  p.kn = 1000;
+  p.en = 0.9;
+  p.et = 0.5;
+  p.mu = 0.3;
+  p.mu_r = 0.0;
+  types[0] = pair_coefficients(p, 1e-5);
+  p.kn = 3000;
+  p.mu = 0.05;
+  p.mu_r = 0.01;
+  types[1] = pair_coefficients(p, 3e-5);
+  std::vector<double> kn, kt, eta_n, eta_t, mu, mu_r;
+  for (const auto& c : types) {
+    kn.push_back(c.kn);
+    kt.push_back(c.kt);
+    eta_n.push_back(c.eta_n);
+    eta_t.push_back(c.eta_t);
+    mu.push_back(c.mu);
+    mu_r.push_back(c.mu_r);
+  }
+  const CoefficientTable table{kn.data(),    kt.data(), eta_n.data(),
+                               eta_t.data(), mu.data(), mu_r.data()};
+  const int n = ContactBatch::kCapacity;
+  std::vector<double> vx(2 * n), vy(2 * n), vz(2 * n), wx(2 * n), wy(2 * n), wz(2 * n);
+  for (int k = 0; k < 2 * n; ++k) {
+    vx[k] = 0.02 * u(rng);
+    vy[k] = 0.02 * u(rng);
+    vz[k] = 0.02 * u(rng);
+    wx[k] = 10 * u(rng);
+    wy[k] = 10 * u(rng);
+    wz[k] = 10 * u(rng);
+  }
+  const ParticleMotion motion{vx.data(), vy.data(), vz.data(), wx.data(), wy.data(), wz.data()};
+  const double dt = 2.5e-6;
+  auto batch = std::make_unique<ContactBatch>();
+  batch->size = n;
+  std::vector<Vec3> springs(n);
+  for (int q = 0; q < n; ++q) {
+    batch->i[q] = static_cast<std::uint32_t>(2 * q);
+    batch->j[q] = static_cast<std::uint32_t>(2 * q + 1);
+    batch->type[q] = static_cast<std::uint32_t>(q % 2);
+    batch->ri[q] = 0.0015;
+    batch->rj[q] = q % 3 ? 0.0015 : 0.002;
+    Vec3 dir{u(rng), u(rng), u(rng)};
+    dir = (1.0 / norm(dir)) * dir;
+    const double dist = (batch->ri[q] + batch->rj[q]) * (1.0 - 0.01 * (0.5 + 0.5 * u(rng)));
+    batch->dx[q] = dist * dir.x;
+    batch->dy[q] = dist * dir.y;
+    batch->dz[q] = dist * dir.z;
+    batch->d2[q] =
+        batch->dx[q] * batch->dx[q] + batch->dy[q] * batch->dy[q] + batch->dz[q] * batch->dz[q];
+    // A quarter fresh contacts, the rest with springs of up to 1e-5 m (some beyond Coulomb).
+    springs[q] = q % 4 == 0 ? Vec3{} : Vec3{1e-5 * u(rng), 1e-5 * u(rng), 1e-5 * u(rng)};
+    batch->sx[q] = springs[q].x;
+    batch->sy[q] = springs[q].y;
+    batch->sz[q] = springs[q].z;
+  }
+  evaluate_contact_batch(*batch, motion, table, dt);
+  int sliding = 0;
+  const auto close = [](double a, double b, double scale) {
+    return std::abs(a - b) <= 1e-12 * scale;
+  };
+  for (int q = 0; q < n; ++q) {
+    const std::uint32_t i = batch->i[q], j = batch->j[q];
+    const double ri = batch->ri[q], rj = batch->rj[q];
+    const double dist = std::sqrt(batch->d2[q]);
+    ContactGeometry g;
+    g.n = (1.0 / dist) * Vec3{batch->dx[q], batch->dy[q], batch->dz[q]};
+    g.overlap = ri + rj - dist;
+    const Vec3 wi{wx[i], wy[i], wz[i]}, wj{wx[j], wy[j], wz[j]};
+    g.v_rel = Vec3{vx[i], vy[i], vz[i]} - Vec3{vx[j], vy[j], vz[j]} + cross(ri * wi + rj * wj, g.n);
+    g.w_rel = wi - wj;
+    const PairCoefficients& c = types[q % 2];
+    g.rolling_radius = c.mu_r > 0.0 ? ri * rj / (ri + rj) : 0.0;
+    Vec3 spring = springs[q];
+    const ContactForce f = LinearSpringDashpot::evaluate(c, g, ri, rj, dt, spring);
+    const double fs = norm(f.force), ts = norm(f.torque_a) + norm(f.torque_b) + 1e-30,
+                 ss = norm(spring) + 1e-30;
+    EXPECT_TRUE(close(batch->fx[q], f.force.x, fs) && close(batch->fy[q], f.force.y, fs) &&
+                close(batch->fz[q], f.force.z, fs))
+        << q;
+    EXPECT_TRUE(close(batch->tax[q], f.torque_a.x, ts) && close(batch->tay[q], f.torque_a.y, ts) &&
+                close(batch->taz[q], f.torque_a.z, ts) && close(batch->tbx[q], f.torque_b.x, ts) &&
+                close(batch->tby[q], f.torque_b.y, ts) && close(batch->tbz[q], f.torque_b.z, ts))
+        << q;
+    EXPECT_TRUE(close(batch->sx[q], spring.x, ss) && close(batch->sy[q], spring.y, ss) &&
+                close(batch->sz[q], spring.z, ss))
+        << q;
+    const Vec3 ft = f.force - dot(f.force, g.n) * g.n;
+    sliding += norm(ft) >= c.mu * std::abs(dot(f.force, g.n)) * (1.0 - 1e-12);
+  }
+  EXPECT_GT(sliding, n / 8);  // both regimes are covered
+  EXPECT_LT(sliding, n - n / 8);
 }
 
 }  // namespace

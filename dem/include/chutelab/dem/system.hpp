@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "chutelab/dem/contact.hpp"
+#include "chutelab/dem/contact_batch.hpp"
 
 namespace chutelab::dem {
 
@@ -171,6 +172,8 @@ class System {
   SystemConfig config_;
   ParticleData p_;
   std::vector<PairCoefficients> coeff_pp_, coeff_pw_;
+  // coeff_pp_ field by field, for the batched contact kernel's gathers.
+  std::vector<double> pp_kn_, pp_kt_, pp_eta_n_, pp_eta_t_, pp_mu_, pp_mu_r_;
   std::vector<double> inv_mass_, inv_inertia_, radius_;  // per species
   std::vector<std::uint8_t> fixed_;                      // per species
   double min_contact_time_ = 0.0;
@@ -194,6 +197,7 @@ class System {
     Vec3 force, torque;
   };
   std::vector<std::vector<ForeignForce>> foreign_;
+  std::vector<ContactBatch> batches_;  // per thread: touching pairs awaiting the kernel
 };
 
 }  // namespace chutelab::dem
