@@ -6,6 +6,7 @@
 #include <complex>
 #include <limits>
 #include <mutex>
+#include <vector>
 
 #include "chutelab/core/error.hpp"
 
@@ -100,6 +101,16 @@ double load_mean_free(const float* window, std::span<const std::uint8_t> mask, i
     return 0.0;
   }
   const float mean = static_cast<float>(sum / static_cast<double>(count));
+  if (m == n && mask.empty()) {  // circular planes: the window is the plane, one flat loop
+    float flat_energy = 0.0f;
+#pragma omp simd reduction(+ : flat_energy)
+    for (std::size_t k = 0; k < n2; ++k) {
+      const float value = window[k] - mean;
+      out[k] = value;
+      flat_energy += value * value;
+    }
+    return flat_energy;
+  }
   double energy = 0.0;
   for (int y = 0; y < n; ++y) {
     const float* src = window + static_cast<std::size_t>(y) * n;
@@ -202,34 +213,34 @@ CorrelationPeak find_correlation_peak(std::span<const float> plane, int size, in
   peak.dy = best_y + subpixel_offset(at(best_x, best_y - 1), best, at(best_x, best_y + 1));
   peak.height = best * norm;
   if (!want_second) return peak;
-  // Second peak: the highest local maximum outside the 5×5 neighbourhood of the first.
+  // Second peak: the highest local maximum outside the 5×5 neighbourhood of the first. Each
+  // row is compared with copies of itself shifted one column either way (wrapping), so one
+  // vector loop covers every column; excluded columns weigh 0 in the first peak's rows.
+  thread_local std::vector<float> shifted;
+  thread_local std::vector<float> keep;
+  if (shifted.size() < 2 * static_cast<std::size_t>(m))
+    shifted.resize(2 * static_cast<std::size_t>(m));
+  if (keep.size() < static_cast<std::size_t>(m)) keep.resize(static_cast<std::size_t>(m));
+  float* const left = shifted.data();
+  float* const right = shifted.data() + m;
+  float* const outside = keep.data();  // 1 outside the first peak's columns, else 0
+  for (int ix = 0; ix < m; ++ix) outside[ix] = std::abs(to_shift(ix) - best_x) > 2 ? 1.0f : 0.0f;
   float second = 0.0f;
   for (int iy = 0; iy < m; ++iy) {
     const float* row = plane.data() + static_cast<std::size_t>(iy) * m;
     const float* up = plane.data() + static_cast<std::size_t>(iy == 0 ? m - 1 : iy - 1) * m;
     const float* down = plane.data() + static_cast<std::size_t>(iy == m - 1 ? 0 : iy + 1) * m;
+    left[0] = row[m - 1];
+    std::copy(row, row + m - 1, left + 1);
+    std::copy(row + 1, row + m, right);
+    right[m - 1] = row[0];
     const bool near_row = std::abs(to_shift(iy) - best_y) <= 2;
-    const auto local_max = [&](int ix) {
-      const float r = row[ix];
-      const float left = row[ix == 0 ? m - 1 : ix - 1];
-      const float right = row[ix == m - 1 ? 0 : ix + 1];
-      return r >= left && r >= right && r >= up[ix] && r >= down[ix];
-    };
-    if (near_row) {  // the first peak's neighbourhood is excluded: pixel by pixel
-      for (int ix = 0; ix < m; ++ix) {
-        if (std::abs(to_shift(ix) - best_x) > 2 && row[ix] > second && local_max(ix))
-          second = row[ix];
-      }
-      continue;
-    }
-    for (int ix : {0, m - 1}) {  // the columns whose neighbours wrap
-      if (row[ix] > second && local_max(ix)) second = row[ix];
-    }
-    // Interior columns as one vector reduction.
+    // `&`, not `&&`: all loads unconditional, or the loop does not vectorise.
 #pragma omp simd reduction(max : second)
-    for (int ix = 1; ix < m - 1; ++ix) {
+    for (int ix = 0; ix < m; ++ix) {
       const float r = row[ix];
-      const bool is_max = r >= row[ix - 1] && r >= row[ix + 1] && r >= up[ix] && r >= down[ix];
+      const bool is_max = (r >= left[ix]) & (r >= right[ix]) & (r >= up[ix]) & (r >= down[ix]) &
+                          (!near_row | (outside[ix] > 0.0f));
       const float candidate = is_max ? r : 0.0f;
       second = candidate > second ? candidate : second;
     }

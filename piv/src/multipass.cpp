@@ -199,7 +199,12 @@ std::size_t PivProcessor::pass_index(int run) const {
 // Peak ratios are reported for the last pass (a repeat may be the last) and computed in every
 // pass only where the peak-ratio test is on: the second peak costs as much as the first.
 bool PivProcessor::wants_second_peak(int run) const {
-  return run + 1 >= static_cast<int>(passes_.size()) || options_.validation.min_peak_ratio > 1.0;
+  // The peak ratio is reported for the final run only (and used by validation if switched on).
+  // Any repeat can be final (it stops once converged); the last pass itself is final only when
+  // there are no repeats.
+  if (options_.validation.min_peak_ratio > 1.0) return true;
+  const int passes = static_cast<int>(passes_.size());
+  return options_.final_repeats == 0 ? run + 1 >= passes : run >= passes;
 }
 
 void PivProcessor::set_static_mask(PixelMask mask) {
