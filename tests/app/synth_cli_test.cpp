@@ -22,6 +22,30 @@ namespace {
 using chutelab::testing::run_chutelab;
 using chutelab::testing::TempDir;
 
+// 3 mm glass beads on a smooth base: the species and contact sections of the DEM cases below.
+constexpr const char* kGlassOnABase = R"([[species]]
+name = "glass"
+diameter = 0.003
+density = 2550
+[[wall]]
+name = "base"
+type = "plane"
+[[contact]]
+species_a = "*"
+species_b = "*"
+kn = 1000
+en = 0.96
+et = 0.33
+mu = 0.1
+[[wall_contact]]
+species = "*"
+wall = "*"
+kn = 1000
+en = 0.96
+et = 0.33
+mu = 0.1
+)";
+
 // The sections of a shipped example named `keep` (e.g. "[camera]"), as text: the tests use the
 // rig's camera presets, which live in the examples, not in code.
 std::string example_sections(const std::string& file, const std::string& keep) {
@@ -105,28 +129,7 @@ inclination_deg = 30
 [output]
 snapshot_interval = 0.002
 double_frame_dt = 0.0012
-[[species]]
-name = "glass"
-diameter = 0.003
-density = 2550
-[[wall]]
-name = "base"
-type = "plane"
-[[contact]]
-species_a = "*"
-species_b = "*"
-kn = 1000
-en = 0.96
-et = 0.33
-mu = 0.1
-[[wall_contact]]
-species = "*"
-wall = "*"
-kn = 1000
-en = 0.96
-et = 0.33
-mu = 0.1
-[periodic]
+)" << kGlassOnABase << R"([periodic]
 x = [-0.04, 0.04]
 z = [0.35, 0.55]
 [particles]
@@ -315,28 +318,7 @@ dt = 2e-6
 duration = 0.002
 [output]
 snapshot_interval = 0.0005
-[[species]]
-name = "glass"
-diameter = 0.003
-density = 2550
-[[wall]]
-name = "base"
-type = "plane"
-[[contact]]
-species_a = "*"
-species_b = "*"
-kn = 1000
-en = 0.9
-et = 0.3
-mu = 0.1
-[[wall_contact]]
-species = "*"
-wall = "*"
-kn = 1000
-en = 0.9
-et = 0.3
-mu = 0.1
-[[particle]]
+)" << kGlassOnABase << R"([[particle]]
 id = 0
 species = "glass"
 position = [0.0, 0.0015, 0.5]
