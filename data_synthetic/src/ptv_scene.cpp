@@ -1,7 +1,5 @@
 #include "chutelab/data_synthetic/ptv_scene.hpp"
 
-#include <omp.h>
-
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -175,10 +173,15 @@ std::vector<RayTable> ray_tables(const PtvCase& c) {
   return rays;
 }
 
+// "000042": the six-digit number of image files and of truth groups.
+std::string six_digits(std::size_t k) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%06zu", k);
+  return text;
+}
+
 std::string numbered(const char* stem, std::size_t k) {
-  char name[64];
-  std::snprintf(name, sizeof name, "%s_%06zu.png", stem, k);
-  return name;
+  return std::string(stem) + "_" + six_digits(k) + ".png";
 }
 
 }  // namespace
@@ -243,7 +246,7 @@ SynthSummary render_ptv_sequence(const PtvCase& c, std::size_t frames, const Fra
       beads_total += m * cams;
       bead_count = std::max(bead_count, m);
       times.push_back(s.time);
-      const std::string g = "frames/" + numbered("", first + f).substr(1, 6);
+      const std::string g = "frames/" + six_digits(first + f);
       out.write<std::int64_t>(g + "/id", s.id, {m}, {"", "bead ids"});
       out.write<std::int32_t>(g + "/species", s.species, {m},
                               {"", "DEM species index (0 for analytic scenes)"});
@@ -346,7 +349,7 @@ SynthSummary render_calibration_views(const PtvCase& c, const std::filesystem::p
         inside += in_image[k];
       }
     }
-    const std::string g = "views/" + numbered("", h).substr(1, 6);
+    const std::string g = "views/" + six_digits(h);
     out.write<double>(g + "/position", pos, {nd, 3},
                       {"m", "dot centres, chute frame (height and offset applied)"});
     out.write<double>(g + "/projected", proj, {cams, nd, 2},
