@@ -3,6 +3,7 @@ chutelab_add_library(dem
     src/case.cpp
     src/contact.cpp
     src/contact_batch.cpp
+    src/pair_scan.cpp
     src/run.cpp
     src/run_file.cpp
     src/system.cpp

@@ -6,18 +6,26 @@ namespace chutelab::dem {
 
 // The arithmetic of LinearSpringDashpot::evaluate with its branches as selects, so that GCC
 // vectorises the loop (gathers for the particles' motion and the coefficients).
-void evaluate_contact_batch(ContactBatch& b, const ParticleMotion& m, const CoefficientTable& c,
-                            double dt) {
+int evaluate_contact_batch(ContactBatch& b, const ParticleMotion& m, const CoefficientTable& c,
+                           double dt) {
   const int count = b.size;
   // Plain pointers into the batch: GCC does not vectorise accesses through the struct itself.
-  const std::uint32_t *bi = b.i, *bj = b.j, *bt = b.type;
-  const double *bri = b.ri, *brj = b.rj, *bd2 = b.d2, *bdx = b.dx, *bdy = b.dy, *bdz = b.dz;
+  const std::uint32_t *bi = b.i, *bj = b.j;
+  const double *bd2 = b.d2, *bdx = b.dx, *bdy = b.dy, *bdz = b.dz;
   double *bsx = b.sx, *bsy = b.sy, *bsz = b.sz, *bfx = b.fx, *bfy = b.fy, *bfz = b.fz;
   double *btax = b.tax, *btay = b.tay, *btaz = b.taz, *btbx = b.tbx, *btby = b.tby, *btbz = b.tbz;
-#pragma omp simd
+  const int S = c.species_count;
+  int touching = 0;
+#pragma omp simd reduction(+ : touching)
   for (int q = 0; q < count; ++q) {
-    const std::uint32_t i = bi[q], j = bj[q], t = bt[q];
-    const double ri = bri[q], rj = brj[q], rsum = ri + rj;
+    const std::uint32_t i = bi[q], j = bj[q];
+    const int si = m.species[i], sj = m.species[j], t = si * S + sj;
+    const double ri = c.radius[si], rj = c.radius[sj], rsum = ri + rj;
+    // Candidates were found within twice the largest radius; those of smaller species may
+    // still be apart: everything of theirs is multiplied by 0 below.
+    const bool touches = bd2[q] < rsum * rsum;
+    touching += touches ? 1 : 0;
+    const double on = touches ? 1.0 : 0.0;
     const double dist = std::sqrt(bd2[q]), inv = 1.0 / dist;
     const double nx = inv * bdx[q], ny = inv * bdy[q], nz = inv * bdz[q];
     const double overlap = rsum - dist;
@@ -29,7 +37,7 @@ void evaluate_contact_batch(ContactBatch& b, const ParticleMotion& m, const Coef
     const double vz = m.vz[i] - m.vz[j] + (ax * ny - ay * nx);
     // eq. 3.3
     const double vn = vx * nx + vy * ny + vz * nz;
-    const double fn = -c.kn[t] * overlap - c.eta_n[t] * vn;
+    const double fn = on * (-c.kn[t] * overlap - c.eta_n[t] * vn);
     const double vtx = vx - vn * nx, vty = vy - vn * ny, vtz = vz - vn * nz;
     // The spring into the current tangent plane, its length kept (a zero spring stays zero).
     double sx = bsx[q], sy = bsy[q], sz = bsz[q];
@@ -40,11 +48,13 @@ void evaluate_contact_batch(ContactBatch& b, const ParticleMotion& m, const Coef
     sz -= sn * nz;
     const double after2 = sx * sx + sy * sy + sz * sz;
     const double keep = before2 > 0.0 && after2 > 0.0 ? std::sqrt(before2 / after2) : 1.0;
-    sx = keep * sx + dt * vtx;  // eq. 3.5
-    sy = keep * sy + dt * vty;
-    sz = keep * sz + dt * vtz;
+    sx = on * (keep * sx + dt * vtx);  // eq. 3.5
+    sy = on * (keep * sy + dt * vty);
+    sz = on * (keep * sz + dt * vtz);
     const double kt = c.kt[t], eta_t = c.eta_t[t];
-    double ftx = -kt * sx - eta_t * vtx, fty = -kt * sy - eta_t * vty, ftz = -kt * sz - eta_t * vtz;
+    const double eta_on = on * eta_t;
+    double ftx = -kt * sx - eta_on * vtx, fty = -kt * sy - eta_on * vty,
+           ftz = -kt * sz - eta_on * vtz;
     // eq. 3.6–3.7: Coulomb limit, the spring reset to the sliding length.
     const double fn_mag = std::abs(fn), limit = c.mu[t] * fn_mag;
     const double ft2 = ftx * ftx + fty * fty + ftz * ftz;
@@ -56,9 +66,9 @@ void evaluate_contact_batch(ContactBatch& b, const ParticleMotion& m, const Coef
     // 1/kt here rather than gathered: a gather used on one side of a select only becomes a
     // masked gather, which GCC does not vectorise. The same division as PairCoefficients'.
     const double inv_kt = 1.0 / kt;
-    bsx[q] = slides ? -inv_kt * (ftx + eta_t * vtx) : sx;
-    bsy[q] = slides ? -inv_kt * (fty + eta_t * vty) : sy;
-    bsz[q] = slides ? -inv_kt * (ftz + eta_t * vtz) : sz;
+    bsx[q] = slides ? -inv_kt * (ftx + eta_on * vtx) : sx;
+    bsy[q] = slides ? -inv_kt * (fty + eta_on * vty) : sy;
+    bsz[q] = slides ? -inv_kt * (ftz + eta_on * vtz) : sz;
     bfx[q] = fn * nx + ftx;
     bfy[q] = fn * ny + fty;
     bfz[q] = fn * nz + ftz;
@@ -75,6 +85,7 @@ void evaluate_contact_batch(ContactBatch& b, const ParticleMotion& m, const Coef
     btby[q] = rj * army - roll * wry;
     btbz[q] = rj * armz - roll * wrz;
   }
+  return touching;
 }
 
 }  // namespace chutelab::dem

@@ -9,6 +9,7 @@
 
 #include "chutelab/core/case_file.hpp"
 #include "chutelab/core/error.hpp"
+#include "chutelab/dem/pair_scan.hpp"
 
 namespace chutelab::dem {
 
@@ -28,22 +29,6 @@ namespace {
 // Below this many particles a parallel region costs more than it saves (fork and join take
 // microseconds); results do not depend on it, since no loop reduces floating point.
 constexpr std::size_t kParallelMin = 512;
-
-// Minimum image of a separation along a periodic axis. Positions are wrapped every step and
-// list partners are within a cutoff far below half the period, so one correction suffices
-// (std::round here was 15 % of a step).
-inline double min_image(const PeriodicAxis& a, double d) {
-  if (!a.enabled) return d;
-  const double half = 0.5 * a.length();
-  if (d > half) return d - a.length();
-  if (d < -half) return d + a.length();
-  return d;
-}
-
-// Rotation of v about the unit axis k by angle θ (Rodrigues), with cos and sin given.
-inline Vec3 rotate(Vec3 v, Vec3 k, double c, double s) {
-  return c * v + s * cross(k, v) + ((1.0 - c) * dot(k, v)) * k;
-}
 
 std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
   return (static_cast<std::uint64_t>(a) << 32) ^ static_cast<std::uint64_t>(b);
@@ -159,6 +144,7 @@ std::int64_t System::index_of(std::int64_t id) const {
 }
 
 void System::reindex() {
+  refresh_particle_constants();
   index_of_id_.clear();
   index_of_id_.reserve(p_.size());
   for (std::size_t i = 0; i < p_.size(); ++i)
@@ -194,6 +180,7 @@ void System::add_particles(const std::vector<ParticleInit>& particles) {
     p_.id.push_back(q.id);
     for (std::size_t w = 0; w < W; ++w) p_.wall_spring.push_back({});
   }
+  refresh_particle_constants();
   list_valid_ = false;
 }
 
@@ -244,81 +231,219 @@ double System::kinetic_energy() const {
   return e;
 }
 
-// One pass over the particles per step (memory traffic, not arithmetic, bounds these loops):
-// the second half kick of the previous step (if `finish_previous`), the first half kick of
-// this one, the drift, the periodic wrap and the Verlet-skin check. The arithmetic and its
-// order are those of the separate operations, so fusing changes no bit.
+namespace {
+
+// The arrays and constants of one integrator pass (System::advance), as plain pointers so
+// that the loop vectorises.
+struct AdvancePass {
+  double *x, *y, *z, *vx, *vy, *vz, *wx, *wy, *wz;
+  const double *fx, *fy, *fz, *tx, *ty, *tz;
+  const double *inv_mass, *inv_inertia, *mobile;  // per particle: 1/m, 1/I, 0 if fixed else 1
+  const double *x0, *y0, *z0;                     // positions at the last rebuild
+  double h, dt, gx, gy, gz;
+  double kx, ky, kz, axis_z, omega2;  // e_up, the axis' z and Ω²
+  double cv, sv, cw, sw;              // cos, sin of −Ω·dt and −Ω·dt/2
+  bool rotating;
+  std::array<double, 3> lo, hi, length, half;  // periodic axes: length 0 if not periodic
+  double limit;                                // (skin/2)²
+};
+
+// Minimum image of a separation along a periodic axis (length 0: not periodic). Positions are
+// wrapped every step and list partners are within a cutoff far below half the period, so one
+// correction suffices (std::round here was 15 % of a step).
+inline double min_image(double length, double half, double d) {
+  if (length == 0.0) return d;
+  if (d > half) return d - length;
+  if (d < -half) return d + length;
+  return d;
+}
+
+inline double min_image(const PeriodicAxis& a, double d) {
+  return a.enabled ? min_image(a.length(), 0.5 * a.length(), d) : d;
+}
+
+inline void rotate(double& x, double& y, double& z, double kx, double ky, double kz, double c,
+                   double s) {
+  // Rodrigues: c·v + s·(k × v) + (1 − c)(k·v)·k
+  const double kv = (1.0 - c) * (kx * x + ky * y + kz * z);
+  const double rx = c * x + s * (ky * z - kz * y) + kv * kx;
+  const double ry = c * y + s * (kz * x - kx * z) + kv * ky;
+  const double rz = c * z + s * (kx * y - ky * x) + kv * kz;
+  x = rx;
+  y = ry;
+  z = rz;
+}
+
+inline double wrap(double c, double lo, double hi, double length) {
+  if (length == 0.0 || (c >= lo && c < hi)) return c;
+  return c - length * std::floor((c - lo) / length);
+}
+
+// One pass over particles [lo, hi) (memory traffic, not arithmetic, bounds it): the second half
+// kick of the previous step (kFinish), the first half kick and drift of the next (kStart), the
+// periodic wrap and the Verlet-skin check (kCheck). Fixed particles have 1/m = 1/I = 0 and no
+// gravity (mobile = 0), and rest at zero velocity, so they need no branch.
 //   second half:  v ← R(−Ω·dt)·v, ω ← R(−Ω·dt/2)·ω, then v += dt/2·a, ω += dt/2·α
 //   first half:   v += dt/2·a, ω += dt/2·α, then v ← R(−Ω·dt)·v, ω ← R(−Ω·dt/2)·ω
-// with a = F/m + g + Ω²(r − (r·e)e) (eq. 3.15) and α = T/I.
-bool System::advance(bool finish_previous, bool start_next) {
-  const double h = 0.5 * config_.dt_s, dt = config_.dt_s;
-  const Vec3 g = config_.frame.gravity();
-  const Vec3 k = config_.frame.e_up();
-  const double omega = config_.frame.omega_rad_s;
-  const double w2 = omega * omega;
-  const double cv = std::cos(-omega * dt), sv = std::sin(-omega * dt);
-  const double cw = std::cos(-omega * h), sw = std::sin(-omega * h);
-  const Vec3 axis_point{0.0, 0.0, config_.frame.z_axis_m};
-  const auto& per = config_.periodic;
-  const double limit = 0.25 * config_.skin_m * config_.skin_m;  // (skin/2)²
-  const bool check = list_valid_ && start_next;
-  const std::size_t n = p_.size();
+// with a = F/m + g + Ω²(r − (r·e)e) (eq. 3.15) and α = T/I. Returns whether a particle moved
+// more than half the skin.
+template <bool kFinish, bool kStart, bool kCheck>
+bool advance_pass(const AdvancePass& c, std::size_t lo, std::size_t hi) {
+  double *x = c.x, *y = c.y, *z = c.z, *vx = c.vx, *vy = c.vy, *vz = c.vz;
+  double *wx = c.wx, *wy = c.wy, *wz = c.wz;
+  const double h = c.h, dt = c.dt;
+  int moved = 0;
+#pragma omp simd reduction(| : moved)
+  for (std::size_t i = lo; i < hi; ++i) {
+    const double im = c.inv_mass[i], ii = c.inv_inertia[i], mob = c.mobile[i];
+    double ax = mob * c.gx + c.fx[i] * im, ay = mob * c.gy + c.fy[i] * im,
+           az = mob * c.gz + c.fz[i] * im;
+    if (c.rotating) {  // centrifugal: Ω²(r − (r·e)e), r from the axis
+      const double rx = x[i], ry = y[i], rz = z[i] - c.axis_z;
+      const double re = rx * c.kx + ry * c.ky + rz * c.kz;
+      ax += mob * (c.omega2 * (rx - re * c.kx));
+      ay += mob * (c.omega2 * (ry - re * c.ky));
+      az += mob * (c.omega2 * (rz - re * c.kz));
+    }
+    const double alx = c.tx[i] * ii, aly = c.ty[i] * ii, alz = c.tz[i] * ii;
+    double ux = vx[i], uy = vy[i], uz = vz[i], ox = wx[i], oy = wy[i], oz = wz[i];
+    if (kFinish) {
+      if (c.rotating) {
+        rotate(ux, uy, uz, c.kx, c.ky, c.kz, c.cv, c.sv);
+        rotate(ox, oy, oz, c.kx, c.ky, c.kz, c.cw, c.sw);
+      }
+      ux += h * ax;
+      uy += h * ay;
+      uz += h * az;
+      ox += h * alx;
+      oy += h * aly;
+      oz += h * alz;
+    }
+    if (kStart) {
+      ux += h * ax;
+      uy += h * ay;
+      uz += h * az;
+      ox += h * alx;
+      oy += h * aly;
+      oz += h * alz;
+      if (c.rotating) {
+        rotate(ux, uy, uz, c.kx, c.ky, c.kz, c.cv, c.sv);
+        rotate(ox, oy, oz, c.kx, c.ky, c.kz, c.cw, c.sw);
+      }
+      const double px = wrap(x[i] + dt * ux, c.lo[0], c.hi[0], c.length[0]);
+      const double py = wrap(y[i] + dt * uy, c.lo[1], c.hi[1], c.length[1]);
+      const double pz = wrap(z[i] + dt * uz, c.lo[2], c.hi[2], c.length[2]);
+      x[i] = px;
+      y[i] = py;
+      z[i] = pz;
+      if (kCheck) {
+        // A periodic wrap moves a particle by a box length without it having travelled.
+        const double dx = min_image(c.length[0], c.half[0], px - c.x0[i]);
+        const double dy = min_image(c.length[1], c.half[1], py - c.y0[i]);
+        const double dz = min_image(c.length[2], c.half[2], pz - c.z0[i]);
+        moved |= dx * dx + dy * dy + dz * dz > c.limit ? 1 : 0;
+      }
+    }
+    vx[i] = ux;
+    vy[i] = uy;
+    vz[i] = uz;
+    wx[i] = ox;
+    wy[i] = oy;
+    wz[i] = oz;
+  }
+  return moved != 0;
+}
+
+template <bool kFinish, bool kStart, bool kCheck>
+bool advance_parallel(const AdvancePass& c, std::size_t n, bool parallel) {
   bool moved = false;
-#pragma omp parallel for schedule(static) reduction(|| : moved) if (n > kParallelMin)
+  // Blocks of whole cache lines per thread; each block is one vector loop.
+  constexpr std::size_t kBlock = 1024;
+  const std::size_t blocks = (n + kBlock - 1) / kBlock;
+#pragma omp parallel for schedule(static) reduction(|| : moved) if (parallel)
+  for (std::size_t b = 0; b < blocks; ++b) {
+    const bool m =
+        advance_pass<kFinish, kStart, kCheck>(c, b * kBlock, std::min(n, (b + 1) * kBlock));
+    moved = moved || m;
+  }
+  return moved;
+}
+
+}  // namespace
+
+void System::refresh_particle_constants() {
+  const std::size_t n = p_.size();
+  p_inv_mass_.resize(n);
+  p_inv_inertia_.resize(n);
+  p_mobile_.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     const int s = p_.species[i];
-    if (!fixed_[s]) {
-      const double im = inv_mass_[s], ii = inv_inertia_[s];
-      Vec3 v{p_.vx[i], p_.vy[i], p_.vz[i]};
-      Vec3 w{p_.wx[i], p_.wy[i], p_.wz[i]};
-      Vec3 a = g + Vec3{p_.fx[i] * im, p_.fy[i] * im, p_.fz[i] * im};
-      if (omega != 0.0) {
-        const Vec3 r = Vec3{p_.x[i], p_.y[i], p_.z[i]} - axis_point;
-        a = a + w2 * (r - dot(r, k) * k);
-      }
-      const Vec3 alpha{p_.tx[i] * ii, p_.ty[i] * ii, p_.tz[i] * ii};
-      if (finish_previous) {
-        if (omega != 0.0) {
-          v = rotate(v, k, cv, sv);
-          w = rotate(w, k, cw, sw);
-        }
-        v = v + h * a;
-        w = w + h * alpha;
-      }
-      if (start_next) {
-        v = v + h * a;
-        w = w + h * alpha;
-        if (omega != 0.0) {
-          v = rotate(v, k, cv, sv);
-          w = rotate(w, k, cw, sw);
-        }
-        p_.x[i] += dt * v.x;
-        p_.y[i] += dt * v.y;
-        p_.z[i] += dt * v.z;
-      }
-      p_.vx[i] = v.x;
-      p_.vy[i] = v.y;
-      p_.vz[i] = v.z;
-      p_.wx[i] = w.x;
-      p_.wy[i] = w.y;
-      p_.wz[i] = w.z;
-    }
-    if (!start_next) continue;
-    double* c[3] = {&p_.x[i], &p_.y[i], &p_.z[i]};
-    for (int ax = 0; ax < 3; ++ax) {
-      const PeriodicAxis& pa = per[ax];
-      if (pa.enabled && (*c[ax] < pa.lo || *c[ax] >= pa.hi)) {
-        *c[ax] -= pa.length() * std::floor((*c[ax] - pa.lo) / pa.length());
-      }
-    }
-    if (check) {
-      // A periodic wrap moves a particle by a box length without it having travelled.
-      const double dx = min_image(per[0], p_.x[i] - x0_[i]);
-      const double dy = min_image(per[1], p_.y[i] - y0_[i]);
-      const double dz = min_image(per[2], p_.z[i] - z0_[i]);
-      moved = moved || dx * dx + dy * dy + dz * dz > limit;
-    }
+    p_inv_mass_[i] = inv_mass_[s];
+    p_inv_inertia_[i] = inv_inertia_[s];
+    p_mobile_[i] = fixed_[s] ? 0.0 : 1.0;
+  }
+}
+
+// The integrator pass of each step (see advance_pass); true if the list must be rebuilt.
+bool System::advance(bool finish_previous, bool start_next) {
+  AdvancePass c{};
+  c.x = p_.x.data();
+  c.y = p_.y.data();
+  c.z = p_.z.data();
+  c.vx = p_.vx.data();
+  c.vy = p_.vy.data();
+  c.vz = p_.vz.data();
+  c.wx = p_.wx.data();
+  c.wy = p_.wy.data();
+  c.wz = p_.wz.data();
+  c.fx = p_.fx.data();
+  c.fy = p_.fy.data();
+  c.fz = p_.fz.data();
+  c.tx = p_.tx.data();
+  c.ty = p_.ty.data();
+  c.tz = p_.tz.data();
+  c.inv_mass = p_inv_mass_.data();
+  c.inv_inertia = p_inv_inertia_.data();
+  c.mobile = p_mobile_.data();
+  c.x0 = x0_.data();
+  c.y0 = y0_.data();
+  c.z0 = z0_.data();
+  c.h = 0.5 * config_.dt_s;
+  c.dt = config_.dt_s;
+  const Vec3 g = config_.frame.gravity(), k = config_.frame.e_up();
+  c.gx = g.x;
+  c.gy = g.y;
+  c.gz = g.z;
+  c.kx = k.x;
+  c.ky = k.y;
+  c.kz = k.z;
+  c.axis_z = config_.frame.z_axis_m;
+  const double omega = config_.frame.omega_rad_s;
+  c.omega2 = omega * omega;
+  c.rotating = omega != 0.0;
+  c.cv = std::cos(-omega * c.dt);
+  c.sv = std::sin(-omega * c.dt);
+  c.cw = std::cos(-omega * c.h);
+  c.sw = std::sin(-omega * c.h);
+  for (int a = 0; a < 3; ++a) {
+    const PeriodicAxis& pa = config_.periodic[a];
+    c.lo[a] = pa.lo;
+    c.hi[a] = pa.hi;
+    c.length[a] = pa.enabled ? pa.length() : 0.0;
+    c.half[a] = 0.5 * c.length[a];
+  }
+  c.limit = 0.25 * config_.skin_m * config_.skin_m;
+  const std::size_t n = p_.size();
+  const bool parallel = n > kParallelMin;
+  bool moved = false;
+  if (!start_next) {
+    moved = advance_parallel<true, false, false>(c, n, parallel);
+  } else if (!list_valid_) {
+    moved = finish_previous ? advance_parallel<true, true, false>(c, n, parallel)
+                            : advance_parallel<false, true, false>(c, n, parallel);
+  } else {
+    moved = finish_previous ? advance_parallel<true, true, true>(c, n, parallel)
+                            : advance_parallel<false, true, true>(c, n, parallel);
   }
   return moved || !list_valid_;
 }
@@ -336,12 +461,13 @@ std::vector<System::PairSpring> System::pair_springs() const {
     for (std::size_t i = 0; i < p_.size(); ++i) {
       for (std::uint32_t k = nbr_offset_[i]; k < nbr_offset_[i + 1]; ++k) {
         const std::uint32_t j = nbr_index_[k];
-        if (!nonzero(nbr_spring_[k])) continue;
+        const Vec3 spring = nbr_spring(k);
+        if (!nonzero(spring)) continue;
         // The half list holds each pair once, at its lower index, whichever id that has.
         if (p_.id[i] < p_.id[j]) {
-          out.push_back({p_.id[i], p_.id[j], nbr_spring_[k]});
+          out.push_back({p_.id[i], p_.id[j], spring});
         } else {
-          out.push_back({p_.id[j], p_.id[i], -nbr_spring_[k]});
+          out.push_back({p_.id[j], p_.id[i], -spring});
         }
       }
     }
@@ -367,7 +493,8 @@ double System::elastic_energy() const {
       const double overlap = radius_[si] + radius_[sj] - std::sqrt(dx * dx + dy * dy + dz * dz);
       if (overlap <= 0.0) continue;
       const PairCoefficients& c = coeff_pp_[si * S + sj];
-      e += 0.5 * c.kn * overlap * overlap + 0.5 * c.kt * dot(nbr_spring_[k], nbr_spring_[k]);
+      const Vec3 spring = nbr_spring(k);
+      e += 0.5 * c.kn * overlap * overlap + 0.5 * c.kt * dot(spring, spring);
     }
   }
   for (std::size_t i = 0; i < p_.size(); ++i) {
@@ -423,7 +550,7 @@ void System::rebuild() {
     carried_.clear();
     for (std::size_t i = 0; i < p_.size(); ++i) {
       for (std::uint32_t k = nbr_offset_[i]; k < nbr_offset_[i + 1]; ++k) {
-        const Vec3& s = nbr_spring_[k];
+        const Vec3 s = nbr_spring(k);
         if (s.x != 0.0 || s.y != 0.0 || s.z != 0.0) {  // the new list may hold it either way round
           carried_[pair_key(p_.id[i], p_.id[nbr_index_[k]])] = s;
           carried_[pair_key(p_.id[nbr_index_[k]], p_.id[i])] = -s;
@@ -569,7 +696,8 @@ void System::build_neighbor_list() {
     if (pass == 1) {
       for (std::size_t i = 0; i < n; ++i) nbr_offset_[i + 1] = nbr_offset_[i] + counts[i];
       nbr_index_.resize(nbr_offset_[n]);
-      nbr_spring_.assign(nbr_offset_[n], Vec3{});
+      nbr_owner_.resize(nbr_offset_[n]);
+      for (auto* v : {&nbr_sx_, &nbr_sy_, &nbr_sz_}) v->assign(nbr_offset_[n], 0.0);
     }
 #pragma omp parallel for schedule(dynamic, 64) if (n > kParallelMin)
     for (std::size_t i = 0; i < n; ++i) {
@@ -587,7 +715,10 @@ void System::build_neighbor_list() {
           const double dz = min_image(per[2], p_.z[j] - p_.z[i]);
           if (dx * dx + dy * dy + dz * dz >= cut2) continue;
           ++found;
-          if (pass == 1) nbr_index_[k++] = j;
+          if (pass == 1) {
+            nbr_owner_[k] = static_cast<std::uint32_t>(i);
+            nbr_index_[k++] = j;
+          }
         }
       }
       if (pass == 0) counts[i] = found;
@@ -598,7 +729,11 @@ void System::build_neighbor_list() {
   for (std::size_t i = 0; i < n; ++i) {
     for (std::uint32_t k = nbr_offset_[i]; k < nbr_offset_[i + 1]; ++k) {
       const auto it = carried_.find(pair_key(p_.id[i], p_.id[nbr_index_[k]]));
-      if (it != carried_.end()) nbr_spring_[k] = it->second;
+      if (it != carried_.end()) {
+        nbr_sx_[k] = it->second.x;
+        nbr_sy_[k] = it->second.y;
+        nbr_sz_[k] = it->second.z;
+      }
     }
   }
 }
@@ -606,39 +741,54 @@ void System::build_neighbor_list() {
 void System::compute_forces() {
   const std::size_t n = p_.size();
   const double dt = config_.dt_s;
-  const int S = species_count(), W = wall_count();
-  const auto& per = config_.periodic;
   const int threads = n > kParallelMin ? omp_get_max_threads() : 1;
   foreign_.resize(static_cast<std::size_t>(threads));
   batches_.resize(static_cast<std::size_t>(threads));
-  const ParticleMotion motion{p_.vx.data(), p_.vy.data(), p_.vz.data(),
-                              p_.wx.data(), p_.wy.data(), p_.wz.data()};
-  const CoefficientTable table{pp_kn_.data(),    pp_kt_.data(), pp_eta_n_.data(),
-                               pp_eta_t_.data(), pp_mu_.data(), pp_mu_r_.data()};
+  const ParticleMotion motion{p_.species.data(), p_.vx.data(), p_.vy.data(), p_.vz.data(),
+                              p_.wx.data(),      p_.wy.data(), p_.wz.data()};
+  const CoefficientTable table{species_count(),  radius_.data(),   pp_kn_.data(), pp_kt_.data(),
+                               pp_eta_n_.data(), pp_eta_t_.data(), pp_mu_.data(), pp_mu_r_.data()};
+  PairScan scan;
+  scan.x = p_.x.data();
+  scan.y = p_.y.data();
+  scan.z = p_.z.data();
+  scan.owner = nbr_owner_.data();
+  scan.partner = nbr_index_.data();
+  scan.sx = nbr_sx_.data();
+  scan.sy = nbr_sy_.data();
+  scan.sz = nbr_sz_.data();
+  scan.count = n;
+  for (int a = 0; a < 3; ++a) {
+    scan.period[a] = config_.periodic[a].enabled ? config_.periodic[a].length() : 0.0;
+  }
+  scan.cut2 = 4.0 * max_radius_ * max_radius_;
   std::uint64_t contacts = 0;
-  // Each thread owns a contiguous range of the cell-sorted particles. A pair's force goes to
-  // both partners; a partner outside the owner's range gets it through the owner's `foreign`
-  // list, applied after the loop in thread order: no races, no atomics, and a fixed order of
-  // summation for a given thread count. Touching pairs are collected in a batch and their
-  // forces computed together by the vectorised kernel (contact_batch.hpp), then applied in
-  // the order they were found.
+  // Each thread owns a contiguous range of the cell-sorted particles and the list entries they
+  // own. A pair's force goes to both partners; a partner outside the owner's range gets it
+  // through the owner's `foreign` list, applied after the loop in thread order: no races, no
+  // atomics, and a fixed order of summation for a given thread count. The list is scanned for
+  // candidates in batches (pair_scan.hpp), their forces computed together by the vectorised
+  // kernel (contact_batch.hpp), then applied in list order.
 #pragma omp parallel num_threads(threads) reduction(+ : contacts)
   {
     const int t = omp_get_thread_num();
     const std::size_t lo = n * t / threads, hi = n * (t + 1) / threads;
     std::vector<ForeignForce>& foreign = foreign_[t];
     ContactBatch& batch = batches_[t];
-    int queued = 0;  // a local, not batch.size: stores into the batch's arrays may alias it
     foreign.clear();
     for (std::size_t i = lo; i < hi; ++i) {
       p_.fx[i] = p_.fy[i] = p_.fz[i] = p_.tx[i] = p_.ty[i] = p_.tz[i] = 0.0;
     }
-    const auto flush = [&] {
-      batch.size = queued;
-      evaluate_contact_batch(batch, motion, table, dt);
-      for (int q = 0; q < queued; ++q) {
-        const std::uint32_t i = batch.i[q], j = batch.j[q];
-        nbr_spring_[batch.k[q]] = Vec3{batch.sx[q], batch.sy[q], batch.sz[q]};
+    const std::size_t end = nbr_offset_[hi];
+    for (std::size_t k = nbr_offset_[lo]; k < end;) {
+      batch.size = 0;
+      k = scan_pairs(scan, k, end, batch);
+      contacts += static_cast<std::uint64_t>(evaluate_contact_batch(batch, motion, table, dt));
+      for (int q = 0; q < batch.size; ++q) {
+        const std::uint32_t i = batch.i[q], j = batch.j[q], e = batch.k[q];
+        nbr_sx_[e] = batch.sx[q];
+        nbr_sy_[e] = batch.sy[q];
+        nbr_sz_[e] = batch.sz[q];
         p_.fx[i] += batch.fx[q];
         p_.fy[i] += batch.fy[q];
         p_.fz[i] += batch.fz[q];
@@ -657,89 +807,8 @@ void System::compute_forces() {
                              Vec3{batch.tbx[q], batch.tby[q], batch.tbz[q]}});
         }
       }
-      contacts += static_cast<std::uint64_t>(queued);
-      queued = 0;
-    };
-    for (std::size_t i = lo; i < hi; ++i) {
-      const int si = p_.species[i];
-      const double ri = radius_[si];
-      const Vec3 pi{p_.x[i], p_.y[i], p_.z[i]};
-      const Vec3 vi{p_.vx[i], p_.vy[i], p_.vz[i]};
-      const Vec3 wi{p_.wx[i], p_.wy[i], p_.wz[i]};
-      Vec3 f{}, tq{};
-      for (std::uint32_t k = nbr_offset_[i]; k < nbr_offset_[i + 1]; ++k) {
-        const std::uint32_t j = nbr_index_[k];
-        const int sj = p_.species[j];
-        const double rj = radius_[sj];
-        const Vec3 d{min_image(per[0], p_.x[j] - pi.x), min_image(per[1], p_.y[j] - pi.y),
-                     min_image(per[2], p_.z[j] - pi.z)};
-        const double d2 = dot(d, d), rsum = ri + rj;
-        if (d2 >= rsum * rsum) {
-          nbr_spring_[k] = Vec3{};  // the contact has ended: its history goes with it
-          continue;
-        }
-        const int q = queued++;
-        batch.i[q] = static_cast<std::uint32_t>(i);
-        batch.j[q] = j;
-        batch.k[q] = k;
-        batch.type[q] = static_cast<std::uint32_t>(si * S + sj);
-        batch.dx[q] = d.x;
-        batch.dy[q] = d.y;
-        batch.dz[q] = d.z;
-        batch.d2[q] = d2;
-        batch.ri[q] = ri;
-        batch.rj[q] = rj;
-        batch.sx[q] = nbr_spring_[k].x;
-        batch.sy[q] = nbr_spring_[k].y;
-        batch.sz[q] = nbr_spring_[k].z;
-        if (queued == ContactBatch::kCapacity) flush();
-      }
-      // Particle–wall: the wall is fixed in the frame and of infinite mass (§3.2).
-      for (int w = 0; w < W && !fixed_[si]; ++w) {
-        Vec3& spring = p_.wall_spring[i * W + w];
-        ContactGeometry geo;
-        bool touching = false;
-        if (w < static_cast<int>(config_.planes.size())) {
-          const PlaneWall& pw = config_.planes[w];
-          const Vec3 rel = pi - pw.point;
-          const double dn = dot(rel, pw.normal);
-          if (dn < ri && dn > -ri && std::abs(dot(rel, pw.axis1)) <= pw.half_length1 &&
-              std::abs(dot(rel, cross(pw.normal, pw.axis1))) <= pw.half_length2) {
-            touching = true;
-            geo.n = -pw.normal;
-            geo.overlap = ri - dn;
-          }
-        } else {
-          const HalfCylinderWall& cw = config_.cylinders[w - config_.planes.size()];
-          const Vec3 radial{pi.x, pi.y - cw.radius_m, 0.0};
-          const double rho = norm(radial);
-          if (pi.z >= cw.z_min && pi.z <= cw.z_max && pi.y <= cw.radius_m &&
-              rho + ri > cw.radius_m && rho > 0.0) {
-            touching = true;
-            geo.n = (1.0 / rho) * radial;
-            geo.overlap = rho + ri - cw.radius_m;
-          }
-        }
-        if (!touching) {
-          spring = Vec3{};
-          continue;
-        }
-        geo.v_rel = vi + cross(ri * wi, geo.n);
-        geo.w_rel = wi;
-        geo.rolling_radius = ri;  // eq. 3.14 with Rb → ∞
-        const ContactForce cf =
-            LinearSpringDashpot::evaluate(coeff_pw_[si * W + w], geo, ri, ri, dt, spring);
-        f = f + cf.force;
-        tq = tq + cf.torque_a;
-      }
-      p_.fx[i] += f.x;
-      p_.fy[i] += f.y;
-      p_.fz[i] += f.z;
-      p_.tx[i] += tq.x;
-      p_.ty[i] += tq.y;
-      p_.tz[i] += tq.z;
     }
-    flush();
+    add_wall_forces(lo, hi);
   }
   for (const auto& list : foreign_) {  // thread order: the summation order is fixed
     for (const ForeignForce& ff : list) {
@@ -752,6 +821,85 @@ void System::compute_forces() {
     }
   }
   counters_.contacts = contacts;
+}
+
+// Particle–wall contacts of particles [lo, hi): the wall is fixed in the frame and of infinite
+// mass (§3.2). One pass per wall; the test comes first and is cheap, since few particles touch
+// a wall.
+void System::add_wall_forces(std::size_t lo, std::size_t hi) {
+  const double dt = config_.dt_s;
+  const int W = wall_count();
+  const int planes = static_cast<int>(config_.planes.size());
+  const double* x = p_.x.data();
+  const double* y = p_.y.data();
+  const double* z = p_.z.data();
+  const std::int32_t* species = p_.species.data();
+  const double* radius = radius_.data();
+  const std::uint8_t* fixed = fixed_.data();
+  Vec3* springs = p_.wall_spring.data();
+  const auto apply = [&](std::size_t i, int w, const ContactGeometry& contact) {
+    const int si = species[i];
+    const double ri = radius[si];
+    const Vec3 wi{p_.wx[i], p_.wy[i], p_.wz[i]};
+    ContactGeometry geo = contact;
+    geo.v_rel = Vec3{p_.vx[i], p_.vy[i], p_.vz[i]} + cross(ri * wi, geo.n);
+    geo.w_rel = wi;
+    geo.rolling_radius = ri;  // eq. 3.14 with Rb → ∞
+    const ContactForce cf =
+        LinearSpringDashpot::evaluate(coeff_pw_[si * W + w], geo, ri, ri, dt, springs[i * W + w]);
+    p_.fx[i] += cf.force.x;
+    p_.fy[i] += cf.force.y;
+    p_.fz[i] += cf.force.z;
+    p_.tx[i] += cf.torque_a.x;
+    p_.ty[i] += cf.torque_a.y;
+    p_.tz[i] += cf.torque_a.z;
+  };
+  // A contact that has ended takes its history with it (most springs are zero already, and
+  // reading them is cheaper than storing).
+  const auto release = [&](std::size_t i, int w) {
+    Vec3& sp = springs[i * W + w];
+    if (sp.x != 0.0 || sp.y != 0.0 || sp.z != 0.0) sp = Vec3{};
+  };
+  for (int w = 0; w < planes; ++w) {
+    const PlaneWall& pw = config_.planes[w];
+    const Vec3 pt = pw.point, nrm = pw.normal, a1 = pw.axis1, a2 = cross(pw.normal, pw.axis1);
+    const double h1 = pw.half_length1, h2 = pw.half_length2;
+    const bool bounded = std::isfinite(h1) || std::isfinite(h2);
+    for (std::size_t i = lo; i < hi; ++i) {
+      const double ri = radius[species[i]];
+      const Vec3 rel{x[i] - pt.x, y[i] - pt.y, z[i] - pt.z};
+      const double dn = dot(rel, nrm);
+      bool touching = dn < ri && dn > -ri && !fixed[species[i]];
+      if (touching && bounded) {
+        touching = std::abs(dot(rel, a1)) <= h1 && std::abs(dot(rel, a2)) <= h2;
+      }
+      if (!touching) {
+        release(i, w);
+        continue;
+      }
+      ContactGeometry geo;
+      geo.n = -nrm;
+      geo.overlap = ri - dn;
+      apply(i, w, geo);
+    }
+  }
+  for (int w = planes; w < W; ++w) {
+    const HalfCylinderWall& cw = config_.cylinders[w - planes];
+    for (std::size_t i = lo; i < hi; ++i) {
+      const double ri = radius[species[i]];
+      const Vec3 radial{x[i], y[i] - cw.radius_m, 0.0};
+      const double rho = norm(radial);
+      if (!(z[i] >= cw.z_min && z[i] <= cw.z_max && y[i] <= cw.radius_m && rho + ri > cw.radius_m &&
+            rho > 0.0 && !fixed[species[i]])) {
+        release(i, w);
+        continue;
+      }
+      ContactGeometry geo;
+      geo.n = (1.0 / rho) * radial;
+      geo.overlap = rho + ri - cw.radius_m;
+      apply(i, w, geo);
+    }
+  }
 }
 
 void System::run(std::uint64_t steps) {

@@ -2,6 +2,7 @@ chutelab_add_test(dem_tests
   SOURCES
     contact_test.cpp
     motion_test.cpp
+    pair_scan_test.cpp
     walls_test.cpp
   DEPS chutelab::dem
 )

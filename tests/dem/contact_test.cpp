@@ -150,22 +150,25 @@ namespace chutelab::dem {
 namespace {
 
 // The vectorised batch kernel against the scalar contact law it mirrors, over random contacts
-// of two pair types: sticking and sliding, fresh and loaded springs, with rolling friction.
+// of two species and three pair types: sticking and sliding, fresh and loaded springs, with
+// rolling friction, and candidates that turn out to be apart.
 TEST(ContactBatch, MatchesTheScalarContactLaw) {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  PairCoefficients types[2];
+  const double radius[2] = {0.0015, 0.002};
+  PairCoefficients same, mixed;
   ContactParameters p;
   p.kn = 1000;
   p.en = 0.9;
   p.et = 0.5;
   p.mu = 0.3;
   p.mu_r = 0.0;
-  types[0] = pair_coefficients(p, 1e-5);
+  same = pair_coefficients(p, 1e-5);
   p.kn = 3000;
   p.mu = 0.05;
   p.mu_r = 0.01;
-  types[1] = pair_coefficients(p, 3e-5);
+  mixed = pair_coefficients(p, 3e-5);
+  const PairCoefficients types[4] = {same, mixed, mixed, same};  // [a·2 + b]
   std::vector<double> kn, kt, eta_n, eta_t, mu, mu_r;
   for (const auto& c : types) {
     kn.push_back(c.kn);
@@ -175,11 +178,13 @@ TEST(ContactBatch, MatchesTheScalarContactLaw) {
     mu.push_back(c.mu);
     mu_r.push_back(c.mu_r);
   }
-  const CoefficientTable table{kn.data(),    kt.data(), eta_n.data(),
-                               eta_t.data(), mu.data(), mu_r.data()};
+  const CoefficientTable table{
+      2, radius, kn.data(), kt.data(), eta_n.data(), eta_t.data(), mu.data(), mu_r.data()};
   const int n = ContactBatch::kCapacity;
+  std::vector<std::int32_t> species(2 * n);
   std::vector<double> vx(2 * n), vy(2 * n), vz(2 * n), wx(2 * n), wy(2 * n), wz(2 * n);
   for (int k = 0; k < 2 * n; ++k) {
+    species[k] = k % 2 == 0 ? (k / 2) % 2 : (k / 2) % 3 == 0;
     vx[k] = 0.02 * u(rng);
     vy[k] = 0.02 * u(rng);
     vz[k] = 0.02 * u(rng);
@@ -187,20 +192,25 @@ TEST(ContactBatch, MatchesTheScalarContactLaw) {
     wy[k] = 10 * u(rng);
     wz[k] = 10 * u(rng);
   }
-  const ParticleMotion motion{vx.data(), vy.data(), vz.data(), wx.data(), wy.data(), wz.data()};
+  const ParticleMotion motion{species.data(), vx.data(), vy.data(), vz.data(),
+                              wx.data(),      wy.data(), wz.data()};
   const double dt = 2.5e-6;
   auto batch = std::make_unique<ContactBatch>();
   batch->size = n;
   std::vector<Vec3> springs(n);
+  int expected_touching = 0;
   for (int q = 0; q < n; ++q) {
     batch->i[q] = static_cast<std::uint32_t>(2 * q);
     batch->j[q] = static_cast<std::uint32_t>(2 * q + 1);
-    batch->type[q] = static_cast<std::uint32_t>(q % 2);
-    batch->ri[q] = 0.0015;
-    batch->rj[q] = q % 3 ? 0.0015 : 0.002;
+    batch->k[q] = static_cast<std::uint32_t>(q);
+    const double rsum = radius[species[2 * q]] + radius[species[2 * q + 1]];
     Vec3 dir{u(rng), u(rng), u(rng)};
     dir = (1.0 / norm(dir)) * dir;
-    const double dist = (batch->ri[q] + batch->rj[q]) * (1.0 - 0.01 * (0.5 + 0.5 * u(rng)));
+    // Every seventh candidate is up to 5 % apart, the rest overlap by up to 1 %.
+    const bool apart = q % 7 == 3;
+    const double dist =
+        rsum * (apart ? 1.0 + 0.05 * (0.5 + 0.5 * u(rng)) : 1.0 - 0.01 * (0.5 + 0.5 * u(rng)));
+    expected_touching += apart ? 0 : 1;
     batch->dx[q] = dist * dir.x;
     batch->dy[q] = dist * dir.y;
     batch->dz[q] = dist * dir.z;
@@ -212,22 +222,31 @@ TEST(ContactBatch, MatchesTheScalarContactLaw) {
     batch->sy[q] = springs[q].y;
     batch->sz[q] = springs[q].z;
   }
-  evaluate_contact_batch(*batch, motion, table, dt);
+  EXPECT_EQ(evaluate_contact_batch(*batch, motion, table, dt), expected_touching);
   int sliding = 0;
   const auto close = [](double a, double b, double scale) {
     return std::abs(a - b) <= 1e-12 * scale;
   };
   for (int q = 0; q < n; ++q) {
     const std::uint32_t i = batch->i[q], j = batch->j[q];
-    const double ri = batch->ri[q], rj = batch->rj[q];
+    const int si = species[i], sj = species[j];
+    const double ri = radius[si], rj = radius[sj];
     const double dist = std::sqrt(batch->d2[q]);
+    if (dist >= ri + rj) {  // apart: no force, and the spring is gone
+      for (const double v : {batch->fx[q], batch->fy[q], batch->fz[q], batch->tax[q], batch->tay[q],
+                             batch->taz[q], batch->tbx[q], batch->tby[q], batch->tbz[q],
+                             batch->sx[q], batch->sy[q], batch->sz[q]}) {
+        EXPECT_EQ(v, 0.0) << q;
+      }
+      continue;
+    }
     ContactGeometry g;
     g.n = (1.0 / dist) * Vec3{batch->dx[q], batch->dy[q], batch->dz[q]};
     g.overlap = ri + rj - dist;
     const Vec3 wi{wx[i], wy[i], wz[i]}, wj{wx[j], wy[j], wz[j]};
     g.v_rel = Vec3{vx[i], vy[i], vz[i]} - Vec3{vx[j], vy[j], vz[j]} + cross(ri * wi + rj * wj, g.n);
     g.w_rel = wi - wj;
-    const PairCoefficients& c = types[q % 2];
+    const PairCoefficients& c = types[si * 2 + sj];
     g.rolling_radius = c.mu_r > 0.0 ? ri * rj / (ri + rj) : 0.0;
     Vec3 spring = springs[q];
     const ContactForce f = LinearSpringDashpot::evaluate(c, g, ri, rj, dt, spring);

@@ -12,11 +12,11 @@ namespace chutelab::dem {
 struct ContactBatch {
   static constexpr int kCapacity = 128;
   int size = 0;
-  // In: the pair (a = i, b = j), its list entry, its pair type, d = rb − ra (minimum image),
-  // |d|², the radii, and the tangential spring seen from a.
-  alignas(64) std::uint32_t i[kCapacity], j[kCapacity], k[kCapacity], type[kCapacity];
+  // In: the pair (a = i, b = j), its list entry, d = rb − ra (minimum image), |d|², and the
+  // tangential spring seen from a. A candidate need not touch: the kernel tests it against
+  // its radii, and one found apart gets no force and a zero spring.
+  alignas(64) std::uint32_t i[kCapacity], j[kCapacity], k[kCapacity];
   alignas(64) double dx[kCapacity], dy[kCapacity], dz[kCapacity], d2[kCapacity];
-  alignas(64) double ri[kCapacity], rj[kCapacity];
   alignas(64) double sx[kCapacity], sy[kCapacity], sz[kCapacity];  // in and out
   // Out: force on a (b gets its negation), torques on a and b.
   alignas(64) double fx[kCapacity], fy[kCapacity], fz[kCapacity];
@@ -24,17 +24,22 @@ struct ContactBatch {
   alignas(64) double tbx[kCapacity], tby[kCapacity], tbz[kCapacity];
 };
 
-// Velocities and angular velocities of all particles (structure of arrays).
+// Species, velocities and angular velocities of all particles (structure of arrays).
 struct ParticleMotion {
+  const std::int32_t* species;
   const double *vx, *vy, *vz, *wx, *wy, *wz;
 };
 
-// PairCoefficients by pair type, one array per field (gathers per lane).
+// PairCoefficients by pair type a·S + b, one array per field (gathers per lane), and the
+// radius of each species.
 struct CoefficientTable {
+  int species_count;
+  const double* radius;
   const double *kn, *kt, *eta_n, *eta_t, *mu, *mu_r;
 };
 
-void evaluate_contact_batch(ContactBatch& batch, const ParticleMotion& motion,
-                            const CoefficientTable& coefficients, double dt);
+// Computes forces, torques and new springs of the batch's candidates; returns how many touch.
+int evaluate_contact_batch(ContactBatch& batch, const ParticleMotion& motion,
+                           const CoefficientTable& coefficients, double dt);
 
 }  // namespace chutelab::dem

@@ -167,7 +167,9 @@ class System {
   void sort_by_cell();
   void build_neighbor_list();
   void compute_forces();
+  void add_wall_forces(std::size_t lo, std::size_t hi);
   void reindex();
+  void refresh_particle_constants();
 
   SystemConfig config_;
   ParticleData p_;
@@ -176,6 +178,8 @@ class System {
   std::vector<double> pp_kn_, pp_kt_, pp_eta_n_, pp_eta_t_, pp_mu_, pp_mu_r_;
   std::vector<double> inv_mass_, inv_inertia_, radius_;  // per species
   std::vector<std::uint8_t> fixed_;                      // per species
+  // The same per particle, in particle order (the integrator's loop reads them contiguously).
+  std::vector<double> p_inv_mass_, p_inv_inertia_, p_mobile_;
   double min_contact_time_ = 0.0;
   double max_radius_ = 0.0;
   double time_ = 0.0;
@@ -185,9 +189,11 @@ class System {
   std::unordered_map<std::int64_t, std::uint32_t> index_of_id_;
 
   // Half Verlet list (each pair once, at its lower index), CSR over particle indices, entries
-  // sorted by partner index, with the tangential spring of each pair seen from the lower index.
-  std::vector<std::uint32_t> nbr_offset_, nbr_index_;
-  std::vector<Vec3> nbr_spring_;
+  // sorted by partner index, with the owner of each entry (for the flat pair scan) and the
+  // tangential spring of each pair seen from the lower index, by component.
+  std::vector<std::uint32_t> nbr_offset_, nbr_index_, nbr_owner_;
+  std::vector<double> nbr_sx_, nbr_sy_, nbr_sz_;
+  Vec3 nbr_spring(std::size_t k) const { return {nbr_sx_[k], nbr_sy_[k], nbr_sz_[k]}; }
   std::vector<double> x0_, y0_, z0_;  // positions at the last rebuild
   // Springs carried across rebuilds and restores, by directed id pair.
   std::unordered_map<std::uint64_t, Vec3> carried_;

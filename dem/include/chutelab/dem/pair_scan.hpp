@@ -1,0 +1,34 @@
+#pragma once
+// The first stage of the particle–particle force loop: the half Verlet list scanned for pairs
+// that may touch. Candidates go into a ContactBatch for the contact kernel; the springs of
+// entries found apart are zeroed (a contact that has ended takes its history with it).
+//
+// scan_pairs is the fast path (AVX-512: eight entries per step, a compress instead of the
+// touching/apart branch, which mispredicts on a fraction of the entries in a flowing bed);
+// scan_pairs_scalar is its reference and the fallback on machines without AVX-512.
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+#include "chutelab/dem/contact_batch.hpp"
+
+namespace chutelab::dem {
+
+struct PairScan {
+  const double *x, *y, *z;  // positions of `count` particles
+  std::size_t count = 0;
+  const std::uint32_t *owner, *partner;   // list entry k is the pair (owner[k], partner[k])
+  double *sx, *sy, *sz;                   // tangential spring of each entry, seen from owner
+  std::array<double, 3> period{0, 0, 0};  // box length of each periodic axis, 0 if not periodic
+  double cut2 = 0.0;                      // candidates: |d|² below (2·largest radius)²
+};
+
+// Scans entries k, k+1, … until `end`, or until the batch could not take eight more, appending
+// the candidates in list order. Returns the first entry not scanned.
+std::size_t scan_pairs(const PairScan& scan, std::size_t k, std::size_t end, ContactBatch& batch);
+std::size_t scan_pairs_scalar(const PairScan& scan, std::size_t k, std::size_t end,
+                              ContactBatch& batch);
+// Whether scan_pairs runs the AVX-512 path on this build.
+bool scan_pairs_is_vectorised();
+
+}  // namespace chutelab::dem

@@ -1,0 +1,165 @@
+#include "chutelab/dem/pair_scan.hpp"
+
+#include <bit>
+#include <limits>
+
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+// GCC 12's AVX-512 header starts unmasked intrinsics from _mm512_undefined_pd(), which trips
+// -Wmaybe-uninitialized where they are inlined (fixed in GCC 13).
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <immintrin.h>
+#define CHUTELAB_PAIR_SCAN_AVX512 1
+#endif
+
+namespace chutelab::dem {
+
+namespace {
+
+// The batch takes a whole vector of candidates only while this many slots are free.
+constexpr int kLanes = 8;
+
+// Minimum image along one axis (positions are wrapped every step, so one correction does).
+inline double min_image(double period, double d) {
+  if (period == 0.0) return d;
+  const double half = 0.5 * period;
+  if (d > half) return d - period;
+  if (d < -half) return d + period;
+  return d;
+}
+
+}  // namespace
+
+std::size_t scan_pairs_scalar(const PairScan& s, std::size_t k, std::size_t end, ContactBatch& b) {
+  int q = b.size;
+  for (; k < end && q <= ContactBatch::kCapacity - kLanes; ++k) {
+    const std::uint32_t i = s.owner[k], j = s.partner[k];
+    const double dx = min_image(s.period[0], s.x[j] - s.x[i]);
+    const double dy = min_image(s.period[1], s.y[j] - s.y[i]);
+    const double dz = min_image(s.period[2], s.z[j] - s.z[i]);
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    if (d2 >= s.cut2) {
+      s.sx[k] = s.sy[k] = s.sz[k] = 0.0;
+      continue;
+    }
+    b.i[q] = i;
+    b.j[q] = j;
+    b.k[q] = static_cast<std::uint32_t>(k);
+    b.dx[q] = dx;
+    b.dy[q] = dy;
+    b.dz[q] = dz;
+    b.d2[q] = d2;
+    b.sx[q] = s.sx[k];
+    b.sy[q] = s.sy[k];
+    b.sz[q] = s.sz[k];
+    ++q;
+  }
+  b.size = q;
+  return k;
+}
+
+#ifdef CHUTELAB_PAIR_SCAN_AVX512
+
+namespace {
+
+// min_image for eight separations: half is +inf on an axis that is not periodic.
+inline __m512d min_image8(__m512d d, __m512d half, __m512d neg_half, __m512d period) {
+  const __mmask8 above = _mm512_cmp_pd_mask(d, half, _CMP_GT_OQ);
+  const __mmask8 below = _mm512_cmp_pd_mask(d, neg_half, _CMP_LT_OQ);
+  d = _mm512_mask_sub_pd(d, above, d, period);
+  return _mm512_mask_add_pd(d, below, d, period);
+}
+
+// Appends the lanes of v selected by m at out (a whole vector is written; the batch has room).
+inline void append(double* out, __mmask8 m, __m512d v) {
+  _mm512_storeu_pd(out, _mm512_maskz_compress_pd(m, v));
+}
+inline void append(std::uint32_t* out, __mmask8 m, __m256i v) {
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(out), _mm256_maskz_compress_epi32(m, v));
+}
+
+}  // namespace
+
+std::size_t scan_pairs(const PairScan& s, std::size_t k, std::size_t end, ContactBatch& b) {
+  // Locals, not s.x etc.: the spring stores below could alias the struct, and GCC would
+  // reload every pointer after each of them.
+  const double *x = s.x, *y = s.y, *z = s.z;
+  const std::uint32_t *owner = s.owner, *partner = s.partner;
+  double *spring_x = s.sx, *spring_y = s.sy, *spring_z = s.sz;
+  int q = b.size;
+  __m512d half[3], neg_half[3], period[3];
+  for (int a = 0; a < 3; ++a) {
+    const double h =
+        s.period[a] == 0.0 ? std::numeric_limits<double>::infinity() : 0.5 * s.period[a];
+    half[a] = _mm512_set1_pd(h);
+    neg_half[a] = _mm512_set1_pd(-h);
+    period[a] = _mm512_set1_pd(s.period[a]);
+  }
+  const __m512d cut2 = _mm512_set1_pd(s.cut2), zero = _mm512_setzero_pd();
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  for (; k < end && q <= ContactBatch::kCapacity - kLanes; k += kLanes) {
+    const std::size_t left = end - k;
+    const auto live =
+        static_cast<__mmask8>(left >= kLanes ? 0xffu : (1u << static_cast<unsigned>(left)) - 1u);
+    const __m256i vi = _mm256_maskz_loadu_epi32(live, owner + k);
+    const __m256i vj = _mm256_maskz_loadu_epi32(live, partner + k);
+    // Owners of consecutive entries are consecutive particles (a particle has a few entries):
+    // when the eight owners lie within eight particles of the first, their positions are one
+    // load and a permutation instead of a gather. Gathers cost per element, and they are most
+    // of this loop's time. Lanes past the end gather nothing and stay 0.
+    const std::uint32_t first = owner[k];
+    const std::uint32_t last = owner[k + static_cast<std::size_t>(std::popcount(live)) - 1];
+    const bool compact = last - first < kLanes && first + kLanes <= s.count;
+    const __m512i slot =
+        _mm512_cvtepu32_epi64(_mm256_sub_epi32(vi, _mm256_set1_epi32(static_cast<int>(first))));
+    const auto separation = [&](const double* c, int a) {
+      const __m512d cj = _mm512_mask_i32gather_pd(zero, live, vj, c, 8);
+      const __m512d ci = compact ? _mm512_permutexvar_pd(slot, _mm512_loadu_pd(c + first))
+                                 : _mm512_mask_i32gather_pd(zero, live, vi, c, 8);
+      return min_image8(_mm512_sub_pd(cj, ci), half[a], neg_half[a], period[a]);
+    };
+    const __m512d dx = separation(x, 0), dy = separation(y, 1), dz = separation(z, 2);
+    // Contracted as GCC contracts the scalar sum; the two may still differ in the last bit.
+    const __m512d d2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dx, dx, _mm512_mul_pd(dy, dy)));
+    const __mmask8 hit = _mm512_mask_cmp_pd_mask(live, d2, cut2, _CMP_LT_OQ);
+    const auto apart = static_cast<__mmask8>(live & ~hit);
+    const __m512d sx = _mm512_maskz_loadu_pd(live, spring_x + k);
+    const __m512d sy = _mm512_maskz_loadu_pd(live, spring_y + k);
+    const __m512d sz = _mm512_maskz_loadu_pd(live, spring_z + k);
+    _mm512_mask_storeu_pd(spring_x + k, apart, zero);
+    _mm512_mask_storeu_pd(spring_y + k, apart, zero);
+    _mm512_mask_storeu_pd(spring_z + k, apart, zero);
+    if (hit == 0) continue;
+    const __m256i vk = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(k)), lane);
+    append(b.i + q, hit, vi);
+    append(b.j + q, hit, vj);
+    append(b.k + q, hit, vk);
+    append(b.dx + q, hit, dx);
+    append(b.dy + q, hit, dy);
+    append(b.dz + q, hit, dz);
+    append(b.d2 + q, hit, d2);
+    append(b.sx + q, hit, sx);
+    append(b.sy + q, hit, sy);
+    append(b.sz + q, hit, sz);
+    q += std::popcount(static_cast<unsigned>(hit));
+  }
+  b.size = q;
+  return k < end ? k : end;
+}
+
+bool scan_pairs_is_vectorised() {
+  return true;
+}
+
+#else
+
+std::size_t scan_pairs(const PairScan& s, std::size_t k, std::size_t end, ContactBatch& b) {
+  return scan_pairs_scalar(s, k, end, b);
+}
+
+bool scan_pairs_is_vectorised() {
+  return false;
+}
+
+#endif
+
+}  // namespace chutelab::dem
