@@ -4,10 +4,15 @@
 
 namespace chutelab::dem {
 
+namespace {
+
 // The arithmetic of LinearSpringDashpot::evaluate with its branches as selects, so that GCC
-// vectorises the loop (gathers for the particles' motion and the coefficients).
-int evaluate_contact_batch(ContactBatch& b, const ParticleMotion& m, const CoefficientTable& c,
-                           double dt) {
+// vectorises the loop (gathers for the particles' motion and the coefficients). With one
+// species the coefficients and radii are the same for every lane: no gathers for them (they
+// cost per element, like the motion's).
+template <bool kOneSpecies>
+int contact_batch_loop(ContactBatch& b, const ParticleMotion& m, const CoefficientTable& c,
+                       double dt) {
   const int count = b.size;
   // Plain pointers into the batch: GCC does not vectorise accesses through the struct itself.
   const std::uint32_t *bi = b.i, *bj = b.j;
@@ -19,7 +24,8 @@ int evaluate_contact_batch(ContactBatch& b, const ParticleMotion& m, const Coeff
 #pragma omp simd reduction(+ : touching)
   for (int q = 0; q < count; ++q) {
     const std::uint32_t i = bi[q], j = bj[q];
-    const int si = m.species[i], sj = m.species[j], t = si * S + sj;
+    const int si = kOneSpecies ? 0 : m.species[i], sj = kOneSpecies ? 0 : m.species[j];
+    const int t = si * S + sj;
     const double ri = c.radius[si], rj = c.radius[sj], rsum = ri + rj;
     // Candidates were found within twice the largest radius; those of smaller species may
     // still be apart: everything of theirs is multiplied by 0 below.
@@ -86,6 +92,14 @@ int evaluate_contact_batch(ContactBatch& b, const ParticleMotion& m, const Coeff
     btbz[q] = rj * armz - roll * wrz;
   }
   return touching;
+}
+
+}  // namespace
+
+int evaluate_contact_batch(ContactBatch& b, const ParticleMotion& m, const CoefficientTable& c,
+                           double dt) {
+  return c.species_count == 1 ? contact_batch_loop<true>(b, m, c, dt)
+                              : contact_batch_loop<false>(b, m, c, dt);
 }
 
 }  // namespace chutelab::dem

@@ -152,6 +152,8 @@ void System::reindex() {
 }
 
 void System::add_particles(const std::vector<ParticleInit>& particles) {
+  if (particles.empty()) return;
+  hold_springs_by_id();
   const std::size_t W = config_.wall_count();
   for (const ParticleInit& q : particles) {
     if (q.species < 0 || q.species >= species_count()) {
@@ -184,15 +186,21 @@ void System::add_particles(const std::vector<ParticleInit>& particles) {
   list_valid_ = false;
 }
 
+// Before particles are added or removed, the springs of the list go to carried_ by id pair:
+// indices are about to change, and the next rebuild puts them back.
+void System::hold_springs_by_id() {
+  if (!list_valid_) return;  // they are in carried_ already
+  carried_.clear();
+  for (const PairSpring& s : pair_springs()) {
+    carried_[pair_key(s.id_a, s.id_b)] = s.spring;
+    carried_[pair_key(s.id_b, s.id_a)] = -s.spring;
+  }
+  list_valid_ = false;
+}
+
 void System::remove_particles(const std::vector<std::int64_t>& ids) {
   if (ids.empty()) return;
-  if (list_valid_) {
-    carried_.clear();
-    for (const PairSpring& s : pair_springs()) {
-      carried_[pair_key(s.id_a, s.id_b)] = s.spring;
-      carried_[pair_key(s.id_b, s.id_a)] = -s.spring;
-    }
-  }
+  hold_springs_by_id();
   std::vector<std::int64_t> sorted = ids;
   std::sort(sorted.begin(), sorted.end());
   const std::size_t W = config_.wall_count();
@@ -546,20 +554,45 @@ void System::restore(ParticleData particles, double time, std::uint64_t steps,
 }
 
 void System::rebuild() {
-  if (list_valid_) {  // carry every directed spring over to the new list
-    carried_.clear();
+  // Springs of the old list by old particle index; after the sort they are put into the new
+  // list through the permutation (a hash by ids is only needed when particles were added,
+  // removed or restored, see carried_).
+  struct OldSpring {
+    std::uint32_t i, j;
+    Vec3 spring;
+  };
+  std::vector<OldSpring> old;
+  const bool from_list = list_valid_;
+  if (from_list) {
     for (std::size_t i = 0; i < p_.size(); ++i) {
       for (std::uint32_t k = nbr_offset_[i]; k < nbr_offset_[i + 1]; ++k) {
         const Vec3 s = nbr_spring(k);
-        if (s.x != 0.0 || s.y != 0.0 || s.z != 0.0) {  // the new list may hold it either way round
-          carried_[pair_key(p_.id[i], p_.id[nbr_index_[k]])] = s;
-          carried_[pair_key(p_.id[nbr_index_[k]], p_.id[i])] = -s;
+        if (s.x != 0.0 || s.y != 0.0 || s.z != 0.0) {
+          old.push_back({static_cast<std::uint32_t>(i), nbr_index_[k], s});
         }
       }
     }
+    carried_.clear();
   }
-  sort_by_cell();
+  const std::vector<std::uint32_t> new_of_old = sort_by_cell();
   build_neighbor_list();
+  // The new list holds each pair at its lower new index, either way round from the old one.
+  for (const OldSpring& o : old) {
+    std::uint32_t a = new_of_old[o.i], b = new_of_old[o.j];
+    Vec3 s = o.spring;
+    if (a > b) {
+      std::swap(a, b);
+      s = -s;
+    }
+    const auto first = nbr_index_.begin() + nbr_offset_[a];
+    const auto last = nbr_index_.begin() + nbr_offset_[a + 1];
+    const auto it = std::lower_bound(first, last, b);
+    if (it == last || *it != b) continue;  // cannot happen for a touching pair
+    const auto k = static_cast<std::size_t>(it - nbr_index_.begin());
+    nbr_sx_[k] = s.x;
+    nbr_sy_[k] = s.y;
+    nbr_sz_[k] = s.z;
+  }
   carried_.clear();
   x0_ = p_.x;
   y0_ = p_.y;
@@ -611,7 +644,7 @@ CellGrid make_cell_grid(const ParticleData& p, const std::array<PeriodicAxis, 3>
 
 }  // namespace
 
-void System::sort_by_cell() {
+std::vector<std::uint32_t> System::sort_by_cell() {
   const std::size_t n = p_.size();
   const double cutoff = 2.0 * max_radius_ + config_.skin_m;
   const CellGrid g = make_cell_grid(p_, config_.periodic, cutoff);
@@ -646,6 +679,9 @@ void System::sort_by_cell() {
     }
   }
   reindex();
+  std::vector<std::uint32_t> new_of_old(n);
+  for (std::size_t k = 0; k < n; ++k) new_of_old[order[k]] = static_cast<std::uint32_t>(k);
+  return new_of_old;
 }
 
 void System::build_neighbor_list() {
@@ -699,32 +735,46 @@ void System::build_neighbor_list() {
       nbr_owner_.resize(nbr_offset_[n]);
       for (auto* v : {&nbr_sx_, &nbr_sy_, &nbr_sz_}) v->assign(nbr_offset_[n], 0.0);
     }
-#pragma omp parallel for schedule(dynamic, 64) if (n > kParallelMin)
-    for (std::size_t i = 0; i < n; ++i) {
-      const bool fixed_i = fixed_[p_.species[i]] != 0;
+#pragma omp parallel if (n > kParallelMin)
+    {
+      // Particles are sorted by cell: the neighbour cells of the last particle's cell are
+      // mostly those of this one.
       std::size_t cells[27];
-      const int nc = neighbour_cells(cell[i], cells);
-      std::uint32_t k = pass == 1 ? nbr_offset_[i] : 0;
-      std::uint32_t found = 0;
-      for (int c = 0; c < nc; ++c) {
-        for (std::uint32_t j = cell_start[cells[c]]; j < cell_start[cells[c] + 1]; ++j) {
-          if (j <= i) continue;  // half list: the pair belongs to its lower index
-          if (fixed_i && fixed_[p_.species[j]]) continue;
-          const double dx = min_image(per[0], p_.x[j] - p_.x[i]);
-          const double dy = min_image(per[1], p_.y[j] - p_.y[i]);
-          const double dz = min_image(per[2], p_.z[j] - p_.z[i]);
-          if (dx * dx + dy * dy + dz * dz >= cut2) continue;
-          ++found;
-          if (pass == 1) {
-            nbr_owner_[k] = static_cast<std::uint32_t>(i);
-            nbr_index_[k++] = j;
+      std::size_t cells_of = std::numeric_limits<std::size_t>::max();
+      int nc = 0;
+#pragma omp for schedule(dynamic, 64)
+      for (std::size_t i = 0; i < n; ++i) {
+        const bool fixed_i = fixed_[p_.species[i]] != 0;
+        if (cell[i] != cells_of) {
+          cells_of = cell[i];
+          nc = neighbour_cells(cells_of, cells);
+        }
+        std::uint32_t k = pass == 1 ? nbr_offset_[i] : 0;
+        std::uint32_t found = 0;
+        for (int c = 0; c < nc; ++c) {
+          // Half list: the pair belongs to its lower index, so cells sorted before this
+          // particle's are skipped whole.
+          const std::uint32_t from =
+              std::max(cell_start[cells[c]], static_cast<std::uint32_t>(i + 1));
+          for (std::uint32_t j = from; j < cell_start[cells[c] + 1]; ++j) {
+            if (fixed_i && fixed_[p_.species[j]]) continue;
+            const double dx = min_image(per[0], p_.x[j] - p_.x[i]);
+            const double dy = min_image(per[1], p_.y[j] - p_.y[i]);
+            const double dz = min_image(per[2], p_.z[j] - p_.z[i]);
+            if (dx * dx + dy * dy + dz * dz >= cut2) continue;
+            ++found;
+            if (pass == 1) {
+              nbr_owner_[k] = static_cast<std::uint32_t>(i);
+              nbr_index_[k++] = j;
+            }
           }
         }
+        if (pass == 0) counts[i] = found;
       }
-      if (pass == 0) counts[i] = found;
     }
   }
-  // Carry the springs of continuing contacts over.
+  // Carry the springs of continuing contacts over (after adding, removing or restoring).
+  if (carried_.empty()) return;
 #pragma omp parallel for schedule(static) if (n > kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
     for (std::uint32_t k = nbr_offset_[i]; k < nbr_offset_[i + 1]; ++k) {

@@ -90,8 +90,8 @@ TEST(Periodic, ParticlesCollideAcrossTheBoundary) {
 }
 
 TEST(AddRemove, SpringsOfSurvivingContactsAreKept) {
-  // Two sticking beads sliding together on a frictional base keep their springs when a third,
-  // unrelated particle is removed and another added: the run equals one without those events.
+  // Two sticking beads sliding together on a frictional base keep their springs when other,
+  // unrelated particles are added or removed: the run equals one without those events.
   const auto make = [] {
     SystemConfig c = glass_config();
     c.frame.gravity_m_s2 = 9.81;
@@ -108,9 +108,13 @@ TEST(AddRemove, SpringsOfSurvivingContactsAreKept) {
   }
   b.add_particles({particle(9, {0.2, 0.1, 0.2})});  // far away, falls freely
   // The beads collide for about 170 steps (tc of eq. 3.8); the events come in the middle.
-  a.run(80);
-  b.run(80);
+  a.run(40);
+  b.run(40);
   ASSERT_EQ(a.pair_springs().size(), 1u);  // the beads' contact, with a tangential spring
+  b.add_particles({particle(11, {0.2, 0.1, -0.2})});  // an addition alone
+  EXPECT_EQ(b.pair_springs().size(), 1u);
+  a.run(40);
+  b.run(40);
   b.remove_particles({9});
   b.add_particles({particle(10, {-0.2, 0.1, 0.0})});
   EXPECT_EQ(b.pair_springs().size(), 1u);

@@ -164,11 +164,12 @@ class System {
   int wall_count() const { return static_cast<int>(config_.wall_count()); }
   bool advance(bool finish_previous, bool start_next);  // true: the list must be rebuilt
   void rebuild();
-  void sort_by_cell();
+  std::vector<std::uint32_t> sort_by_cell();  // returns the new index of each old one
   void build_neighbor_list();
   void compute_forces();
   void add_wall_forces(std::size_t lo, std::size_t hi);
   void reindex();
+  void hold_springs_by_id();
   void refresh_particle_constants();
 
   SystemConfig config_;
