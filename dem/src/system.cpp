@@ -108,6 +108,17 @@ System::System(SystemConfig config) : config_(std::move(config)) {
         min_contact_time_ = std::min(min_contact_time_, coeff_pw_[s * W + w].contact_time);
     }
   }
+  for (int w = 0; w < W; ++w) {  // by wall, then species: one wall's batch reads a stretch
+    for (int s = 0; s < S; ++s) {
+      const PairCoefficients& c = coeff_pw_[s * W + w];
+      pw_kn_.push_back(c.kn);
+      pw_kt_.push_back(c.kt);
+      pw_eta_n_.push_back(c.eta_n);
+      pw_eta_t_.push_back(c.eta_t);
+      pw_mu_.push_back(c.mu);
+      pw_mu_r_.push_back(c.mu_r);
+    }
+  }
   if (!(config_.dt_s > 0.0)) {
     throw UserError("dt = " + format_number(config_.dt_s) + " must be > 0", "dt");
   }
@@ -245,8 +256,9 @@ namespace {
 // that the loop vectorises.
 struct AdvancePass {
   double *x, *y, *z, *vx, *vy, *vz, *wx, *wy, *wz;
-  const double *fx, *fy, *fz, *tx, *ty, *tz;
+  double *fx, *fy, *fz, *tx, *ty, *tz;            // zeroed once used for the next step's pass
   const double *inv_mass, *inv_inertia, *mobile;  // per particle: 1/m, 1/I, 0 if fixed else 1
+  double inv_mass0, inv_inertia0, mobile0;        // the same when all particles are alike
   const double *x0, *y0, *z0;                     // positions at the last rebuild
   double h, dt, gx, gy, gz;
   double kx, ky, kz, axis_z, omega2;  // e_up, the axis' z and Ω²
@@ -294,8 +306,9 @@ inline double wrap(double c, double lo, double hi, double length) {
 //   second half:  v ← R(−Ω·dt)·v, ω ← R(−Ω·dt/2)·ω, then v += dt/2·a, ω += dt/2·α
 //   first half:   v += dt/2·a, ω += dt/2·α, then v ← R(−Ω·dt)·v, ω ← R(−Ω·dt/2)·ω
 // with a = F/m + g + Ω²(r − (r·e)e) (eq. 3.15) and α = T/I. Returns whether a particle moved
-// more than half the skin.
-template <bool kFinish, bool kStart, bool kCheck>
+// more than half the skin. With kStart the forces and torques are zeroed once read, ready for
+// the next force pass (their cache lines are here now). kUniform: one species for all.
+template <bool kFinish, bool kStart, bool kCheck, bool kUniform>
 bool advance_pass(const AdvancePass& c, std::size_t lo, std::size_t hi) {
   double *x = c.x, *y = c.y, *z = c.z, *vx = c.vx, *vy = c.vy, *vz = c.vz;
   double *wx = c.wx, *wy = c.wy, *wz = c.wz;
@@ -303,7 +316,9 @@ bool advance_pass(const AdvancePass& c, std::size_t lo, std::size_t hi) {
   int moved = 0;
 #pragma omp simd reduction(| : moved)
   for (std::size_t i = lo; i < hi; ++i) {
-    const double im = c.inv_mass[i], ii = c.inv_inertia[i], mob = c.mobile[i];
+    const double im = kUniform ? c.inv_mass0 : c.inv_mass[i];
+    const double ii = kUniform ? c.inv_inertia0 : c.inv_inertia[i];
+    const double mob = kUniform ? c.mobile0 : c.mobile[i];
     double ax = mob * c.gx + c.fx[i] * im, ay = mob * c.gy + c.fy[i] * im,
            az = mob * c.gz + c.fz[i] * im;
     if (c.rotating) {  // centrifugal: Ω²(r − (r·e)e), r from the axis
@@ -358,11 +373,12 @@ bool advance_pass(const AdvancePass& c, std::size_t lo, std::size_t hi) {
     wx[i] = ox;
     wy[i] = oy;
     wz[i] = oz;
+    if (kStart) c.fx[i] = c.fy[i] = c.fz[i] = c.tx[i] = c.ty[i] = c.tz[i] = 0.0;
   }
   return moved != 0;
 }
 
-template <bool kFinish, bool kStart, bool kCheck>
+template <bool kFinish, bool kStart, bool kCheck, bool kUniform>
 bool advance_parallel(const AdvancePass& c, std::size_t n, bool parallel) {
   bool moved = false;
   // Blocks of whole cache lines per thread; each block is one vector loop.
@@ -370,11 +386,17 @@ bool advance_parallel(const AdvancePass& c, std::size_t n, bool parallel) {
   const std::size_t blocks = (n + kBlock - 1) / kBlock;
 #pragma omp parallel for schedule(static) reduction(|| : moved) if (parallel)
   for (std::size_t b = 0; b < blocks; ++b) {
-    const bool m =
-        advance_pass<kFinish, kStart, kCheck>(c, b * kBlock, std::min(n, (b + 1) * kBlock));
+    const bool m = advance_pass<kFinish, kStart, kCheck, kUniform>(c, b * kBlock,
+                                                                  std::min(n, (b + 1) * kBlock));
     moved = moved || m;
   }
   return moved;
+}
+
+template <bool kFinish, bool kStart, bool kCheck>
+bool advance_all(const AdvancePass& c, std::size_t n, bool parallel, bool uniform) {
+  return uniform ? advance_parallel<kFinish, kStart, kCheck, true>(c, n, parallel)
+                 : advance_parallel<kFinish, kStart, kCheck, false>(c, n, parallel);
 }
 
 }  // namespace
@@ -413,6 +435,10 @@ bool System::advance(bool finish_previous, bool start_next) {
   c.inv_mass = p_inv_mass_.data();
   c.inv_inertia = p_inv_inertia_.data();
   c.mobile = p_mobile_.data();
+  const bool uniform = species_count() == 1;
+  c.inv_mass0 = inv_mass_[0];
+  c.inv_inertia0 = inv_inertia_[0];
+  c.mobile0 = fixed_[0] ? 0.0 : 1.0;
   c.x0 = x0_.data();
   c.y0 = y0_.data();
   c.z0 = z0_.data();
@@ -445,13 +471,13 @@ bool System::advance(bool finish_previous, bool start_next) {
   const bool parallel = n > kParallelMin;
   bool moved = false;
   if (!start_next) {
-    moved = advance_parallel<true, false, false>(c, n, parallel);
+    moved = advance_all<true, false, false>(c, n, parallel, uniform);
   } else if (!list_valid_) {
-    moved = finish_previous ? advance_parallel<true, true, false>(c, n, parallel)
-                            : advance_parallel<false, true, false>(c, n, parallel);
+    moved = finish_previous ? advance_all<true, true, false>(c, n, parallel, uniform)
+                            : advance_all<false, true, false>(c, n, parallel, uniform);
   } else {
-    moved = finish_previous ? advance_parallel<true, true, true>(c, n, parallel)
-                            : advance_parallel<false, true, true>(c, n, parallel);
+    moved = finish_previous ? advance_all<true, true, true>(c, n, parallel, uniform)
+                            : advance_all<false, true, true>(c, n, parallel, uniform);
   }
   return moved || !list_valid_;
 }
@@ -788,12 +814,13 @@ void System::build_neighbor_list() {
   }
 }
 
-void System::compute_forces() {
+void System::compute_forces(bool zeroed) {
   const std::size_t n = p_.size();
   const double dt = config_.dt_s;
   const int threads = n > kParallelMin ? omp_get_max_threads() : 1;
   foreign_.resize(static_cast<std::size_t>(threads));
   batches_.resize(static_cast<std::size_t>(threads));
+  wall_batches_.resize(static_cast<std::size_t>(threads));
   const ParticleMotion motion{p_.species.data(), p_.vx.data(), p_.vy.data(), p_.vz.data(),
                               p_.wx.data(),      p_.wy.data(), p_.wz.data()};
   const CoefficientTable table{species_count(),  radius_.data(),   pp_kn_.data(), pp_kt_.data(),
@@ -826,7 +853,7 @@ void System::compute_forces() {
     std::vector<ForeignForce>& foreign = foreign_[t];
     ContactBatch& batch = batches_[t];
     foreign.clear();
-    for (std::size_t i = lo; i < hi; ++i) {
+    for (std::size_t i = lo; !zeroed && i < hi; ++i) {
       p_.fx[i] = p_.fy[i] = p_.fz[i] = p_.tx[i] = p_.ty[i] = p_.tz[i] = 0.0;
     }
     const std::size_t end = nbr_offset_[hi];
@@ -858,7 +885,7 @@ void System::compute_forces() {
         }
       }
     }
-    add_wall_forces(lo, hi);
+    add_wall_forces(lo, hi, wall_batches_[t]);
   }
   for (const auto& list : foreign_) {  // thread order: the summation order is fixed
     for (const ForeignForce& ff : list) {
@@ -874,11 +901,11 @@ void System::compute_forces() {
 }
 
 // Particle–wall contacts of particles [lo, hi): the wall is fixed in the frame and of infinite
-// mass (§3.2). One pass per wall; the test comes first and is cheap, since few particles touch
-// a wall.
-void System::add_wall_forces(std::size_t lo, std::size_t hi) {
+// mass (§3.2). One pass per wall finds the touching particles (few touch a wall), whose forces
+// the vectorised kernel computes in batches.
+void System::add_wall_forces(std::size_t lo, std::size_t hi, WallBatch& batch) {
   const double dt = config_.dt_s;
-  const int W = wall_count();
+  const int S = species_count(), W = wall_count();
   const int planes = static_cast<int>(config_.planes.size());
   const double* x = p_.x.data();
   const double* y = p_.y.data();
@@ -887,68 +914,86 @@ void System::add_wall_forces(std::size_t lo, std::size_t hi) {
   const double* radius = radius_.data();
   const std::uint8_t* fixed = fixed_.data();
   Vec3* springs = p_.wall_spring.data();
-  const auto apply = [&](std::size_t i, int w, const ContactGeometry& contact) {
-    const int si = species[i];
-    const double ri = radius[si];
-    const Vec3 wi{p_.wx[i], p_.wy[i], p_.wz[i]};
-    ContactGeometry geo = contact;
-    geo.v_rel = Vec3{p_.vx[i], p_.vy[i], p_.vz[i]} + cross(ri * wi, geo.n);
-    geo.w_rel = wi;
-    geo.rolling_radius = ri;  // eq. 3.14 with Rb → ∞
-    const ContactForce cf =
-        LinearSpringDashpot::evaluate(coeff_pw_[si * W + w], geo, ri, ri, dt, springs[i * W + w]);
-    p_.fx[i] += cf.force.x;
-    p_.fy[i] += cf.force.y;
-    p_.fz[i] += cf.force.z;
-    p_.tx[i] += cf.torque_a.x;
-    p_.ty[i] += cf.torque_a.y;
-    p_.tz[i] += cf.torque_a.z;
-  };
-  // A contact that has ended takes its history with it (most springs are zero already, and
-  // reading them is cheaper than storing).
-  const auto release = [&](std::size_t i, int w) {
-    Vec3& sp = springs[i * W + w];
-    if (sp.x != 0.0 || sp.y != 0.0 || sp.z != 0.0) sp = Vec3{};
-  };
-  for (int w = 0; w < planes; ++w) {
-    const PlaneWall& pw = config_.planes[w];
-    const Vec3 pt = pw.point, nrm = pw.normal, a1 = pw.axis1, a2 = cross(pw.normal, pw.axis1);
-    const double h1 = pw.half_length1, h2 = pw.half_length2;
-    const bool bounded = std::isfinite(h1) || std::isfinite(h2);
-    for (std::size_t i = lo; i < hi; ++i) {
-      const double ri = radius[species[i]];
-      const Vec3 rel{x[i] - pt.x, y[i] - pt.y, z[i] - pt.z};
-      const double dn = dot(rel, nrm);
-      bool touching = dn < ri && dn > -ri && !fixed[species[i]];
-      if (touching && bounded) {
-        touching = std::abs(dot(rel, a1)) <= h1 && std::abs(dot(rel, a2)) <= h2;
+  const ParticleMotion motion{p_.species.data(), p_.vx.data(), p_.vy.data(), p_.vz.data(),
+                              p_.wx.data(),      p_.wy.data(), p_.wz.data()};
+  for (int w = 0; w < W; ++w) {
+    const std::size_t o = static_cast<std::size_t>(w) * S;
+    const CoefficientTable table{S,
+                                 radius,
+                                 pw_kn_.data() + o,
+                                 pw_kt_.data() + o,
+                                 pw_eta_n_.data() + o,
+                                 pw_eta_t_.data() + o,
+                                 pw_mu_.data() + o,
+                                 pw_mu_r_.data() + o};
+    const auto flush = [&] {
+      evaluate_wall_batch(batch, motion, table, dt);
+      for (int q = 0; q < batch.size; ++q) {
+        const std::uint32_t i = batch.i[q];
+        springs[i * W + w] = Vec3{batch.sx[q], batch.sy[q], batch.sz[q]};
+        p_.fx[i] += batch.fx[q];
+        p_.fy[i] += batch.fy[q];
+        p_.fz[i] += batch.fz[q];
+        p_.tx[i] += batch.tx[q];
+        p_.ty[i] += batch.ty[q];
+        p_.tz[i] += batch.tz[q];
       }
-      if (!touching) {
-        release(i, w);
-        continue;
+      batch.size = 0;
+    };
+    const auto queue = [&](std::size_t i, Vec3 n, double overlap) {
+      const int q = batch.size++;
+      const Vec3& sp = springs[i * W + w];
+      batch.i[q] = static_cast<std::uint32_t>(i);
+      batch.nx[q] = n.x;
+      batch.ny[q] = n.y;
+      batch.nz[q] = n.z;
+      batch.overlap[q] = overlap;
+      batch.sx[q] = sp.x;
+      batch.sy[q] = sp.y;
+      batch.sz[q] = sp.z;
+      if (batch.size == WallBatch::kCapacity) flush();
+    };
+    // A contact that has ended takes its history with it (most springs are zero already, and
+    // reading them is cheaper than storing).
+    const auto release = [&](std::size_t i) {
+      Vec3& sp = springs[i * W + w];
+      if (sp.x != 0.0 || sp.y != 0.0 || sp.z != 0.0) sp = Vec3{};
+    };
+    batch.size = 0;
+    if (w < planes) {
+      const PlaneWall& pw = config_.planes[w];
+      const Vec3 pt = pw.point, nrm = pw.normal, a1 = pw.axis1, a2 = cross(pw.normal, pw.axis1);
+      const double h1 = pw.half_length1, h2 = pw.half_length2;
+      const bool bounded = std::isfinite(h1) || std::isfinite(h2);
+      for (std::size_t i = lo; i < hi; ++i) {
+        const double ri = radius[species[i]];
+        const Vec3 rel{x[i] - pt.x, y[i] - pt.y, z[i] - pt.z};
+        const double dn = dot(rel, nrm);
+        bool touching = dn < ri && dn > -ri && !fixed[species[i]];
+        if (touching && bounded) {
+          touching = std::abs(dot(rel, a1)) <= h1 && std::abs(dot(rel, a2)) <= h2;
+        }
+        if (touching) {
+          queue(i, -nrm, ri - dn);
+        } else {
+          release(i);
+        }
       }
-      ContactGeometry geo;
-      geo.n = -nrm;
-      geo.overlap = ri - dn;
-      apply(i, w, geo);
+    } else {
+      const HalfCylinderWall& cw = config_.cylinders[w - planes];
+      for (std::size_t i = lo; i < hi; ++i) {
+        const double ri = radius[species[i]];
+        const Vec3 radial{x[i], y[i] - cw.radius_m, 0.0};
+        const double rho = norm(radial);
+        if (z[i] >= cw.z_min && z[i] <= cw.z_max && y[i] <= cw.radius_m &&
+            rho + ri > cw.radius_m && rho > 0.0 && !fixed[species[i]]) {
+          queue(i, (1.0 / rho) * radial, rho + ri - cw.radius_m);
+        } else {
+          release(i);
+        }
+      }
     }
-  }
-  for (int w = planes; w < W; ++w) {
-    const HalfCylinderWall& cw = config_.cylinders[w - planes];
-    for (std::size_t i = lo; i < hi; ++i) {
-      const double ri = radius[species[i]];
-      const Vec3 radial{x[i], y[i] - cw.radius_m, 0.0};
-      const double rho = norm(radial);
-      if (!(z[i] >= cw.z_min && z[i] <= cw.z_max && y[i] <= cw.radius_m && rho + ri > cw.radius_m &&
-            rho > 0.0 && !fixed[species[i]])) {
-        release(i, w);
-        continue;
-      }
-      ContactGeometry geo;
-      geo.n = (1.0 / rho) * radial;
-      geo.overlap = rho + ri - cw.radius_m;
-      apply(i, w, geo);
-    }
+    flush();
   }
 }
 
@@ -956,7 +1001,7 @@ void System::run(std::uint64_t steps) {
   if (steps == 0) return;
   if (!forces_valid_) {
     if (!list_valid_) rebuild();
-    compute_forces();
+    compute_forces(/*zeroed=*/false);
     forces_valid_ = true;
   }
   for (std::uint64_t s = 0; s < steps; ++s) {
@@ -966,7 +1011,7 @@ void System::run(std::uint64_t steps) {
       time_ = static_cast<double>(counters_.steps) * config_.dt_s;  // no drift from summing dt
     }
     if (rebuild_needed) rebuild();
-    compute_forces();
+    compute_forces(/*zeroed=*/true);  // by advance
   }
   advance(/*finish_previous=*/true, /*start_next=*/false);
   ++counters_.steps;

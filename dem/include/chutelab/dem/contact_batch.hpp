@@ -30,8 +30,8 @@ struct ParticleMotion {
   const double *vx, *vy, *vz, *wx, *wy, *wz;
 };
 
-// PairCoefficients by pair type a·S + b, one array per field (gathers per lane), and the
-// radius of each species.
+// PairCoefficients by pair type a·S + b (for a wall batch: by species), one array per field
+// (gathers per lane), and the radius of each species.
 struct CoefficientTable {
   int species_count;
   const double* radius;
@@ -41,5 +41,22 @@ struct CoefficientTable {
 // Computes forces, torques and new springs of the batch's candidates; returns how many touch.
 int evaluate_contact_batch(ContactBatch& batch, const ParticleMotion& motion,
                            const CoefficientTable& coefficients, double dt);
+
+// Particle–wall contacts of one wall (fixed in the frame, of infinite mass), found touching.
+struct WallBatch {
+  static constexpr int kCapacity = 128;
+  int size = 0;
+  // In: the particle, the unit normal from it towards the wall, the overlap, and the spring.
+  alignas(64) std::uint32_t i[kCapacity];
+  alignas(64) double nx[kCapacity], ny[kCapacity], nz[kCapacity], overlap[kCapacity];
+  alignas(64) double sx[kCapacity], sy[kCapacity], sz[kCapacity];  // in and out
+  // Out: force and torque on the particle.
+  alignas(64) double fx[kCapacity], fy[kCapacity], fz[kCapacity];
+  alignas(64) double tx[kCapacity], ty[kCapacity], tz[kCapacity];
+};
+
+// The same law for a batch of one wall; `coefficients` holds that wall's pair types by species.
+void evaluate_wall_batch(WallBatch& batch, const ParticleMotion& motion,
+                         const CoefficientTable& coefficients, double dt);
 
 }  // namespace chutelab::dem

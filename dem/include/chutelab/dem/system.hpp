@@ -166,8 +166,8 @@ class System {
   void rebuild();
   std::vector<std::uint32_t> sort_by_cell();  // returns the new index of each old one
   void build_neighbor_list();
-  void compute_forces();
-  void add_wall_forces(std::size_t lo, std::size_t hi);
+  void compute_forces(bool zeroed);  // zeroed: forces and torques are 0 already
+  void add_wall_forces(std::size_t lo, std::size_t hi, WallBatch& batch);
   void reindex();
   void hold_springs_by_id();
   void refresh_particle_constants();
@@ -177,6 +177,8 @@ class System {
   std::vector<PairCoefficients> coeff_pp_, coeff_pw_;
   // coeff_pp_ field by field, for the batched contact kernel's gathers.
   std::vector<double> pp_kn_, pp_kt_, pp_eta_n_, pp_eta_t_, pp_mu_, pp_mu_r_;
+  // coeff_pw_ the same way, ordered [w·S + s].
+  std::vector<double> pw_kn_, pw_kt_, pw_eta_n_, pw_eta_t_, pw_mu_, pw_mu_r_;
   std::vector<double> inv_mass_, inv_inertia_, radius_;  // per species
   std::vector<std::uint8_t> fixed_;                      // per species
   // The same per particle, in particle order (the integrator's loop reads them contiguously).
@@ -205,6 +207,7 @@ class System {
   };
   std::vector<std::vector<ForeignForce>> foreign_;
   std::vector<ContactBatch> batches_;  // per thread: touching pairs awaiting the kernel
+  std::vector<WallBatch> wall_batches_;
 };
 
 }  // namespace chutelab::dem
