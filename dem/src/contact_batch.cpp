@@ -63,8 +63,7 @@ struct LaneOut {
   const double armx = ny * ftz - nz * fty, army = nz * ftx - nx * ftz, armz = nx * fty - ny * ftx;
   // eq. 3.12–3.14: rolling resistance against ωa − ωb, on a; the opposite on b.
   const double w = std::sqrt(c.wrx * c.wrx + c.wry * c.wry + c.wrz * c.wrz);
-  const double roll =
-      c.mu_r > 0.0 && w > 0.0 ? -c.mu_r * c.rolling_radius * fn_mag / w : 0.0;
+  const double roll = c.mu_r > 0.0 && w > 0.0 ? -c.mu_r * c.rolling_radius * fn_mag / w : 0.0;
   out.tax = c.ra * armx + roll * c.wrx;
   out.tay = c.ra * army + roll * c.wry;
   out.taz = c.ra * armz + roll * c.wrz;

@@ -57,19 +57,90 @@ std::size_t scan_pairs_scalar(const PairScan& s, std::size_t k, std::size_t end,
   return k;
 }
 
+std::size_t select_pairs_scalar(const PairSelect& s, std::size_t k, std::size_t end,
+                                std::uint32_t* out) {
+  std::size_t found = 0;
+  for (; k < end; ++k) {
+    const std::uint32_t i = s.owner[k], j = s.partner[k];
+    const double dx = min_image(s.period[0], s.x[j] - s.x[i]);
+    const double dy = min_image(s.period[1], s.y[j] - s.y[i]);
+    const double dz = min_image(s.period[2], s.z[j] - s.z[i]);
+    if (dx * dx + dy * dy + dz * dz < s.cut2) out[found++] = static_cast<std::uint32_t>(k);
+  }
+  return found;
+}
+
 #ifdef CHUTELAB_PAIR_SCAN_AVX512
 
 namespace {
 
-// min_image for eight separations: half is +inf on an axis that is not periodic.
-inline __m512d min_image8(__m512d d, __m512d half, __m512d neg_half, __m512d period) {
-  const __mmask8 above = _mm512_cmp_pd_mask(d, half, _CMP_GT_OQ);
-  const __mmask8 below = _mm512_cmp_pd_mask(d, neg_half, _CMP_LT_OQ);
-  d = _mm512_mask_sub_pd(d, above, d, period);
-  return _mm512_mask_add_pd(d, below, d, period);
+// The live lanes of the eight entries from k on.
+inline __mmask8 live_lanes(std::size_t k, std::size_t end) {
+  const std::size_t left = end - k;
+  return static_cast<__mmask8>(left >= kLanes ? 0xffu : (1u << static_cast<unsigned>(left)) - 1u);
 }
 
-// Appends the lanes of v selected by m at out (a whole vector is written; the batch has room).
+// Minimum-image separations of eight list entries, d = r_partner − r_owner, and |d|².
+class Separations8 {
+ public:
+  struct Lanes {
+    __m256i owner, partner;
+    __m512d dx, dy, dz, d2;
+  };
+
+  Separations8(const double* x, const double* y, const double* z, std::size_t count,
+               const std::array<double, 3>& period)
+      : c_{x, y, z}, count_(count) {
+    for (int a = 0; a < 3; ++a) {
+      // half = +inf on an axis that is not periodic: no correction there.
+      const double h = period[a] == 0.0 ? std::numeric_limits<double>::infinity() : 0.5 * period[a];
+      half_[a] = _mm512_set1_pd(h);
+      neg_half_[a] = _mm512_set1_pd(-h);
+      period_[a] = _mm512_set1_pd(period[a]);
+    }
+  }
+
+  Lanes operator()(const std::uint32_t* owner, const std::uint32_t* partner, std::size_t k,
+                   __mmask8 live) const {
+    Lanes l;
+    l.owner = _mm256_maskz_loadu_epi32(live, owner + k);
+    l.partner = _mm256_maskz_loadu_epi32(live, partner + k);
+    // Owners of consecutive entries are consecutive particles (a particle has a few entries):
+    // when the eight owners lie within eight particles of the first, their positions are one
+    // load and a permutation instead of a gather. Gathers cost per element, and they are most
+    // of this loop's time. Lanes past the end gather nothing and stay 0.
+    const std::uint32_t first = owner[k];
+    const std::uint32_t last = owner[k + static_cast<std::size_t>(std::popcount(live)) - 1];
+    const bool compact = last - first < kLanes && first + kLanes <= count_;
+    const __m512i slot = _mm512_cvtepu32_epi64(
+        _mm256_sub_epi32(l.owner, _mm256_set1_epi32(static_cast<int>(first))));
+    const __m512d zero = _mm512_setzero_pd();
+    __m512d d[3];
+    for (int a = 0; a < 3; ++a) {
+      const __m512d cj = _mm512_mask_i32gather_pd(zero, live, l.partner, c_[a], 8);
+      const __m512d ci = compact ? _mm512_permutexvar_pd(slot, _mm512_loadu_pd(c_[a] + first))
+                                 : _mm512_mask_i32gather_pd(zero, live, l.owner, c_[a], 8);
+      d[a] = _mm512_sub_pd(cj, ci);
+      const __mmask8 above = _mm512_cmp_pd_mask(d[a], half_[a], _CMP_GT_OQ);
+      const __mmask8 below = _mm512_cmp_pd_mask(d[a], neg_half_[a], _CMP_LT_OQ);
+      d[a] = _mm512_mask_sub_pd(d[a], above, d[a], period_[a]);
+      d[a] = _mm512_mask_add_pd(d[a], below, d[a], period_[a]);
+    }
+    l.dx = d[0];
+    l.dy = d[1];
+    l.dz = d[2];
+    // Contracted as GCC contracts the scalar sum; the two may still differ in the last bit.
+    l.d2 = _mm512_fmadd_pd(l.dz, l.dz, _mm512_fmadd_pd(l.dx, l.dx, _mm512_mul_pd(l.dy, l.dy)));
+    return l;
+  }
+
+ private:
+  const double* c_[3];
+  std::size_t count_;
+  __m512d half_[3], neg_half_[3], period_[3];
+};
+
+// Appends the lanes of v selected by m at out (a whole vector is written; there is room).
 inline void append(double* out, __mmask8 m, __m512d v) {
   _mm512_storeu_pd(out, _mm512_maskz_compress_pd(m, v));
 }
@@ -77,50 +148,22 @@ inline void append(std::uint32_t* out, __mmask8 m, __m256i v) {
   _mm256_storeu_si256(reinterpret_cast<__m256i*>(out), _mm256_maskz_compress_epi32(m, v));
 }
 
+const __m256i kLaneIndex = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+
 }  // namespace
 
 std::size_t scan_pairs(const PairScan& s, std::size_t k, std::size_t end, ContactBatch& b) {
-  // Locals, not s.x etc.: the spring stores below could alias the struct, and GCC would
+  // Locals, not s.sx etc.: the spring stores below could alias the struct, and GCC would
   // reload every pointer after each of them.
-  const double *x = s.x, *y = s.y, *z = s.z;
   const std::uint32_t *owner = s.owner, *partner = s.partner;
   double *spring_x = s.sx, *spring_y = s.sy, *spring_z = s.sz;
-  int q = b.size;
-  __m512d half[3], neg_half[3], period[3];
-  for (int a = 0; a < 3; ++a) {
-    const double h =
-        s.period[a] == 0.0 ? std::numeric_limits<double>::infinity() : 0.5 * s.period[a];
-    half[a] = _mm512_set1_pd(h);
-    neg_half[a] = _mm512_set1_pd(-h);
-    period[a] = _mm512_set1_pd(s.period[a]);
-  }
+  const Separations8 separations(s.x, s.y, s.z, s.count, s.period);
   const __m512d cut2 = _mm512_set1_pd(s.cut2), zero = _mm512_setzero_pd();
-  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  int q = b.size;
   for (; k < end && q <= ContactBatch::kCapacity - kLanes; k += kLanes) {
-    const std::size_t left = end - k;
-    const auto live =
-        static_cast<__mmask8>(left >= kLanes ? 0xffu : (1u << static_cast<unsigned>(left)) - 1u);
-    const __m256i vi = _mm256_maskz_loadu_epi32(live, owner + k);
-    const __m256i vj = _mm256_maskz_loadu_epi32(live, partner + k);
-    // Owners of consecutive entries are consecutive particles (a particle has a few entries):
-    // when the eight owners lie within eight particles of the first, their positions are one
-    // load and a permutation instead of a gather. Gathers cost per element, and they are most
-    // of this loop's time. Lanes past the end gather nothing and stay 0.
-    const std::uint32_t first = owner[k];
-    const std::uint32_t last = owner[k + static_cast<std::size_t>(std::popcount(live)) - 1];
-    const bool compact = last - first < kLanes && first + kLanes <= s.count;
-    const __m512i slot =
-        _mm512_cvtepu32_epi64(_mm256_sub_epi32(vi, _mm256_set1_epi32(static_cast<int>(first))));
-    const auto separation = [&](const double* c, int a) {
-      const __m512d cj = _mm512_mask_i32gather_pd(zero, live, vj, c, 8);
-      const __m512d ci = compact ? _mm512_permutexvar_pd(slot, _mm512_loadu_pd(c + first))
-                                 : _mm512_mask_i32gather_pd(zero, live, vi, c, 8);
-      return min_image8(_mm512_sub_pd(cj, ci), half[a], neg_half[a], period[a]);
-    };
-    const __m512d dx = separation(x, 0), dy = separation(y, 1), dz = separation(z, 2);
-    // Contracted as GCC contracts the scalar sum; the two may still differ in the last bit.
-    const __m512d d2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dx, dx, _mm512_mul_pd(dy, dy)));
-    const __mmask8 hit = _mm512_mask_cmp_pd_mask(live, d2, cut2, _CMP_LT_OQ);
+    const __mmask8 live = live_lanes(k, end);
+    const Separations8::Lanes l = separations(owner, partner, k, live);
+    const __mmask8 hit = _mm512_mask_cmp_pd_mask(live, l.d2, cut2, _CMP_LT_OQ);
     const auto apart = static_cast<__mmask8>(live & ~hit);
     const __m512d sx = _mm512_maskz_loadu_pd(live, spring_x + k);
     const __m512d sy = _mm512_maskz_loadu_pd(live, spring_y + k);
@@ -129,14 +172,14 @@ std::size_t scan_pairs(const PairScan& s, std::size_t k, std::size_t end, Contac
     _mm512_mask_storeu_pd(spring_y + k, apart, zero);
     _mm512_mask_storeu_pd(spring_z + k, apart, zero);
     if (hit == 0) continue;
-    const __m256i vk = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(k)), lane);
-    append(b.i + q, hit, vi);
-    append(b.j + q, hit, vj);
+    const __m256i vk = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(k)), kLaneIndex);
+    append(b.i + q, hit, l.owner);
+    append(b.j + q, hit, l.partner);
     append(b.k + q, hit, vk);
-    append(b.dx + q, hit, dx);
-    append(b.dy + q, hit, dy);
-    append(b.dz + q, hit, dz);
-    append(b.d2 + q, hit, d2);
+    append(b.dx + q, hit, l.dx);
+    append(b.dy + q, hit, l.dy);
+    append(b.dz + q, hit, l.dz);
+    append(b.d2 + q, hit, l.d2);
     append(b.sx + q, hit, sx);
     append(b.sy + q, hit, sy);
     append(b.sz + q, hit, sz);
@@ -144,6 +187,20 @@ std::size_t scan_pairs(const PairScan& s, std::size_t k, std::size_t end, Contac
   }
   b.size = q;
   return k < end ? k : end;
+}
+
+std::size_t select_pairs(const PairSelect& s, std::size_t k, std::size_t end, std::uint32_t* out) {
+  const Separations8 separations(s.x, s.y, s.z, s.count, s.period);
+  const __m512d cut2 = _mm512_set1_pd(s.cut2);
+  std::size_t found = 0;
+  for (; k < end; k += kLanes) {
+    const __mmask8 live = live_lanes(k, end);
+    const Separations8::Lanes l = separations(s.owner, s.partner, k, live);
+    const __mmask8 hit = _mm512_mask_cmp_pd_mask(live, l.d2, cut2, _CMP_LT_OQ);
+    append(out + found, hit, _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(k)), kLaneIndex));
+    found += static_cast<std::size_t>(std::popcount(static_cast<unsigned>(hit)));
+  }
+  return found;
 }
 
 bool scan_pairs_is_vectorised() {
@@ -154,6 +211,10 @@ bool scan_pairs_is_vectorised() {
 
 std::size_t scan_pairs(const PairScan& s, std::size_t k, std::size_t end, ContactBatch& b) {
   return scan_pairs_scalar(s, k, end, b);
+}
+
+std::size_t select_pairs(const PairSelect& s, std::size_t k, std::size_t end, std::uint32_t* out) {
+  return select_pairs_scalar(s, k, end, out);
 }
 
 bool scan_pairs_is_vectorised() {

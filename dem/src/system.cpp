@@ -132,6 +132,9 @@ System::System(SystemConfig config) : config_(std::move(config)) {
                     "dt");
   }
   if (!(config_.skin_m > 0.0)) throw UserError("skin must be > 0", "skin");
+  // The near list's skin. A quarter of the Verlet skin: on the peer case (bench/) the near list
+  // is then half the Verlet list, rebuilt every 70 steps; a third to a sixth run as fast.
+  near_skin_ = config_.skin_m / 4.0;
   for (int a = 0; a < 3; ++a) {
     const PeriodicAxis& pa = config_.periodic[a];
     if (pa.enabled && !(pa.length() > 2.0 * (2.0 * max_radius_ + config_.skin_m))) {
@@ -265,7 +268,6 @@ struct AdvancePass {
   double cv, sv, cw, sw;              // cos, sin of −Ω·dt and −Ω·dt/2
   bool rotating;
   std::array<double, 3> lo, hi, length, half;  // periodic axes: length 0 if not periodic
-  double limit;                                // (skin/2)²
 };
 
 // Minimum image of a separation along a periodic axis (length 0: not periodic). Positions are
@@ -305,16 +307,17 @@ inline double wrap(double c, double lo, double hi, double length) {
 // gravity (mobile = 0), and rest at zero velocity, so they need no branch.
 //   second half:  v ← R(−Ω·dt)·v, ω ← R(−Ω·dt/2)·ω, then v += dt/2·a, ω += dt/2·α
 //   first half:   v += dt/2·a, ω += dt/2·α, then v ← R(−Ω·dt)·v, ω ← R(−Ω·dt/2)·ω
-// with a = F/m + g + Ω²(r − (r·e)e) (eq. 3.15) and α = T/I. Returns whether a particle moved
-// more than half the skin. With kStart the forces and torques are zeroed once read, ready for
-// the next force pass (their cache lines are here now). kUniform: one species for all.
+// with a = F/m + g + Ω²(r − (r·e)e) (eq. 3.15) and α = T/I. Returns the largest squared
+// displacement since the last list rebuild (kCheck). With kStart the forces and torques are zeroed
+// once read, ready for the next force pass (their cache lines are here now). kUniform: one species
+// for all.
 template <bool kFinish, bool kStart, bool kCheck, bool kUniform>
-bool advance_pass(const AdvancePass& c, std::size_t lo, std::size_t hi) {
+double advance_pass(const AdvancePass& c, std::size_t lo, std::size_t hi) {
   double *x = c.x, *y = c.y, *z = c.z, *vx = c.vx, *vy = c.vy, *vz = c.vz;
   double *wx = c.wx, *wy = c.wy, *wz = c.wz;
   const double h = c.h, dt = c.dt;
-  int moved = 0;
-#pragma omp simd reduction(| : moved)
+  double moved2 = 0.0;
+#pragma omp simd reduction(max : moved2)
   for (std::size_t i = lo; i < hi; ++i) {
     const double im = kUniform ? c.inv_mass0 : c.inv_mass[i];
     const double ii = kUniform ? c.inv_inertia0 : c.inv_inertia[i];
@@ -364,7 +367,7 @@ bool advance_pass(const AdvancePass& c, std::size_t lo, std::size_t hi) {
         const double dx = min_image(c.length[0], c.half[0], px - c.x0[i]);
         const double dy = min_image(c.length[1], c.half[1], py - c.y0[i]);
         const double dz = min_image(c.length[2], c.half[2], pz - c.z0[i]);
-        moved |= dx * dx + dy * dy + dz * dz > c.limit ? 1 : 0;
+        moved2 = std::max(moved2, dx * dx + dy * dy + dz * dz);
       }
     }
     vx[i] = ux;
@@ -375,26 +378,26 @@ bool advance_pass(const AdvancePass& c, std::size_t lo, std::size_t hi) {
     wz[i] = oz;
     if (kStart) c.fx[i] = c.fy[i] = c.fz[i] = c.tx[i] = c.ty[i] = c.tz[i] = 0.0;
   }
-  return moved != 0;
+  return moved2;
 }
 
 template <bool kFinish, bool kStart, bool kCheck, bool kUniform>
-bool advance_parallel(const AdvancePass& c, std::size_t n, bool parallel) {
-  bool moved = false;
+double advance_parallel(const AdvancePass& c, std::size_t n, bool parallel) {
+  double moved2 = 0.0;
   // Blocks of whole cache lines per thread; each block is one vector loop.
   constexpr std::size_t kBlock = 1024;
   const std::size_t blocks = (n + kBlock - 1) / kBlock;
-#pragma omp parallel for schedule(static) reduction(|| : moved) if (parallel)
+#pragma omp parallel for schedule(static) reduction(max : moved2) if (parallel)
   for (std::size_t b = 0; b < blocks; ++b) {
-    const bool m = advance_pass<kFinish, kStart, kCheck, kUniform>(c, b * kBlock,
-                                                                  std::min(n, (b + 1) * kBlock));
-    moved = moved || m;
+    const double m = advance_pass<kFinish, kStart, kCheck, kUniform>(c, b * kBlock,
+                                                                     std::min(n, (b + 1) * kBlock));
+    moved2 = std::max(moved2, m);
   }
-  return moved;
+  return moved2;
 }
 
 template <bool kFinish, bool kStart, bool kCheck>
-bool advance_all(const AdvancePass& c, std::size_t n, bool parallel, bool uniform) {
+double advance_all(const AdvancePass& c, std::size_t n, bool parallel, bool uniform) {
   return uniform ? advance_parallel<kFinish, kStart, kCheck, true>(c, n, parallel)
                  : advance_parallel<kFinish, kStart, kCheck, false>(c, n, parallel);
 }
@@ -414,8 +417,9 @@ void System::refresh_particle_constants() {
   }
 }
 
-// The integrator pass of each step (see advance_pass); true if the list must be rebuilt.
-bool System::advance(bool finish_previous, bool start_next) {
+// The integrator pass of each step (see advance_pass); returns the largest squared displacement
+// since the last list rebuild (0 without start_next).
+double System::advance(bool finish_previous, bool start_next) {
   AdvancePass c{};
   c.x = p_.x.data();
   c.y = p_.y.data();
@@ -466,20 +470,12 @@ bool System::advance(bool finish_previous, bool start_next) {
     c.length[a] = pa.enabled ? pa.length() : 0.0;
     c.half[a] = 0.5 * c.length[a];
   }
-  c.limit = 0.25 * config_.skin_m * config_.skin_m;
   const std::size_t n = p_.size();
   const bool parallel = n > kParallelMin;
-  bool moved = false;
-  if (!start_next) {
-    moved = advance_all<true, false, false>(c, n, parallel, uniform);
-  } else if (!list_valid_) {
-    moved = finish_previous ? advance_all<true, true, false>(c, n, parallel, uniform)
-                            : advance_all<false, true, false>(c, n, parallel, uniform);
-  } else {
-    moved = finish_previous ? advance_all<true, true, true>(c, n, parallel, uniform)
-                            : advance_all<false, true, true>(c, n, parallel, uniform);
-  }
-  return moved || !list_valid_;
+  CHUTELAB_ASSERT(!start_next || list_valid_);  // run() rebuilds first
+  if (!start_next) return advance_all<true, false, false>(c, n, parallel, uniform);
+  return finish_previous ? advance_all<true, true, true>(c, n, parallel, uniform)
+                         : advance_all<false, true, true>(c, n, parallel, uniform);
 }
 
 std::vector<System::PairSpring> System::pair_springs() const {
@@ -492,17 +488,15 @@ std::vector<System::PairSpring> System::pair_springs() const {
       if (a < b && nonzero(spring)) out.push_back({a, b, spring});
     }
   } else {
-    for (std::size_t i = 0; i < p_.size(); ++i) {
-      for (std::uint32_t k = nbr_offset_[i]; k < nbr_offset_[i + 1]; ++k) {
-        const std::uint32_t j = nbr_index_[k];
-        const Vec3 spring = nbr_spring(k);
-        if (!nonzero(spring)) continue;
-        // The half list holds each pair once, at its lower index, whichever id that has.
-        if (p_.id[i] < p_.id[j]) {
-          out.push_back({p_.id[i], p_.id[j], spring});
-        } else {
-          out.push_back({p_.id[j], p_.id[i], -spring});
-        }
+    // Every spring of a contact is in the near list, each pair once, at its lower index.
+    for (std::size_t e = 0; e < near_owner_.size(); ++e) {
+      const std::uint32_t i = near_owner_[e], j = near_partner_[e];
+      const Vec3 spring = near_spring(e);
+      if (!nonzero(spring)) continue;
+      if (p_.id[i] < p_.id[j]) {
+        out.push_back({p_.id[i], p_.id[j], spring});
+      } else {
+        out.push_back({p_.id[j], p_.id[i], -spring});
       }
     }
   }
@@ -516,20 +510,17 @@ double System::elastic_energy() const {
   double e = 0.0;
   const int S = species_count(), W = wall_count();
   const auto& per = config_.periodic;
-  for (std::size_t i = 0; list_valid_ && i < p_.size(); ++i) {
-    const int si = p_.species[i];
-    for (std::uint32_t k = nbr_offset_[i]; k < nbr_offset_[i + 1]; ++k) {
-      const std::uint32_t j = nbr_index_[k];
-      const int sj = p_.species[j];  // the half list holds each pair once
-      const double dx = min_image(per[0], p_.x[j] - p_.x[i]),
-                   dy = min_image(per[1], p_.y[j] - p_.y[i]),
-                   dz = min_image(per[2], p_.z[j] - p_.z[i]);
-      const double overlap = radius_[si] + radius_[sj] - std::sqrt(dx * dx + dy * dy + dz * dz);
-      if (overlap <= 0.0) continue;
-      const PairCoefficients& c = coeff_pp_[si * S + sj];
-      const Vec3 spring = nbr_spring(k);
-      e += 0.5 * c.kn * overlap * overlap + 0.5 * c.kt * dot(spring, spring);
-    }
+  for (std::size_t k = 0; list_valid_ && k < near_owner_.size(); ++k) {
+    const std::uint32_t i = near_owner_[k], j = near_partner_[k];  // each pair once
+    const int si = p_.species[i], sj = p_.species[j];
+    const double dx = min_image(per[0], p_.x[j] - p_.x[i]),
+                 dy = min_image(per[1], p_.y[j] - p_.y[i]),
+                 dz = min_image(per[2], p_.z[j] - p_.z[i]);
+    const double overlap = radius_[si] + radius_[sj] - std::sqrt(dx * dx + dy * dy + dz * dz);
+    if (overlap <= 0.0) continue;
+    const PairCoefficients& c = coeff_pp_[si * S + sj];
+    const Vec3 spring = near_spring(k);
+    e += 0.5 * c.kn * overlap * overlap + 0.5 * c.kt * dot(spring, spring);
   }
   for (std::size_t i = 0; i < p_.size(); ++i) {
     const int si = p_.species[i];
@@ -557,9 +548,6 @@ double System::elastic_energy() const {
 
 void System::prepare_checkpoint() {
   rebuild();
-  x0_ = p_.x;
-  y0_ = p_.y;
-  z0_ = p_.z;
 }
 
 void System::restore(ParticleData particles, double time, std::uint64_t steps,
@@ -580,28 +568,26 @@ void System::restore(ParticleData particles, double time, std::uint64_t steps,
 }
 
 void System::rebuild() {
-  // Springs of the old list by old particle index; after the sort they are put into the new
-  // list through the permutation (a hash by ids is only needed when particles were added,
+  // Springs of the old near list by old particle index; after the sort they are put into the
+  // new one through the permutation (a hash by ids is only needed when particles were added,
   // removed or restored, see carried_).
   struct OldSpring {
     std::uint32_t i, j;
     Vec3 spring;
   };
   std::vector<OldSpring> old;
-  const bool from_list = list_valid_;
-  if (from_list) {
-    for (std::size_t i = 0; i < p_.size(); ++i) {
-      for (std::uint32_t k = nbr_offset_[i]; k < nbr_offset_[i + 1]; ++k) {
-        const Vec3 s = nbr_spring(k);
-        if (s.x != 0.0 || s.y != 0.0 || s.z != 0.0) {
-          old.push_back({static_cast<std::uint32_t>(i), nbr_index_[k], s});
-        }
+  if (list_valid_) {
+    for (std::size_t e = 0; e < near_owner_.size(); ++e) {
+      const Vec3 s = near_spring(e);
+      if (s.x != 0.0 || s.y != 0.0 || s.z != 0.0) {
+        old.push_back({near_owner_[e], near_partner_[e], s});
       }
     }
     carried_.clear();
   }
   const std::vector<std::uint32_t> new_of_old = sort_by_cell();
   build_neighbor_list();
+  build_near_list();
   // The new list holds each pair at its lower new index, either way round from the old one.
   for (const OldSpring& o : old) {
     std::uint32_t a = new_of_old[o.i], b = new_of_old[o.j];
@@ -610,21 +596,69 @@ void System::rebuild() {
       std::swap(a, b);
       s = -s;
     }
-    const auto first = nbr_index_.begin() + nbr_offset_[a];
-    const auto last = nbr_index_.begin() + nbr_offset_[a + 1];
-    const auto it = std::lower_bound(first, last, b);
-    if (it == last || *it != b) continue;  // cannot happen for a touching pair
-    const auto k = static_cast<std::size_t>(it - nbr_index_.begin());
-    nbr_sx_[k] = s.x;
-    nbr_sy_[k] = s.y;
-    nbr_sz_[k] = s.z;
+    const std::size_t e = find_near(a, b);
+    if (e < near_owner_.size()) set_near_spring(e, s);  // always, for a touching pair
+  }
+  if (!carried_.empty()) {
+    for (std::size_t e = 0; e < near_owner_.size(); ++e) {
+      const auto it = carried_.find(pair_key(p_.id[near_owner_[e]], p_.id[near_partner_[e]]));
+      if (it != carried_.end()) set_near_spring(e, it->second);
+    }
   }
   carried_.clear();
   x0_ = p_.x;
   y0_ = p_.y;
   z0_ = p_.z;
+  outer_travel_ = 0.0;
   list_valid_ = true;
   ++counters_.rebuilds;
+}
+
+// A new near list from the (still valid) Verlet list at the current positions. Both lists are
+// ordered by (owner, partner), so the springs carry over in one merge; a pair that left the
+// near list is apart, and its spring is zero.
+void System::rebuild_near(double travelled) {
+  std::vector<std::uint32_t> old_owner, old_partner;
+  std::vector<double> old_sx, old_sy, old_sz;
+  old_owner.swap(near_owner_);
+  old_partner.swap(near_partner_);
+  old_sx.swap(near_sx_);
+  old_sy.swap(near_sy_);
+  old_sz.swap(near_sz_);
+  build_near_list();
+  const auto key = [](std::uint32_t owner, std::uint32_t partner) {
+    return static_cast<std::uint64_t>(owner) << 32 | partner;
+  };
+  std::size_t o = 0;
+  for (std::size_t e = 0; e < near_owner_.size(); ++e) {
+    const std::uint64_t k = key(near_owner_[e], near_partner_[e]);
+    while (o < old_owner.size() && key(old_owner[o], old_partner[o]) < k) ++o;
+    if (o < old_owner.size() && key(old_owner[o], old_partner[o]) == k) {
+      near_sx_[e] = old_sx[o];
+      near_sy_[e] = old_sy[o];
+      near_sz_[e] = old_sz[o];
+    }
+  }
+  x0_ = p_.x;
+  y0_ = p_.y;
+  z0_ = p_.z;
+  outer_travel_ += travelled;
+  ++counters_.near_rebuilds;
+}
+
+std::size_t System::find_near(std::uint32_t a, std::uint32_t b) const {
+  const auto first = std::lower_bound(near_owner_.begin(), near_owner_.end(), a);
+  for (auto it = first; it != near_owner_.end() && *it == a; ++it) {
+    const auto e = static_cast<std::size_t>(it - near_owner_.begin());
+    if (near_partner_[e] == b) return e;
+  }
+  return near_owner_.size();
+}
+
+void System::set_near_spring(std::size_t e, Vec3 s) {
+  near_sx_[e] = s.x;
+  near_sy_[e] = s.y;
+  near_sz_[e] = s.z;
 }
 
 namespace {
@@ -759,7 +793,6 @@ void System::build_neighbor_list() {
       for (std::size_t i = 0; i < n; ++i) nbr_offset_[i + 1] = nbr_offset_[i] + counts[i];
       nbr_index_.resize(nbr_offset_[n]);
       nbr_owner_.resize(nbr_offset_[n]);
-      for (auto* v : {&nbr_sx_, &nbr_sy_, &nbr_sz_}) v->assign(nbr_offset_[n], 0.0);
     }
 #pragma omp parallel if (n > kParallelMin)
     {
@@ -799,17 +832,46 @@ void System::build_neighbor_list() {
       }
     }
   }
-  // Carry the springs of continuing contacts over (after adding, removing or restoring).
-  if (carried_.empty()) return;
-#pragma omp parallel for schedule(static) if (n > kParallelMin)
-  for (std::size_t i = 0; i < n; ++i) {
-    for (std::uint32_t k = nbr_offset_[i]; k < nbr_offset_[i + 1]; ++k) {
-      const auto it = carried_.find(pair_key(p_.id[i], p_.id[nbr_index_[k]]));
-      if (it != carried_.end()) {
-        nbr_sx_[k] = it->second.x;
-        nbr_sy_[k] = it->second.y;
-        nbr_sz_[k] = it->second.z;
-      }
+}
+
+// The near list: the Verlet list's pairs within 2·r_max + near skin now, in list order, with
+// zero springs. Built in parallel over the threads' ranges of owners, each a vector select.
+void System::build_near_list() {
+  const std::size_t n = p_.size();
+  const int threads = n > kParallelMin ? omp_get_max_threads() : 1;
+  const double cut = 2.0 * max_radius_ + near_skin_;
+  PairSelect select;
+  select.x = p_.x.data();
+  select.y = p_.y.data();
+  select.z = p_.z.data();
+  select.count = n;
+  select.owner = nbr_owner_.data();
+  select.partner = nbr_index_.data();
+  for (int a = 0; a < 3; ++a) {
+    select.period[a] = config_.periodic[a].enabled ? config_.periodic[a].length() : 0.0;
+  }
+  select.cut2 = cut * cut;
+  std::vector<std::vector<std::uint32_t>> found(static_cast<std::size_t>(threads));
+  std::vector<std::size_t> start(static_cast<std::size_t>(threads) + 1, 0);
+#pragma omp parallel num_threads(threads)
+  {
+    const auto t = static_cast<std::size_t>(omp_get_thread_num());
+    const std::size_t k0 = nbr_offset_[n * t / threads], k1 = nbr_offset_[n * (t + 1) / threads];
+    std::vector<std::uint32_t>& mine = found[t];
+    mine.resize(k1 - k0 + kSelectPadding);
+    mine.resize(select_pairs(select, k0, k1, mine.data()));
+    start[t + 1] = mine.size();
+#pragma omp barrier
+#pragma omp single
+    {
+      std::partial_sum(start.begin(), start.end(), start.begin());
+      near_owner_.resize(start.back());
+      near_partner_.resize(start.back());
+      for (auto* v : {&near_sx_, &near_sy_, &near_sz_}) v->assign(start.back(), 0.0);
+    }
+    for (std::size_t q = 0; q < mine.size(); ++q) {
+      near_owner_[start[t] + q] = nbr_owner_[mine[q]];
+      near_partner_[start[t] + q] = nbr_index_[mine[q]];
     }
   }
 }
@@ -829,11 +891,11 @@ void System::compute_forces(bool zeroed) {
   scan.x = p_.x.data();
   scan.y = p_.y.data();
   scan.z = p_.z.data();
-  scan.owner = nbr_owner_.data();
-  scan.partner = nbr_index_.data();
-  scan.sx = nbr_sx_.data();
-  scan.sy = nbr_sy_.data();
-  scan.sz = nbr_sz_.data();
+  scan.owner = near_owner_.data();
+  scan.partner = near_partner_.data();
+  scan.sx = near_sx_.data();
+  scan.sy = near_sy_.data();
+  scan.sz = near_sz_.data();
   scan.count = n;
   for (int a = 0; a < 3; ++a) {
     scan.period[a] = config_.periodic[a].enabled ? config_.periodic[a].length() : 0.0;
@@ -856,16 +918,22 @@ void System::compute_forces(bool zeroed) {
     for (std::size_t i = lo; !zeroed && i < hi; ++i) {
       p_.fx[i] = p_.fy[i] = p_.fz[i] = p_.tx[i] = p_.ty[i] = p_.tz[i] = 0.0;
     }
-    const std::size_t end = nbr_offset_[hi];
-    for (std::size_t k = nbr_offset_[lo]; k < end;) {
+    // This thread's stretch of the near list: the entries its particles own.
+    const auto begin_of = [&](std::size_t i) {
+      return static_cast<std::size_t>(
+          std::lower_bound(near_owner_.begin(), near_owner_.end(), static_cast<std::uint32_t>(i)) -
+          near_owner_.begin());
+    };
+    const std::size_t end = begin_of(hi);
+    for (std::size_t k = begin_of(lo); k < end;) {
       batch.size = 0;
       k = scan_pairs(scan, k, end, batch);
       contacts += static_cast<std::uint64_t>(evaluate_contact_batch(batch, motion, table, dt));
       for (int q = 0; q < batch.size; ++q) {
         const std::uint32_t i = batch.i[q], j = batch.j[q], e = batch.k[q];
-        nbr_sx_[e] = batch.sx[q];
-        nbr_sy_[e] = batch.sy[q];
-        nbr_sz_[e] = batch.sz[q];
+        near_sx_[e] = batch.sx[q];
+        near_sy_[e] = batch.sy[q];
+        near_sz_[e] = batch.sz[q];
         p_.fx[i] += batch.fx[q];
         p_.fy[i] += batch.fy[q];
         p_.fz[i] += batch.fz[q];
@@ -985,8 +1053,8 @@ void System::add_wall_forces(std::size_t lo, std::size_t hi, WallBatch& batch) {
         const double ri = radius[species[i]];
         const Vec3 radial{x[i], y[i] - cw.radius_m, 0.0};
         const double rho = norm(radial);
-        if (z[i] >= cw.z_min && z[i] <= cw.z_max && y[i] <= cw.radius_m &&
-            rho + ri > cw.radius_m && rho > 0.0 && !fixed[species[i]]) {
+        if (z[i] >= cw.z_min && z[i] <= cw.z_max && y[i] <= cw.radius_m && rho + ri > cw.radius_m &&
+            rho > 0.0 && !fixed[species[i]]) {
           queue(i, (1.0 / rho) * radial, rho + ri - cw.radius_m);
         } else {
           release(i);
@@ -999,18 +1067,28 @@ void System::add_wall_forces(std::size_t lo, std::size_t hi, WallBatch& batch) {
 
 void System::run(std::uint64_t steps) {
   if (steps == 0) return;
+  // A restored state rebuilds here, from the positions it was checkpointed with, as the
+  // unbroken run did in prepare_checkpoint(): the two continue identically.
+  if (!list_valid_) rebuild();
   if (!forces_valid_) {
-    if (!list_valid_) rebuild();
     compute_forces(/*zeroed=*/false);
     forces_valid_ = true;
   }
+  const double half_skin = 0.5 * config_.skin_m, half_near = 0.5 * near_skin_;
   for (std::uint64_t s = 0; s < steps; ++s) {
-    const bool rebuild_needed = advance(/*finish_previous=*/s > 0, /*start_next=*/true);
+    const double moved = std::sqrt(advance(/*finish_previous=*/s > 0, /*start_next=*/true));
     if (s > 0) {
       ++counters_.steps;
       time_ = static_cast<double>(counters_.steps) * config_.dt_s;  // no drift from summing dt
     }
-    if (rebuild_needed) rebuild();
+    // No particle has moved more than outer_travel_ + moved since the Verlet list was built
+    // (the largest move of each near-list interval, summed), nor more than `moved` since the
+    // near list was.
+    if (outer_travel_ + moved > half_skin) {
+      rebuild();
+    } else if (moved > half_near) {
+      rebuild_near(moved);
+    }
     compute_forces(/*zeroed=*/true);  // by advance
   }
   advance(/*finish_previous=*/true, /*start_next=*/false);

@@ -1,6 +1,7 @@
 chutelab_add_test(dem_tests
   SOURCES
     contact_test.cpp
+    lists_test.cpp
     motion_test.cpp
     pair_scan_test.cpp
     walls_test.cpp

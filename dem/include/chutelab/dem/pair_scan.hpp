@@ -28,7 +28,23 @@ struct PairScan {
 std::size_t scan_pairs(const PairScan& scan, std::size_t k, std::size_t end, ContactBatch& batch);
 std::size_t scan_pairs_scalar(const PairScan& scan, std::size_t k, std::size_t end,
                               ContactBatch& batch);
-// Whether scan_pairs runs the AVX-512 path on this build.
+// The entries of [k, end) within a distance (minimum image), for building the near list from
+// the Verlet list: their indices are written to `out`, which must have room for end − k +
+// kSelectPadding. Returns how many there are.
+struct PairSelect {
+  const double *x, *y, *z;  // positions of `count` particles
+  std::size_t count = 0;
+  const std::uint32_t *owner, *partner;
+  std::array<double, 3> period{0, 0, 0};
+  double cut2 = 0.0;
+};
+constexpr std::size_t kSelectPadding = 8;
+std::size_t select_pairs(const PairSelect& select, std::size_t k, std::size_t end,
+                         std::uint32_t* out);
+std::size_t select_pairs_scalar(const PairSelect& select, std::size_t k, std::size_t end,
+                                std::uint32_t* out);
+
+// Whether scan_pairs and select_pairs run the AVX-512 path on this build.
 bool scan_pairs_is_vectorised();
 
 }  // namespace chutelab::dem

@@ -109,8 +109,9 @@ struct ParticleInit {
 // Statistics for progress reports and tests.
 struct StepCounters {
   std::uint64_t steps = 0;
-  std::uint64_t rebuilds = 0;
-  std::uint64_t contacts = 0;  // particle–particle contacts in the last force evaluation
+  std::uint64_t rebuilds = 0;       // of the Verlet list (with a sort by cell)
+  std::uint64_t near_rebuilds = 0;  // of the near list alone
+  std::uint64_t contacts = 0;       // particle–particle contacts in the last force evaluation
 };
 
 class System {
@@ -162,8 +163,12 @@ class System {
  private:
   int species_count() const { return static_cast<int>(config_.species.size()); }
   int wall_count() const { return static_cast<int>(config_.wall_count()); }
-  bool advance(bool finish_previous, bool start_next);  // true: the list must be rebuilt
-  void rebuild();
+  double advance(bool finish_previous, bool start_next);  // the largest squared displacement
+  void rebuild();                                         // the Verlet list and the near list
+  void rebuild_near(double travelled);
+  void build_near_list();
+  std::size_t find_near(std::uint32_t a, std::uint32_t b) const;  // size() if absent
+  void set_near_spring(std::size_t e, Vec3 s);
   std::vector<std::uint32_t> sort_by_cell();  // returns the new index of each old one
   void build_neighbor_list();
   void compute_forces(bool zeroed);  // zeroed: forces and torques are 0 already
@@ -191,13 +196,19 @@ class System {
   bool forces_valid_ = false;
   std::unordered_map<std::int64_t, std::uint32_t> index_of_id_;
 
-  // Half Verlet list (each pair once, at its lower index), CSR over particle indices, entries
-  // sorted by partner index, with the owner of each entry (for the flat pair scan) and the
-  // tangential spring of each pair seen from the lower index, by component.
+  // Two lists. The Verlet list: each pair once, at its lower index, within 2·r_max + skin at
+  // its build (CSR over particle indices, partners ascending, with each entry's owner); rebuilt
+  // with a sort by cell when a particle may have moved half the skin. The near list: its pairs
+  // within 2·r_max + near_skin_, in the same order, with the tangential spring of each pair
+  // seen from its lower index; rebuilt from the Verlet list when a particle has moved half the
+  // near skin. Only the near list is scanned each step: most Verlet pairs are far apart.
   std::vector<std::uint32_t> nbr_offset_, nbr_index_, nbr_owner_;
-  std::vector<double> nbr_sx_, nbr_sy_, nbr_sz_;
-  Vec3 nbr_spring(std::size_t k) const { return {nbr_sx_[k], nbr_sy_[k], nbr_sz_[k]}; }
-  std::vector<double> x0_, y0_, z0_;  // positions at the last rebuild
+  std::vector<std::uint32_t> near_owner_, near_partner_;
+  std::vector<double> near_sx_, near_sy_, near_sz_;
+  Vec3 near_spring(std::size_t e) const { return {near_sx_[e], near_sy_[e], near_sz_[e]}; }
+  double near_skin_ = 0.0;
+  double outer_travel_ = 0.0;  // bound on the travel since the Verlet list, before the near list's
+  std::vector<double> x0_, y0_, z0_;  // positions at the last rebuild of either list
   // Springs carried across rebuilds and restores, by directed id pair.
   std::unordered_map<std::uint64_t, Vec3> carried_;
   // Forces on partners outside a thread's range of particles, per thread.
