@@ -311,8 +311,11 @@ inline double wrap(double c, double lo, double hi, double length) {
 // displacement since the last list rebuild (kCheck). With kStart the forces and torques are zeroed
 // once read, ready for the next force pass (their cache lines are here now). kUniform: one species
 // for all.
-template <bool kFinish, bool kStart, bool kCheck, bool kUniform>
-double advance_pass(const AdvancePass& c, std::size_t lo, std::size_t hi) {
+template <bool kFinish, bool kStart, bool kCheck, bool kUniform, bool kRotating>
+double advance_pass(const AdvancePass& pass, std::size_t lo, std::size_t hi) {
+  // A local copy: the stores through its pointers cannot alias it, so GCC keeps its fields in
+  // registers and vectorises the loop.
+  const AdvancePass c = pass;
   double *x = c.x, *y = c.y, *z = c.z, *vx = c.vx, *vy = c.vy, *vz = c.vz;
   double *wx = c.wx, *wy = c.wy, *wz = c.wz;
   const double h = c.h, dt = c.dt;
@@ -324,7 +327,7 @@ double advance_pass(const AdvancePass& c, std::size_t lo, std::size_t hi) {
     const double mob = kUniform ? c.mobile0 : c.mobile[i];
     double ax = mob * c.gx + c.fx[i] * im, ay = mob * c.gy + c.fy[i] * im,
            az = mob * c.gz + c.fz[i] * im;
-    if (c.rotating) {  // centrifugal: Ω²(r − (r·e)e), r from the axis
+    if (kRotating) {  // centrifugal: Ω²(r − (r·e)e), r from the axis
       const double rx = x[i], ry = y[i], rz = z[i] - c.axis_z;
       const double re = rx * c.kx + ry * c.ky + rz * c.kz;
       ax += mob * (c.omega2 * (rx - re * c.kx));
@@ -334,7 +337,7 @@ double advance_pass(const AdvancePass& c, std::size_t lo, std::size_t hi) {
     const double alx = c.tx[i] * ii, aly = c.ty[i] * ii, alz = c.tz[i] * ii;
     double ux = vx[i], uy = vy[i], uz = vz[i], ox = wx[i], oy = wy[i], oz = wz[i];
     if (kFinish) {
-      if (c.rotating) {
+      if (kRotating) {
         rotate(ux, uy, uz, c.kx, c.ky, c.kz, c.cv, c.sv);
         rotate(ox, oy, oz, c.kx, c.ky, c.kz, c.cw, c.sw);
       }
@@ -352,7 +355,7 @@ double advance_pass(const AdvancePass& c, std::size_t lo, std::size_t hi) {
       ox += h * alx;
       oy += h * aly;
       oz += h * alz;
-      if (c.rotating) {
+      if (kRotating) {
         rotate(ux, uy, uz, c.kx, c.ky, c.kz, c.cv, c.sv);
         rotate(ox, oy, oz, c.kx, c.ky, c.kz, c.cw, c.sw);
       }
@@ -381,7 +384,7 @@ double advance_pass(const AdvancePass& c, std::size_t lo, std::size_t hi) {
   return moved2;
 }
 
-template <bool kFinish, bool kStart, bool kCheck, bool kUniform>
+template <bool kFinish, bool kStart, bool kCheck, bool kUniform, bool kRotating>
 double advance_parallel(const AdvancePass& c, std::size_t n, bool parallel) {
   double moved2 = 0.0;
   // Blocks of whole cache lines per thread; each block is one vector loop.
@@ -389,8 +392,8 @@ double advance_parallel(const AdvancePass& c, std::size_t n, bool parallel) {
   const std::size_t blocks = (n + kBlock - 1) / kBlock;
 #pragma omp parallel for schedule(static) reduction(max : moved2) if (parallel)
   for (std::size_t b = 0; b < blocks; ++b) {
-    const double m = advance_pass<kFinish, kStart, kCheck, kUniform>(c, b * kBlock,
-                                                                     std::min(n, (b + 1) * kBlock));
+    const double m = advance_pass<kFinish, kStart, kCheck, kUniform, kRotating>(
+        c, b * kBlock, std::min(n, (b + 1) * kBlock));
     moved2 = std::max(moved2, m);
   }
   return moved2;
@@ -398,8 +401,12 @@ double advance_parallel(const AdvancePass& c, std::size_t n, bool parallel) {
 
 template <bool kFinish, bool kStart, bool kCheck>
 double advance_all(const AdvancePass& c, std::size_t n, bool parallel, bool uniform) {
-  return uniform ? advance_parallel<kFinish, kStart, kCheck, true>(c, n, parallel)
-                 : advance_parallel<kFinish, kStart, kCheck, false>(c, n, parallel);
+  if (c.rotating) {
+    return uniform ? advance_parallel<kFinish, kStart, kCheck, true, true>(c, n, parallel)
+                   : advance_parallel<kFinish, kStart, kCheck, false, true>(c, n, parallel);
+  }
+  return uniform ? advance_parallel<kFinish, kStart, kCheck, true, false>(c, n, parallel)
+                 : advance_parallel<kFinish, kStart, kCheck, false, false>(c, n, parallel);
 }
 
 }  // namespace
