@@ -70,6 +70,21 @@ std::size_t select_pairs_scalar(const PairSelect& s, std::size_t k, std::size_t 
   return found;
 }
 
+std::size_t select_in_ranges_scalar(const PairSelect& s, const std::uint32_t* from,
+                                    const std::uint32_t* to, int ranges, double xi, double yi,
+                                    double zi, std::uint32_t* out) {
+  std::size_t found = 0;
+  for (int r = 0; r < ranges; ++r) {
+    for (std::uint32_t j = from[r]; j < to[r]; ++j) {
+      const double dx = min_image(s.period[0], s.x[j] - xi);
+      const double dy = min_image(s.period[1], s.y[j] - yi);
+      const double dz = min_image(s.period[2], s.z[j] - zi);
+      if (dx * dx + dy * dy + dz * dz < s.cut2) out[found++] = j;
+    }
+  }
+  return found;
+}
+
 #ifdef CHUTELAB_PAIR_SCAN_AVX512
 
 namespace {
@@ -203,6 +218,40 @@ std::size_t select_pairs(const PairSelect& s, std::size_t k, std::size_t end, st
   return found;
 }
 
+std::size_t select_in_ranges(const PairSelect& s, const std::uint32_t* from,
+                             const std::uint32_t* to, int ranges, double xi, double yi, double zi,
+                             std::uint32_t* out) {
+  const double* c[3] = {s.x, s.y, s.z};
+  const __m512d ci[3] = {_mm512_set1_pd(xi), _mm512_set1_pd(yi), _mm512_set1_pd(zi)};
+  __m512d half[3], neg_half[3], period[3];
+  for (int a = 0; a < 3; ++a) {
+    const double h =
+        s.period[a] == 0.0 ? std::numeric_limits<double>::infinity() : 0.5 * s.period[a];
+    half[a] = _mm512_set1_pd(h);
+    neg_half[a] = _mm512_set1_pd(-h);
+    period[a] = _mm512_set1_pd(s.period[a]);
+  }
+  const __m512d cut2 = _mm512_set1_pd(s.cut2);
+  std::size_t found = 0;
+  for (int r = 0; r < ranges; ++r) {
+    for (std::uint32_t j = from[r]; j < to[r]; j += kLanes) {
+      const __mmask8 live = live_lanes(j, to[r]);
+      __m512d d2 = _mm512_setzero_pd();
+      for (int a = 0; a < 3; ++a) {  // the particles of a cell are contiguous: plain loads
+        __m512d d = _mm512_sub_pd(_mm512_maskz_loadu_pd(live, c[a] + j), ci[a]);
+        d = _mm512_mask_sub_pd(d, _mm512_cmp_pd_mask(d, half[a], _CMP_GT_OQ), d, period[a]);
+        d = _mm512_mask_add_pd(d, _mm512_cmp_pd_mask(d, neg_half[a], _CMP_LT_OQ), d, period[a]);
+        d2 = _mm512_fmadd_pd(d, d, d2);
+      }
+      const __mmask8 hit = _mm512_mask_cmp_pd_mask(live, d2, cut2, _CMP_LT_OQ);
+      append(out + found, hit,
+             _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(j)), kLaneIndex));
+      found += static_cast<std::size_t>(std::popcount(static_cast<unsigned>(hit)));
+    }
+  }
+  return found;
+}
+
 bool scan_pairs_is_vectorised() {
   return true;
 }
@@ -215,6 +264,12 @@ std::size_t scan_pairs(const PairScan& s, std::size_t k, std::size_t end, Contac
 
 std::size_t select_pairs(const PairSelect& s, std::size_t k, std::size_t end, std::uint32_t* out) {
   return select_pairs_scalar(s, k, end, out);
+}
+
+std::size_t select_in_ranges(const PairSelect& s, const std::uint32_t* from,
+                             const std::uint32_t* to, int ranges, double xi, double yi, double zi,
+                             std::uint32_t* out) {
+  return select_in_ranges_scalar(s, from, to, ranges, xi, yi, zi, out);
 }
 
 bool scan_pairs_is_vectorised() {

@@ -30,6 +30,14 @@ namespace {
 // microseconds); results do not depend on it, since no loop reduces floating point.
 constexpr std::size_t kParallelMin = 512;
 
+// The force pass's chunks of particles (System::compute_forces): a number fixed by the particle
+// count alone, so that results do not depend on the number of threads, and large enough for
+// the threads to share the work evenly when one runs slower (this machine's two vCPUs often
+// differ by a third). Pairs across chunks cost a little more (they go through a list).
+std::size_t force_chunks(std::size_t n) {
+  return std::clamp<std::size_t>(n / 2048, 1, 16);
+}
+
 std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
   return (static_cast<std::uint64_t>(a) << 32) ^ static_cast<std::uint64_t>(b);
 }
@@ -153,21 +161,32 @@ System::System(SystemConfig config) : config_(std::move(config)) {
 }
 
 std::int64_t System::index_of(std::int64_t id) const {
+  refresh_index();
   const auto it = index_of_id_.find(id);
   return it == index_of_id_.end() ? -1 : static_cast<std::int64_t>(it->second);
 }
 
-void System::reindex() {
-  refresh_particle_constants();
+// The map from ids to indices is rebuilt when asked for, not at every sort by cell (where it
+// took as long as the sort).
+void System::refresh_index() const {
+  if (!index_stale_) return;
   index_of_id_.clear();
   index_of_id_.reserve(p_.size());
-  for (std::size_t i = 0; i < p_.size(); ++i)
+  for (std::size_t i = 0; i < p_.size(); ++i) {
     index_of_id_[p_.id[i]] = static_cast<std::uint32_t>(i);
+  }
+  index_stale_ = false;
+}
+
+void System::reindex() {
+  refresh_particle_constants();
+  index_stale_ = true;
 }
 
 void System::add_particles(const std::vector<ParticleInit>& particles) {
   if (particles.empty()) return;
   hold_springs_by_id();
+  refresh_index();  // for the test of unique ids
   const std::size_t W = config_.wall_count();
   for (const ParticleInit& q : particles) {
     if (q.species < 0 || q.species >= species_count()) {
@@ -385,28 +404,27 @@ double advance_pass(const AdvancePass& pass, std::size_t lo, std::size_t hi) {
 }
 
 template <bool kFinish, bool kStart, bool kCheck, bool kUniform, bool kRotating>
-double advance_parallel(const AdvancePass& c, std::size_t n, bool parallel) {
+double advance_parallel(const AdvancePass& c, const std::vector<std::size_t>& bounds) {
   double moved2 = 0.0;
-  // Blocks of whole cache lines per thread; each block is one vector loop.
-  constexpr std::size_t kBlock = 1024;
-  const std::size_t blocks = (n + kBlock - 1) / kBlock;
-#pragma omp parallel for schedule(static) reduction(max : moved2) if (parallel)
-  for (std::size_t b = 0; b < blocks; ++b) {
-    const double m = advance_pass<kFinish, kStart, kCheck, kUniform, kRotating>(
-        c, b * kBlock, std::min(n, (b + 1) * kBlock));
-    moved2 = std::max(moved2, m);
+  // Each thread the particles of its chunks in the force pass: their data stay in its caches.
+  const int threads = static_cast<int>(bounds.size()) - 1;
+#pragma omp parallel num_threads(threads) reduction(max : moved2)
+  {
+    const auto t = static_cast<std::size_t>(omp_get_thread_num());
+    moved2 =
+        advance_pass<kFinish, kStart, kCheck, kUniform, kRotating>(c, bounds[t], bounds[t + 1]);
   }
   return moved2;
 }
 
 template <bool kFinish, bool kStart, bool kCheck>
-double advance_all(const AdvancePass& c, std::size_t n, bool parallel, bool uniform) {
+double advance_all(const AdvancePass& c, const std::vector<std::size_t>& bounds, bool uniform) {
   if (c.rotating) {
-    return uniform ? advance_parallel<kFinish, kStart, kCheck, true, true>(c, n, parallel)
-                   : advance_parallel<kFinish, kStart, kCheck, false, true>(c, n, parallel);
+    return uniform ? advance_parallel<kFinish, kStart, kCheck, true, true>(c, bounds)
+                   : advance_parallel<kFinish, kStart, kCheck, false, true>(c, bounds);
   }
-  return uniform ? advance_parallel<kFinish, kStart, kCheck, true, false>(c, n, parallel)
-                 : advance_parallel<kFinish, kStart, kCheck, false, false>(c, n, parallel);
+  return uniform ? advance_parallel<kFinish, kStart, kCheck, true, false>(c, bounds)
+                 : advance_parallel<kFinish, kStart, kCheck, false, false>(c, bounds);
 }
 
 }  // namespace
@@ -477,12 +495,55 @@ double System::advance(bool finish_previous, bool start_next) {
     c.length[a] = pa.enabled ? pa.length() : 0.0;
     c.half[a] = 0.5 * c.length[a];
   }
-  const std::size_t n = p_.size();
-  const bool parallel = n > kParallelMin;
+  reset_split();
+  const std::vector<std::size_t> bounds = thread_bounds();
   CHUTELAB_ASSERT(!start_next || list_valid_);  // run() rebuilds first
-  if (!start_next) return advance_all<true, false, false>(c, n, parallel, uniform);
-  return finish_previous ? advance_all<true, true, true>(c, n, parallel, uniform)
-                         : advance_all<false, true, true>(c, n, parallel, uniform);
+  if (!start_next) return advance_all<true, false, false>(c, bounds, uniform);
+  return finish_previous ? advance_all<true, true, true>(c, bounds, uniform)
+                         : advance_all<false, true, true>(c, bounds, uniform);
+}
+
+// The work split between threads: thread t takes the force chunks [first[t], first[t + 1]),
+// contiguous so that each thread keeps its particles (and their cache lines) step after step.
+void System::reset_split() {
+  const int threads = p_.size() > kParallelMin ? omp_get_max_threads() : 1;
+  const std::size_t chunks = force_chunks(p_.size());
+  if (split_.first.size() == static_cast<std::size_t>(threads) + 1 &&
+      split_.first.back() == chunks) {
+    return;
+  }
+  const auto T = static_cast<std::size_t>(std::min<std::size_t>(threads, chunks));
+  split_.first.resize(T + 1);
+  for (std::size_t t = 0; t <= T; ++t) split_.first[t] = chunks * t / T;
+  split_.seconds.assign(T, 0.0);
+}
+
+std::vector<std::size_t> System::thread_bounds() const {
+  const std::size_t chunks = split_.first.back(), n = p_.size();
+  std::vector<std::size_t> bounds(split_.first.size());
+  for (std::size_t t = 0; t < bounds.size(); ++t) bounds[t] = n * split_.first[t] / chunks;
+  return bounds;
+}
+
+// After a force pass: a thread that took longer than its neighbour by more than one and a half
+// of its chunks gives that neighbour a chunk. The times are smoothed over steps, and the split
+// changes no result (forces are summed by chunk), only who computes what. This machine's two
+// vCPUs often run a third apart, and an even split left the fast one waiting.
+void System::balance_split(const std::vector<double>& seconds) {
+  constexpr double kSmoothing = 0.2;
+  for (std::size_t t = 0; t < seconds.size(); ++t) {
+    split_.seconds[t] += kSmoothing * (seconds[t] - split_.seconds[t]);
+  }
+  for (std::size_t t = 0; t + 1 < seconds.size(); ++t) {
+    const std::size_t a = split_.first[t + 1] - split_.first[t];
+    const std::size_t b = split_.first[t + 2] - split_.first[t + 1];
+    const double ta = split_.seconds[t], tb = split_.seconds[t + 1];
+    if (a > 1 && ta - tb > 1.5 * ta / static_cast<double>(a)) {
+      --split_.first[t + 1];
+    } else if (b > 1 && tb - ta > 1.5 * tb / static_cast<double>(b)) {
+      ++split_.first[t + 1];
+    }
+  }
 }
 
 std::vector<System::PairSpring> System::pair_springs() const {
@@ -732,17 +793,24 @@ std::vector<std::uint32_t> System::sort_by_cell() {
     auto copy = v;
     for (std::size_t k = 0; k < n; ++k) v[k] = copy[order[k]];
   };
-  for (auto* v : {&p_.x, &p_.y, &p_.z, &p_.vx, &p_.vy, &p_.vz, &p_.wx, &p_.wy, &p_.wz, &p_.fx,
-                  &p_.fy, &p_.fz, &p_.tx, &p_.ty, &p_.tz}) {
-    permute(*v);
-  }
-  permute(p_.species);
-  permute(p_.id);
+  std::vector<double>* fields[] = {&p_.x,  &p_.y,  &p_.z,  &p_.vx, &p_.vy, &p_.vz, &p_.wx, &p_.wy,
+                                   &p_.wz, &p_.fx, &p_.fy, &p_.fz, &p_.tx, &p_.ty, &p_.tz};
   const std::size_t W = config_.wall_count();
-  if (W > 0) {
-    const auto copy = p_.wall_spring;
-    for (std::size_t k = 0; k < n; ++k) {
-      for (std::size_t w = 0; w < W; ++w) p_.wall_spring[k * W + w] = copy[order[k] * W + w];
+  constexpr int kFields = 15;
+  // One array per iteration, in parallel: the permutation is most of the sort's time.
+#pragma omp parallel for schedule(dynamic) if (n > kParallelMin)
+  for (int f = 0; f < kFields + 3; ++f) {
+    if (f < kFields) {
+      permute(*fields[f]);
+    } else if (f == kFields) {
+      permute(p_.species);
+    } else if (f == kFields + 1) {
+      permute(p_.id);
+    } else if (W > 0) {
+      const auto copy = p_.wall_spring;
+      for (std::size_t k = 0; k < n; ++k) {
+        for (std::size_t w = 0; w < W; ++w) p_.wall_spring[k * W + w] = copy[order[k] * W + w];
+      }
     }
   }
   reindex();
@@ -766,77 +834,106 @@ void System::build_neighbor_list() {
   const auto& per = config_.periodic;
   const double cut2 = cutoff * cutoff;
   // Neighbouring cells of a cell, wrapped and without duplicates (a periodic axis of two cells
-  // reaches the same cell both ways).
+  // reaches the same cell both ways), in ascending index order so that partners come out
+  // sorted: each axis' coordinates ascending, combined z-major like the index.
   const auto neighbour_cells = [&](std::size_t c, std::size_t* out) {
-    const int cx = static_cast<int>(c % g.n[0]);
-    const int cy = static_cast<int>((c / g.n[0]) % g.n[1]);
-    const int cz = static_cast<int>(c / (static_cast<std::size_t>(g.n[0]) * g.n[1]));
+    const int at[3] = {static_cast<int>(c % g.n[0]), static_cast<int>((c / g.n[0]) % g.n[1]),
+                       static_cast<int>(c / (static_cast<std::size_t>(g.n[0]) * g.n[1]))};
+    int coords[3][3], counts[3];
+    for (int a = 0; a < 3; ++a) {
+      int m = 0;
+      for (int d = -1; d <= 1; ++d) {
+        int q = at[a] + d;
+        if (q < 0 || q >= g.n[a]) {
+          if (!g.periodic[a]) continue;
+          q = (q + g.n[a]) % g.n[a];
+        }
+        if (std::find(coords[a], coords[a] + m, q) == coords[a] + m) coords[a][m++] = q;
+      }
+      for (int u = 1; u < m; ++u) {  // at most three: insertion sort (std::sort trips GCC 12's
+        for (int v = u; v > 0 && coords[a][v - 1] > coords[a][v]; --v) {  // -Warray-bounds)
+          std::swap(coords[a][v - 1], coords[a][v]);
+        }
+      }
+      counts[a] = m;
+    }
     int count = 0;
-    for (int dz = -1; dz <= 1; ++dz) {
-      for (int dy = -1; dy <= 1; ++dy) {
-        for (int dx = -1; dx <= 1; ++dx) {
-          int q[3] = {cx + dx, cy + dy, cz + dz};
-          bool ok = true;
-          for (int a = 0; a < 3; ++a) {
-            if (q[a] < 0 || q[a] >= g.n[a]) {
-              if (!g.periodic[a]) ok = false;
-              q[a] = (q[a] + g.n[a]) % g.n[a];
-            }
-          }
-          if (!ok) continue;
-          const std::size_t idx = g.index(q[0], q[1], q[2]);
-          if (std::find(out, out + count, idx) == out + count) out[count++] = idx;
+    for (int iz = 0; iz < counts[2]; ++iz) {
+      for (int iy = 0; iy < counts[1]; ++iy) {
+        for (int ix = 0; ix < counts[0]; ++ix) {
+          out[count++] = g.index(coords[0][ix], coords[1][iy], coords[2][iz]);
         }
       }
     }
-    std::sort(out, out + count);  // partners come out sorted by index
     return count;
   };
-  // Two passes, count then fill, so the list is built in parallel and in a fixed order.
-  std::vector<std::uint32_t> counts(n, 0);
+  // One pass in parallel: each thread collects the partners of a contiguous range of particles,
+  // which then go into the list in order.
+  PairSelect select;
+  select.x = p_.x.data();
+  select.y = p_.y.data();
+  select.z = p_.z.data();
+  select.count = n;
+  for (int a = 0; a < 3; ++a) select.period[a] = per[a].enabled ? per[a].length() : 0.0;
+  select.cut2 = cut2;
+  const int threads = n > kParallelMin ? omp_get_max_threads() : 1;
   nbr_offset_.assign(n + 1, 0);
-  for (int pass = 0; pass < 2; ++pass) {
-    if (pass == 1) {
-      for (std::size_t i = 0; i < n; ++i) nbr_offset_[i + 1] = nbr_offset_[i] + counts[i];
+#pragma omp parallel num_threads(threads)
+  {
+    const auto t = static_cast<std::size_t>(omp_get_thread_num());
+    const std::size_t lo = n * t / threads, hi = n * (t + 1) / threads;
+    // The thread's own vector, not one of a shared array: their headers would share a cache
+    // line, written at every resize (that made two threads slower than one).
+    std::vector<std::uint32_t> mine;
+    mine.reserve((hi - lo) * 8);
+    // Particles are sorted by cell: the neighbour cells of the last particle's cell are
+    // mostly those of this one.
+    std::size_t cells[27];
+    std::size_t cells_of = std::numeric_limits<std::size_t>::max();
+    int nc = 0;
+    for (std::size_t i = lo; i < hi; ++i) {
+      const bool fixed_i = fixed_[p_.species[i]] != 0;
+      if (cell[i] != cells_of) {
+        cells_of = cell[i];
+        nc = neighbour_cells(cells_of, cells);
+      }
+      const std::size_t before = mine.size();
+      // Half list: the pair belongs to its lower index, so cells sorted before this particle's
+      // are skipped whole.
+      std::uint32_t from[27], to[27];
+      int ranges = 0;
+      std::size_t room = kSelectPadding;
+      for (int c = 0; c < nc; ++c) {
+        from[ranges] = std::max(cell_start[cells[c]], static_cast<std::uint32_t>(i + 1));
+        to[ranges] = cell_start[cells[c] + 1];
+        if (from[ranges] >= to[ranges]) continue;
+        room += to[ranges] - from[ranges];
+        ++ranges;
+      }
+      mine.resize(before + room);
+      std::size_t m =
+          select_in_ranges(select, from, to, ranges, p_.x[i], p_.y[i], p_.z[i], &mine[before]);
+      if (fixed_i) {  // fixed particles never interact with each other
+        const auto first = mine.begin() + static_cast<std::ptrdiff_t>(before);
+        m = static_cast<std::size_t>(
+            std::remove_if(first, first + static_cast<std::ptrdiff_t>(m),
+                           [&](std::uint32_t j) { return fixed_[p_.species[j]] != 0; }) -
+            first);
+      }
+      mine.resize(before + m);
+      nbr_offset_[i + 1] = static_cast<std::uint32_t>(mine.size() - before);
+    }
+#pragma omp barrier
+#pragma omp single
+    {
+      std::partial_sum(nbr_offset_.begin(), nbr_offset_.end(), nbr_offset_.begin());
       nbr_index_.resize(nbr_offset_[n]);
       nbr_owner_.resize(nbr_offset_[n]);
     }
-#pragma omp parallel if (n > kParallelMin)
-    {
-      // Particles are sorted by cell: the neighbour cells of the last particle's cell are
-      // mostly those of this one.
-      std::size_t cells[27];
-      std::size_t cells_of = std::numeric_limits<std::size_t>::max();
-      int nc = 0;
-#pragma omp for schedule(dynamic, 64)
-      for (std::size_t i = 0; i < n; ++i) {
-        const bool fixed_i = fixed_[p_.species[i]] != 0;
-        if (cell[i] != cells_of) {
-          cells_of = cell[i];
-          nc = neighbour_cells(cells_of, cells);
-        }
-        std::uint32_t k = pass == 1 ? nbr_offset_[i] : 0;
-        std::uint32_t found = 0;
-        for (int c = 0; c < nc; ++c) {
-          // Half list: the pair belongs to its lower index, so cells sorted before this
-          // particle's are skipped whole.
-          const std::uint32_t from =
-              std::max(cell_start[cells[c]], static_cast<std::uint32_t>(i + 1));
-          for (std::uint32_t j = from; j < cell_start[cells[c] + 1]; ++j) {
-            if (fixed_i && fixed_[p_.species[j]]) continue;
-            const double dx = min_image(per[0], p_.x[j] - p_.x[i]);
-            const double dy = min_image(per[1], p_.y[j] - p_.y[i]);
-            const double dz = min_image(per[2], p_.z[j] - p_.z[i]);
-            if (dx * dx + dy * dy + dz * dz >= cut2) continue;
-            ++found;
-            if (pass == 1) {
-              nbr_owner_[k] = static_cast<std::uint32_t>(i);
-              nbr_index_[k++] = j;
-            }
-          }
-        }
-        if (pass == 0) counts[i] = found;
-      }
+    std::copy(mine.begin(), mine.end(), nbr_index_.begin() + nbr_offset_[lo]);
+    for (std::size_t i = lo; i < hi; ++i) {
+      std::fill(nbr_owner_.begin() + nbr_offset_[i], nbr_owner_.begin() + nbr_offset_[i + 1],
+                static_cast<std::uint32_t>(i));
     }
   }
 }
@@ -886,8 +983,11 @@ void System::build_near_list() {
 void System::compute_forces(bool zeroed) {
   const std::size_t n = p_.size();
   const double dt = config_.dt_s;
-  const int threads = n > kParallelMin ? omp_get_max_threads() : 1;
-  foreign_.resize(static_cast<std::size_t>(threads));
+  reset_split();
+  const int threads = static_cast<int>(split_.first.size()) - 1;
+  const std::size_t chunks = split_.first.back();
+  std::vector<double> seconds(static_cast<std::size_t>(threads), 0.0);
+  foreign_.resize(chunks);
   batches_.resize(static_cast<std::size_t>(threads));
   wall_batches_.resize(static_cast<std::size_t>(threads));
   const ParticleMotion motion{p_.species.data(), p_.vx.data(), p_.vy.data(), p_.vz.data(),
@@ -909,69 +1009,81 @@ void System::compute_forces(bool zeroed) {
   }
   scan.cut2 = 4.0 * max_radius_ * max_radius_;
   std::uint64_t contacts = 0;
-  // Each thread owns a contiguous range of the cell-sorted particles and the list entries they
-  // own. A pair's force goes to both partners; a partner outside the owner's range gets it
-  // through the owner's `foreign` list, applied after the loop in thread order: no races, no
-  // atomics, and a fixed order of summation for a given thread count. The list is scanned for
-  // candidates in batches (pair_scan.hpp), their forces computed together by the vectorised
-  // kernel (contact_batch.hpp), then applied in list order.
+  // The cell-sorted particles are cut into a fixed number of chunks (force_chunks), shared out
+  // between the threads by balance_split. A chunk owns its particles and the entries they own.
+  // A pair's force goes to both partners; a partner outside the owner's chunk gets it through
+  // the chunk's `foreign` list, applied after the loop in chunk order: no races, no atomics, and
+  // one order of summation whatever the number of threads. The list is scanned for candidates
+  // in batches (pair_scan.hpp), their forces computed together by the vectorised kernel
+  // (contact_batch.hpp), then applied in list order.
 #pragma omp parallel num_threads(threads) reduction(+ : contacts)
   {
-    const int t = omp_get_thread_num();
-    const std::size_t lo = n * t / threads, hi = n * (t + 1) / threads;
-    std::vector<ForeignForce>& foreign = foreign_[t];
+    const auto t = static_cast<std::size_t>(omp_get_thread_num());
+    const double start = omp_get_wtime();
     ContactBatch& batch = batches_[t];
-    foreign.clear();
-    for (std::size_t i = lo; !zeroed && i < hi; ++i) {
-      p_.fx[i] = p_.fy[i] = p_.fz[i] = p_.tx[i] = p_.ty[i] = p_.tz[i] = 0.0;
-    }
-    // This thread's stretch of the near list: the entries its particles own.
-    const auto begin_of = [&](std::size_t i) {
-      return static_cast<std::size_t>(
-          std::lower_bound(near_owner_.begin(), near_owner_.end(), static_cast<std::uint32_t>(i)) -
-          near_owner_.begin());
-    };
-    const std::size_t end = begin_of(hi);
-    for (std::size_t k = begin_of(lo); k < end;) {
-      batch.size = 0;
-      k = scan_pairs(scan, k, end, batch);
-      contacts += static_cast<std::uint64_t>(evaluate_contact_batch(batch, motion, table, dt));
-      for (int q = 0; q < batch.size; ++q) {
-        const std::uint32_t i = batch.i[q], j = batch.j[q], e = batch.k[q];
-        near_sx_[e] = batch.sx[q];
-        near_sy_[e] = batch.sy[q];
-        near_sz_[e] = batch.sz[q];
-        p_.fx[i] += batch.fx[q];
-        p_.fy[i] += batch.fy[q];
-        p_.fz[i] += batch.fz[q];
-        p_.tx[i] += batch.tax[q];
-        p_.ty[i] += batch.tay[q];
-        p_.tz[i] += batch.taz[q];
-        if (j >= lo && j < hi) {
-          p_.fx[j] -= batch.fx[q];
-          p_.fy[j] -= batch.fy[q];
-          p_.fz[j] -= batch.fz[q];
-          p_.tx[j] += batch.tbx[q];
-          p_.ty[j] += batch.tby[q];
-          p_.tz[j] += batch.tbz[q];
-        } else {
-          foreign.push_back({j, Vec3{-batch.fx[q], -batch.fy[q], -batch.fz[q]},
-                             Vec3{batch.tbx[q], batch.tby[q], batch.tbz[q]}});
+    for (std::size_t chunk = split_.first[t]; chunk < split_.first[t + 1]; ++chunk) {
+      const std::size_t lo = n * chunk / chunks, hi = n * (chunk + 1) / chunks;
+      std::vector<ForeignForce>& foreign = foreign_[chunk].forces;
+      foreign.clear();
+      for (std::size_t i = lo; !zeroed && i < hi; ++i) {
+        p_.fx[i] = p_.fy[i] = p_.fz[i] = p_.tx[i] = p_.ty[i] = p_.tz[i] = 0.0;
+      }
+      // This chunk's stretch of the near list: the entries its particles own.
+      const auto begin_of = [&](std::size_t i) {
+        return static_cast<std::size_t>(std::lower_bound(near_owner_.begin(), near_owner_.end(),
+                                                         static_cast<std::uint32_t>(i)) -
+                                        near_owner_.begin());
+      };
+      const std::size_t end = begin_of(hi);
+      for (std::size_t k = begin_of(lo); k < end;) {
+        batch.size = 0;
+        k = scan_pairs(scan, k, end, batch);
+        contacts += static_cast<std::uint64_t>(evaluate_contact_batch(batch, motion, table, dt));
+        for (int q = 0; q < batch.size; ++q) {
+          const std::uint32_t i = batch.i[q], j = batch.j[q], e = batch.k[q];
+          near_sx_[e] = batch.sx[q];
+          near_sy_[e] = batch.sy[q];
+          near_sz_[e] = batch.sz[q];
+          p_.fx[i] += batch.fx[q];
+          p_.fy[i] += batch.fy[q];
+          p_.fz[i] += batch.fz[q];
+          p_.tx[i] += batch.tax[q];
+          p_.ty[i] += batch.tay[q];
+          p_.tz[i] += batch.taz[q];
+          if (j >= lo && j < hi) {
+            p_.fx[j] -= batch.fx[q];
+            p_.fy[j] -= batch.fy[q];
+            p_.fz[j] -= batch.fz[q];
+            p_.tx[j] += batch.tbx[q];
+            p_.ty[j] += batch.tby[q];
+            p_.tz[j] += batch.tbz[q];
+          } else {
+            foreign.push_back({j, Vec3{-batch.fx[q], -batch.fy[q], -batch.fz[q]},
+                               Vec3{batch.tbx[q], batch.tby[q], batch.tbz[q]}});
+          }
         }
       }
+      add_wall_forces(lo, hi, wall_batches_[t]);
     }
-    add_wall_forces(lo, hi, wall_batches_[t]);
-  }
-  for (const auto& list : foreign_) {  // thread order: the summation order is fixed
-    for (const ForeignForce& ff : list) {
-      p_.fx[ff.index] += ff.force.x;
-      p_.fy[ff.index] += ff.force.y;
-      p_.fz[ff.index] += ff.force.z;
-      p_.tx[ff.index] += ff.torque.x;
-      p_.ty[ff.index] += ff.torque.y;
-      p_.tz[ff.index] += ff.torque.z;
+    seconds[t] = omp_get_wtime() - start;
+#pragma omp barrier
+    // The forces on partners in other chunks, in chunk order (the summation order is fixed);
+    // each thread applies those on its own particles, whose cache lines it holds.
+    const std::size_t mine_lo = n * split_.first[t] / chunks;
+    const std::size_t mine_hi = n * split_.first[t + 1] / chunks;
+    for (const ForeignForces& list : foreign_) {
+      for (const ForeignForce& ff : list.forces) {
+        if (ff.index < mine_lo || ff.index >= mine_hi) continue;
+        p_.fx[ff.index] += ff.force.x;
+        p_.fy[ff.index] += ff.force.y;
+        p_.fz[ff.index] += ff.force.z;
+        p_.tx[ff.index] += ff.torque.x;
+        p_.ty[ff.index] += ff.torque.y;
+        p_.tz[ff.index] += ff.torque.z;
+      }
     }
   }
+  balance_split(seconds);
   counters_.contacts = contacts;
 }
 

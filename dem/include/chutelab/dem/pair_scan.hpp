@@ -44,6 +44,17 @@ std::size_t select_pairs(const PairSelect& select, std::size_t k, std::size_t en
 std::size_t select_pairs_scalar(const PairSelect& select, std::size_t k, std::size_t end,
                                 std::uint32_t* out);
 
+// For building the Verlet list: the particles j in the ranges [from[r], to[r]) (the cells
+// around a particle, of the cell-sorted particles) within sqrt(cut2) of the point (xi, yi, zi),
+// minimum image, written in range order and ascending within each to `out`, which must have
+// room for the ranges' total length + kSelectPadding. Returns how many there are.
+std::size_t select_in_ranges(const PairSelect& select, const std::uint32_t* from,
+                             const std::uint32_t* to, int ranges, double xi, double yi, double zi,
+                             std::uint32_t* out);
+std::size_t select_in_ranges_scalar(const PairSelect& select, const std::uint32_t* from,
+                                    const std::uint32_t* to, int ranges, double xi, double yi,
+                                    double zi, std::uint32_t* out);
+
 // Whether scan_pairs and select_pairs run the AVX-512 path on this build.
 bool scan_pairs_is_vectorised();
 

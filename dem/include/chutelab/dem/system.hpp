@@ -171,9 +171,13 @@ class System {
   void set_near_spring(std::size_t e, Vec3 s);
   std::vector<std::uint32_t> sort_by_cell();  // returns the new index of each old one
   void build_neighbor_list();
+  void reset_split();
+  std::vector<std::size_t> thread_bounds() const;  // each thread's first particle, and n
+  void balance_split(const std::vector<double>& seconds);
   void compute_forces(bool zeroed);  // zeroed: forces and torques are 0 already
   void add_wall_forces(std::size_t lo, std::size_t hi, WallBatch& batch);
-  void reindex();
+  void reindex();  // after the particle order changed
+  void refresh_index() const;
   void hold_springs_by_id();
   void refresh_particle_constants();
 
@@ -194,7 +198,8 @@ class System {
   StepCounters counters_;
   bool list_valid_ = false;
   bool forces_valid_ = false;
-  std::unordered_map<std::int64_t, std::uint32_t> index_of_id_;
+  mutable std::unordered_map<std::int64_t, std::uint32_t> index_of_id_;
+  mutable bool index_stale_ = false;
 
   // Two lists. The Verlet list: each pair once, at its lower index, within 2·r_max + skin at
   // its build (CSR over particle indices, partners ascending, with each entry's owner); rebuilt
@@ -216,7 +221,15 @@ class System {
     std::uint32_t index;
     Vec3 force, torque;
   };
-  std::vector<std::vector<ForeignForce>> foreign_;
+  struct alignas(64) ForeignForces {   // one cache line per header: chunks of two threads
+    std::vector<ForeignForce> forces;  // would otherwise share one
+  };
+  std::vector<ForeignForces> foreign_;  // per force chunk
+  struct ThreadSplit {
+    std::vector<std::size_t> first;  // thread t: force chunks [first[t], first[t + 1])
+    std::vector<double> seconds;     // its force pass, smoothed over steps
+  };
+  ThreadSplit split_;
   std::vector<ContactBatch> batches_;  // per thread: touching pairs awaiting the kernel
   std::vector<WallBatch> wall_batches_;
 };
