@@ -657,6 +657,8 @@ void System::rebuild() {
   build_neighbor_list();
   build_near_list();
   // The new list holds each pair at its lower new index, either way round from the old one.
+  // Each pair is once in the list: the loop writes distinct entries.
+#pragma omp parallel for schedule(static) if (old.size() > kParallelMin)
   for (const OldSpring& o : old) {
     std::uint32_t a = new_of_old[o.i], b = new_of_old[o.j];
     Vec3 s = o.spring;
@@ -674,9 +676,7 @@ void System::rebuild() {
     }
   }
   carried_.clear();
-  x0_ = p_.x;
-  y0_ = p_.y;
-  z0_ = p_.z;
+  save_reference_positions();
   outer_travel_ = 0.0;
   list_valid_ = true;
   ++counters_.rebuilds;
@@ -686,32 +686,57 @@ void System::rebuild() {
 // ordered by (owner, partner), so the springs carry over in one merge; a pair that left the
 // near list is apart, and its spring is zero.
 void System::rebuild_near(double travelled) {
-  std::vector<std::uint32_t> old_owner, old_partner;
-  std::vector<double> old_sx, old_sy, old_sz;
-  old_owner.swap(near_owner_);
-  old_partner.swap(near_partner_);
-  old_sx.swap(near_sx_);
-  old_sy.swap(near_sy_);
-  old_sz.swap(near_sz_);
+  // The old list goes to the scratch arrays (their capacity is kept: no allocation per build).
+  near_owner_.swap(prev_owner_);
+  near_partner_.swap(prev_partner_);
+  near_sx_.swap(prev_sx_);
+  near_sy_.swap(prev_sy_);
+  near_sz_.swap(prev_sz_);
   build_near_list();
   const auto key = [](std::uint32_t owner, std::uint32_t partner) {
     return static_cast<std::uint64_t>(owner) << 32 | partner;
   };
-  std::size_t o = 0;
-  for (std::size_t e = 0; e < near_owner_.size(); ++e) {
-    const std::uint64_t k = key(near_owner_[e], near_partner_[e]);
-    while (o < old_owner.size() && key(old_owner[o], old_partner[o]) < k) ++o;
-    if (o < old_owner.size() && key(old_owner[o], old_partner[o]) == k) {
-      near_sx_[e] = old_sx[o];
-      near_sy_[e] = old_sy[o];
-      near_sz_[e] = old_sz[o];
+  const std::size_t n = p_.size();
+  const int threads = n > kParallelMin ? omp_get_max_threads() : 1;
+#pragma omp parallel num_threads(threads)
+  {
+    // Each thread merges the entries of a range of owners.
+    const auto t = static_cast<std::size_t>(omp_get_thread_num());
+    const auto lo = static_cast<std::uint32_t>(n * t / threads);
+    const auto hi = static_cast<std::uint32_t>(n * (t + 1) / threads);
+    const auto first = [](const std::vector<std::uint32_t>& owners, std::uint32_t i) {
+      return static_cast<std::size_t>(std::lower_bound(owners.begin(), owners.end(), i) -
+                                      owners.begin());
+    };
+    std::size_t o = first(prev_owner_, lo);
+    const std::size_t o_end = first(prev_owner_, hi), e_end = first(near_owner_, hi);
+    for (std::size_t e = first(near_owner_, lo); e < e_end; ++e) {
+      const std::uint64_t k = key(near_owner_[e], near_partner_[e]);
+      while (o < o_end && key(prev_owner_[o], prev_partner_[o]) < k) ++o;
+      if (o < o_end && key(prev_owner_[o], prev_partner_[o]) == k) {
+        near_sx_[e] = prev_sx_[o];
+        near_sy_[e] = prev_sy_[o];
+        near_sz_[e] = prev_sz_[o];
+      }
     }
   }
-  x0_ = p_.x;
-  y0_ = p_.y;
-  z0_ = p_.z;
+  save_reference_positions();
   outer_travel_ += travelled;
   ++counters_.near_rebuilds;
+}
+
+// The positions the next displacement check measures from.
+void System::save_reference_positions() {
+  const std::size_t n = p_.size();
+  x0_.resize(n);
+  y0_.resize(n);
+  z0_.resize(n);
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
+  for (std::size_t i = 0; i < n; ++i) {
+    x0_[i] = p_.x[i];
+    y0_[i] = p_.y[i];
+    z0_[i] = p_.z[i];
+  }
 }
 
 std::size_t System::find_near(std::uint32_t a, std::uint32_t b) const {
@@ -777,6 +802,7 @@ std::vector<std::uint32_t> System::sort_by_cell() {
   const double cutoff = 2.0 * max_radius_ + config_.skin_m;
   const CellGrid g = make_cell_grid(p_, config_.periodic, cutoff);
   std::vector<std::size_t> cell(n);
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
     cell[i] = g.index(g.coord(0, p_.x[i]), g.coord(1, p_.y[i]), g.coord(2, p_.z[i]));
   }
@@ -826,10 +852,11 @@ void System::build_neighbor_list() {
   // Particles are sorted by cell: each cell is a range of indices.
   std::vector<std::uint32_t> cell_start(g.count() + 1, 0);
   std::vector<std::size_t> cell(n);
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
     cell[i] = g.index(g.coord(0, p_.x[i]), g.coord(1, p_.y[i]), g.coord(2, p_.z[i]));
-    ++cell_start[cell[i] + 1];
   }
+  for (std::size_t i = 0; i < n; ++i) ++cell_start[cell[i] + 1];
   std::partial_sum(cell_start.begin(), cell_start.end(), cell_start.begin());
   const auto& per = config_.periodic;
   const double cut2 = cutoff * cutoff;
@@ -969,13 +996,14 @@ void System::build_near_list() {
 #pragma omp single
     {
       std::partial_sum(start.begin(), start.end(), start.begin());
-      near_owner_.resize(start.back());
-      near_partner_.resize(start.back());
-      for (auto* v : {&near_sx_, &near_sy_, &near_sz_}) v->assign(start.back(), 0.0);
+      for (auto* v : {&near_owner_, &near_partner_}) v->resize(start.back());
+      for (auto* v : {&near_sx_, &near_sy_, &near_sz_}) v->resize(start.back());
     }
     for (std::size_t q = 0; q < mine.size(); ++q) {
-      near_owner_[start[t] + q] = nbr_owner_[mine[q]];
-      near_partner_[start[t] + q] = nbr_index_[mine[q]];
+      const std::size_t e = start[t] + q;
+      near_owner_[e] = nbr_owner_[mine[q]];
+      near_partner_[e] = nbr_index_[mine[q]];
+      near_sx_[e] = near_sy_[e] = near_sz_[e] = 0.0;
     }
   }
 }

@@ -224,6 +224,45 @@ TEST(Box, ElasticFrictionlessGasConservesEnergy) {
   EXPECT_GT(s.counters().rebuilds, 1u);
 }
 
+// Forces are summed by fixed chunks of particles, whatever the threads and however the work
+// is shared between them: one and two threads give the same bits.
+TEST(Determinism, SameResultWithOneAndTwoThreads) {
+  SystemConfig c = glass_config();
+  c.frame = rotating(30, 16, kG);
+  ContactParameters wall;
+  wall.mu = 0.22;
+  add_plane(c, PlaneWall{"base", {0, 0, 0}, {0, 1, 0}, {0, 0, 1}}, wall);
+  c.periodic[0] = {true, -0.033, 0.033};
+  c.periodic[2] = {true, 0.0, 0.2};
+  // 8200 beads (four force chunks) on a lattice slightly tighter than a diameter: every bead
+  // starts pressed against its neighbours, and the bed expands and falls.
+  std::vector<ParticleInit> init;
+  for (int id = 0; id < 8200; ++id) {
+    const int i = id % 22, k = (id / 22) % 66, j = id / (22 * 66);
+    init.push_back(
+        particle(id, {-0.0315 + 0.00299 * i, 0.0016 + 0.00299 * j, 0.0016 + 0.00299 * k}));
+  }
+  const auto final_state = [&](int threads) {
+    omp_set_num_threads(threads);
+    System s(c);
+    s.add_particles(init);
+    s.run(400);
+    std::vector<double> out;
+    const auto& p = s.particles();
+    for (std::size_t n = 0; n < p.size(); ++n) {
+      for (double v : {p.x[n], p.y[n], p.z[n], p.vx[n], p.wx[n], p.fx[n], p.tz[n]}) {
+        out.push_back(v);
+      }
+    }
+    EXPECT_GT(s.counters().contacts, 1000u);
+    return out;
+  };
+  const int threads = omp_get_max_threads();
+  const std::vector<double> one = final_state(1), two = final_state(2);
+  omp_set_num_threads(threads);
+  EXPECT_EQ(one, two);  // bit for bit
+}
+
 TEST(Determinism, SameResultForTheSameThreadCountAndAfterRestart) {
   SystemConfig c = glass_config();
   c.frame = rotating(30, 16, kG);

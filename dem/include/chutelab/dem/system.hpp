@@ -166,6 +166,7 @@ class System {
   double advance(bool finish_previous, bool start_next);  // the largest squared displacement
   void rebuild();                                         // the Verlet list and the near list
   void rebuild_near(double travelled);
+  void save_reference_positions();
   void build_near_list();
   std::size_t find_near(std::uint32_t a, std::uint32_t b) const;  // size() if absent
   void set_near_spring(std::size_t e, Vec3 s);
@@ -210,6 +211,8 @@ class System {
   std::vector<std::uint32_t> nbr_offset_, nbr_index_, nbr_owner_;
   std::vector<std::uint32_t> near_owner_, near_partner_;
   std::vector<double> near_sx_, near_sy_, near_sz_;
+  std::vector<std::uint32_t> prev_owner_, prev_partner_;  // the last near list, while merging
+  std::vector<double> prev_sx_, prev_sy_, prev_sz_;
   Vec3 near_spring(std::size_t e) const { return {near_sx_[e], near_sy_[e], near_sz_[e]}; }
   double near_skin_ = 0.0;
   double outer_travel_ = 0.0;  // bound on the travel since the Verlet list, before the near list's
