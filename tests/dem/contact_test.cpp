@@ -150,9 +150,9 @@ namespace chutelab::dem {
 namespace {
 
 // The vectorised batch kernel against the scalar contact law it mirrors, over random contacts
-// of two species and three pair types: sticking and sliding, fresh and loaded springs, with
-// rolling friction, and candidates that turn out to be apart.
-TEST(ContactBatch, MatchesTheScalarContactLaw) {
+// (of two species and three pair types, or of one): sticking and sliding, fresh and loaded
+// springs, with rolling friction, and candidates that turn out to be apart.
+void expect_batch_matches_scalar_law(int S) {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   const double radius[2] = {0.0015, 0.002};
@@ -168,7 +168,10 @@ TEST(ContactBatch, MatchesTheScalarContactLaw) {
   p.mu = 0.05;
   p.mu_r = 0.01;
   mixed = pair_coefficients(p, 3e-5);
-  const PairCoefficients types[4] = {same, mixed, mixed, same};  // [a·2 + b]
+  // [a·S + b]; one species gets the mixed type, with rolling friction.
+  const std::vector<PairCoefficients> types =
+      S == 2 ? std::vector<PairCoefficients>{same, mixed, mixed, same}
+             : std::vector<PairCoefficients>{mixed};
   std::vector<double> kn, kt, eta_n, eta_t, mu, mu_r;
   for (const auto& c : types) {
     kn.push_back(c.kn);
@@ -179,12 +182,12 @@ TEST(ContactBatch, MatchesTheScalarContactLaw) {
     mu_r.push_back(c.mu_r);
   }
   const CoefficientTable table{
-      2, radius, kn.data(), kt.data(), eta_n.data(), eta_t.data(), mu.data(), mu_r.data()};
+      S, radius, kn.data(), kt.data(), eta_n.data(), eta_t.data(), mu.data(), mu_r.data()};
   const int n = ContactBatch::kCapacity;
   std::vector<std::int32_t> species(2 * n);
   std::vector<double> vx(2 * n), vy(2 * n), vz(2 * n), wx(2 * n), wy(2 * n), wz(2 * n);
   for (int k = 0; k < 2 * n; ++k) {
-    species[k] = k % 2 == 0 ? (k / 2) % 2 : (k / 2) % 3 == 0;
+    species[k] = S == 1 ? 0 : k % 2 == 0 ? (k / 2) % 2 : (k / 2) % 3 == 0;
     vx[k] = 0.02 * u(rng);
     vy[k] = 0.02 * u(rng);
     vz[k] = 0.02 * u(rng);
@@ -246,7 +249,7 @@ TEST(ContactBatch, MatchesTheScalarContactLaw) {
     const Vec3 wi{wx[i], wy[i], wz[i]}, wj{wx[j], wy[j], wz[j]};
     g.v_rel = Vec3{vx[i], vy[i], vz[i]} - Vec3{vx[j], vy[j], vz[j]} + cross(ri * wi + rj * wj, g.n);
     g.w_rel = wi - wj;
-    const PairCoefficients& c = types[si * 2 + sj];
+    const PairCoefficients& c = types[static_cast<std::size_t>(si * S + sj)];
     g.rolling_radius = c.mu_r > 0.0 ? ri * rj / (ri + rj) : 0.0;
     Vec3 spring = springs[q];
     const ContactForce f = LinearSpringDashpot::evaluate(c, g, ri, rj, dt, spring);
@@ -267,6 +270,101 @@ TEST(ContactBatch, MatchesTheScalarContactLaw) {
   }
   EXPECT_GT(sliding, n / 8);  // both regimes are covered
   EXPECT_LT(sliding, n - n / 8);
+}
+
+// The wall batch against the scalar law with a wall of infinite mass (Rb → ∞ for rolling).
+TEST(WallBatch, MatchesTheScalarContactLaw) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  ContactParameters p;
+  p.kn = 2000;
+  p.en = 0.8;
+  p.et = 0.6;
+  p.mu = 0.2;
+  p.mu_r = 0.02;
+  const double radius[2] = {0.0015, 0.001};
+  const PairCoefficients by_species[2] = {pair_coefficients(p, 3.6e-5),
+                                          pair_coefficients(p, 1.1e-5)};
+  std::vector<double> kn, kt, eta_n, eta_t, mu, mu_r;
+  for (const auto& c : by_species) {
+    kn.push_back(c.kn);
+    kt.push_back(c.kt);
+    eta_n.push_back(c.eta_n);
+    eta_t.push_back(c.eta_t);
+    mu.push_back(c.mu);
+    mu_r.push_back(c.mu_r);
+  }
+  const CoefficientTable table{
+      2, radius, kn.data(), kt.data(), eta_n.data(), eta_t.data(), mu.data(), mu_r.data()};
+  const int n = WallBatch::kCapacity;
+  std::vector<std::int32_t> species(n);
+  std::vector<double> vx(n), vy(n), vz(n), wx(n), wy(n), wz(n);
+  auto batch = std::make_unique<WallBatch>();
+  batch->size = n;
+  std::vector<Vec3> springs(n);
+  for (int q = 0; q < n; ++q) {
+    species[q] = q % 3 == 0;
+    vx[q] = 0.05 * u(rng);
+    vy[q] = 0.05 * u(rng);
+    vz[q] = 0.05 * u(rng);
+    wx[q] = 20 * u(rng);
+    wy[q] = 20 * u(rng);
+    wz[q] = 20 * u(rng);
+    Vec3 nrm{u(rng), u(rng), u(rng)};
+    nrm = (1.0 / norm(nrm)) * nrm;
+    batch->i[q] = static_cast<std::uint32_t>(q);
+    batch->nx[q] = nrm.x;
+    batch->ny[q] = nrm.y;
+    batch->nz[q] = nrm.z;
+    batch->overlap[q] = 1e-5 * (0.5 + 0.5 * u(rng));
+    springs[q] = q % 4 == 0 ? Vec3{} : Vec3{2e-6 * u(rng), 2e-6 * u(rng), 2e-6 * u(rng)};
+    batch->sx[q] = springs[q].x;
+    batch->sy[q] = springs[q].y;
+    batch->sz[q] = springs[q].z;
+  }
+  const ParticleMotion motion{species.data(), vx.data(), vy.data(), vz.data(),
+                              wx.data(),      wy.data(), wz.data()};
+  const double dt = 2.5e-6;
+  evaluate_wall_batch(*batch, motion, table, dt);
+  const auto close = [](double a, double b, double scale) {
+    return std::abs(a - b) <= 1e-12 * scale;
+  };
+  int sliding = 0;
+  for (int q = 0; q < n; ++q) {
+    const double r = radius[species[q]];
+    ContactGeometry g;
+    g.n = Vec3{batch->nx[q], batch->ny[q], batch->nz[q]};
+    g.overlap = batch->overlap[q];
+    const Vec3 w{wx[q], wy[q], wz[q]};
+    g.v_rel = Vec3{vx[q], vy[q], vz[q]} + cross(r * w, g.n);
+    g.w_rel = w;
+    g.rolling_radius = r;
+    Vec3 spring = springs[q];
+    const ContactForce f =
+        LinearSpringDashpot::evaluate(by_species[species[q]], g, r, r, dt, spring);
+    const double fs = norm(f.force), ts = norm(f.torque_a) + 1e-30, ss = norm(spring) + 1e-30;
+    EXPECT_TRUE(close(batch->fx[q], f.force.x, fs) && close(batch->fy[q], f.force.y, fs) &&
+                close(batch->fz[q], f.force.z, fs))
+        << q;
+    EXPECT_TRUE(close(batch->tx[q], f.torque_a.x, ts) && close(batch->ty[q], f.torque_a.y, ts) &&
+                close(batch->tz[q], f.torque_a.z, ts))
+        << q;
+    EXPECT_TRUE(close(batch->sx[q], spring.x, ss) && close(batch->sy[q], spring.y, ss) &&
+                close(batch->sz[q], spring.z, ss))
+        << q;
+    const Vec3 ft = f.force - dot(f.force, g.n) * g.n;
+    sliding += norm(ft) >= p.mu * std::abs(dot(f.force, g.n)) * (1.0 - 1e-12);
+  }
+  EXPECT_GT(sliding, n / 8);  // both regimes are covered
+  EXPECT_LT(sliding, n - n / 8);
+}
+
+TEST(ContactBatch, MatchesTheScalarContactLaw) {
+  expect_batch_matches_scalar_law(2);
+}
+// One species takes the kernel's path without gathers of coefficients.
+TEST(ContactBatch, MatchesTheScalarContactLawForOneSpecies) {
+  expect_batch_matches_scalar_law(1);
 }
 
 }  // namespace

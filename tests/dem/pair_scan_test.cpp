@@ -142,5 +142,53 @@ TEST(PairScan, FindsExactlyThePairsWithinTheCutAndZeroesTheRest) {
   if (!scan_pairs_is_vectorised()) GTEST_SKIP() << "no AVX-512: the fast path is the reference";
 }
 
+// The near-list select over a list, and the Verlet-list select over cell ranges: both exactly
+// the entries (particles) within the cut, in order, on both paths.
+TEST(PairSelect, FindsExactlyTheEntriesWithinTheCut) {
+  const double cutoff = 0.0036, cut2 = 0.0032 * 0.0032;
+  const RandomList l = random_list(600, cutoff, 5);
+  PairSelect s;
+  s.x = l.x.data();
+  s.y = l.y.data();
+  s.z = l.z.data();
+  s.count = l.x.size();
+  s.owner = l.owner.data();
+  s.partner = l.partner.data();
+  s.period = l.period;
+  s.cut2 = cut2;
+  const auto within = [&](std::uint32_t i, std::uint32_t j) {
+    const double dx = image(l.period[0], l.x[j] - l.x[i]), dy = l.y[j] - l.y[i],
+                 dz = image(l.period[2], l.z[j] - l.z[i]);
+    return dx * dx + dy * dy + dz * dz < cut2;
+  };
+  std::vector<std::uint32_t> expected;
+  for (std::size_t k = 0; k < l.owner.size(); ++k) {
+    if (within(l.owner[k], l.partner[k])) expected.push_back(static_cast<std::uint32_t>(k));
+  }
+  ASSERT_GT(expected.size(), l.owner.size() / 4);
+  ASSERT_LT(expected.size(), l.owner.size() * 3 / 4);
+  // In two pieces, the first of an odd length, as the threads call it.
+  for (const auto select : {select_pairs, select_pairs_scalar}) {
+    std::vector<std::uint32_t> out(l.owner.size() + kSelectPadding);
+    const std::size_t half = l.owner.size() / 2 + 3;
+    std::size_t m = select(s, 0, half, out.data());
+    m += select(s, half, l.owner.size(), out.data() + m);
+    out.resize(m);
+    EXPECT_EQ(out, expected);
+  }
+  // Around particle 7: every particle above it, in three ranges of lengths 1, 13 and the rest.
+  const std::uint32_t from[3] = {8, 9, 22}, to[3] = {9, 22, static_cast<std::uint32_t>(600)};
+  std::vector<std::uint32_t> near7;
+  for (std::uint32_t j = 8; j < 600; ++j) {
+    if (within(7, j)) near7.push_back(j);
+  }
+  ASSERT_GT(near7.size(), 3u);
+  for (const auto select : {select_in_ranges, select_in_ranges_scalar}) {
+    std::vector<std::uint32_t> out(600 + kSelectPadding);
+    out.resize(select(s, from, to, 3, l.x[7], l.y[7], l.z[7], out.data()));
+    EXPECT_EQ(out, near7);
+  }
+}
+
 }  // namespace
 }  // namespace chutelab::dem
