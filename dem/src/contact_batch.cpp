@@ -73,6 +73,16 @@ struct LaneOut {
   return out;
 }
 
+[[gnu::always_inline]] inline void set_coefficients(LaneIn& in, const CoefficientTable& c,
+                                                    int type) {
+  in.kn = c.kn[type];
+  in.kt = c.kt[type];
+  in.eta_n = c.eta_n[type];
+  in.eta_t = c.eta_t[type];
+  in.mu = c.mu[type];
+  in.mu_r = c.mu_r[type];
+}
+
 // With one species the coefficients and radii are the same for every lane: no gathers for
 // them (they cost per element, like the motion's).
 template <bool kOneSpecies>
@@ -114,12 +124,7 @@ int contact_batch_loop(ContactBatch& b, const ParticleMotion& m, const Coefficie
     in.ra = ri;
     in.rb = rj;
     in.rolling_radius = ri * rj / rsum;
-    in.kn = c.kn[t];
-    in.kt = c.kt[t];
-    in.eta_n = c.eta_n[t];
-    in.eta_t = c.eta_t[t];
-    in.mu = c.mu[t];
-    in.mu_r = c.mu_r[t];
+    set_coefficients(in, c, t);
     in.on = touches ? 1.0 : 0.0;
     const LaneOut out = lane_law(in, dt, bsx[q], bsy[q], bsz[q]);
     bfx[q] = out.fx;
@@ -162,12 +167,7 @@ void wall_batch_loop(WallBatch& b, const ParticleMotion& m, const CoefficientTab
     in.ra = r;
     in.rb = r;
     in.rolling_radius = r;  // eq. 3.14 with Rb → ∞
-    in.kn = c.kn[s];
-    in.kt = c.kt[s];
-    in.eta_n = c.eta_n[s];
-    in.eta_t = c.eta_t[s];
-    in.mu = c.mu[s];
-    in.mu_r = c.mu_r[s];
+    set_coefficients(in, c, s);
     in.on = 1.0;
     const LaneOut out = lane_law(in, dt, bsx[q], bsy[q], bsz[q]);
     bfx[q] = out.fx;

@@ -281,7 +281,7 @@ struct AdvancePass {
   double *fx, *fy, *fz, *tx, *ty, *tz;            // zeroed once used for the next step's pass
   const double *inv_mass, *inv_inertia, *mobile;  // per particle: 1/m, 1/I, 0 if fixed else 1
   double inv_mass0, inv_inertia0, mobile0;        // the same when all particles are alike
-  const double *x0, *y0, *z0;                     // positions at the last rebuild
+  const double *x0, *y0, *z0;                     // positions at the last list rebuild
   double h, dt, gx, gy, gz;
   double kx, ky, kz, axis_z, omega2;  // e_up, the axis' z and Ω²
   double cv, sv, cw, sw;              // cos, sin of −Ω·dt and −Ω·dt/2

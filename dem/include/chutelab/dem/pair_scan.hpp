@@ -1,11 +1,13 @@
 #pragma once
-// The first stage of the particle–particle force loop: the half Verlet list scanned for pairs
-// that may touch. Candidates go into a ContactBatch for the contact kernel; the springs of
-// entries found apart are zeroed (a contact that has ended takes its history with it).
+// Distance tests over pair lists, eight at a time. scan_pairs is the first stage of the
+// particle–particle force loop: the near list scanned for pairs that may touch. Candidates go
+// into a ContactBatch for the contact kernel; the springs of entries found apart are zeroed (a
+// contact that has ended takes its history with it). select_pairs builds the near list from the
+// Verlet list, select_in_ranges the Verlet list from the cells.
 //
-// scan_pairs is the fast path (AVX-512: eight entries per step, a compress instead of the
-// touching/apart branch, which mispredicts on a fraction of the entries in a flowing bed);
-// scan_pairs_scalar is its reference and the fallback on machines without AVX-512.
+// The fast paths use AVX-512: a compress instead of the touching/apart branch, which
+// mispredicts on a fraction of the entries in a flowing bed. The *_scalar functions are their
+// references (tested against them) and the fallback on machines without AVX-512.
 #include <array>
 #include <cstddef>
 #include <cstdint>

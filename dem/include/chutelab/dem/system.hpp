@@ -1,8 +1,8 @@
 #pragma once
 // The DEM system (§3.2) in the frame co-rotating with the chute (DESIGN.md "Chute frame"):
 // particles as a structure of arrays with stable ids, walls fixed in the frame, linked cells
-// with a Verlet skin, and the step of HOOMD's System::run as a fixed sequence of operations:
-// first half kick and drift, neighbour list, forces, second half kick.
+// with a Verlet list and a near list inside it, and the step of HOOMD's System::run as a fixed
+// sequence of operations: first half kick and drift, lists, forces, second half kick.
 //
 // Integrator (documented in docs/dem.md): velocity Verlet with the Coriolis terms split off
 // and applied as exact rotations (Strang splitting, like the Boris step):
@@ -219,7 +219,7 @@ class System {
   std::vector<double> x0_, y0_, z0_;  // positions at the last rebuild of either list
   // Springs carried across rebuilds and restores, by directed id pair.
   std::unordered_map<std::uint64_t, Vec3> carried_;
-  // Forces on partners outside a thread's range of particles, per thread.
+  // Forces on partners outside a force chunk's particles, per chunk.
   struct ForeignForce {
     std::uint32_t index;
     Vec3 force, torque;
