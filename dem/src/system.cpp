@@ -496,7 +496,7 @@ double System::advance(bool finish_previous, bool start_next) {
     c.half[a] = 0.5 * c.length[a];
   }
   reset_split();
-  const std::vector<std::size_t> bounds = thread_bounds();
+  const std::vector<std::size_t>& bounds = thread_bounds();
   CHUTELAB_ASSERT(!start_next || list_valid_);  // run() rebuilds first
   if (!start_next) return advance_all<true, false, false>(c, bounds, uniform);
   return finish_previous ? advance_all<true, true, true>(c, bounds, uniform)
@@ -516,20 +516,25 @@ void System::reset_split() {
   split_.first.resize(T + 1);
   for (std::size_t t = 0; t <= T; ++t) split_.first[t] = chunks * t / T;
   split_.seconds.assign(T, 0.0);
+  split_.last.assign(T, 0.0);
+  split_.bounds.resize(T + 1);
 }
 
-std::vector<std::size_t> System::thread_bounds() const {
+// Each thread's first particle, and n (kept in split_: no allocation per step).
+const std::vector<std::size_t>& System::thread_bounds() {
   const std::size_t chunks = split_.first.back(), n = p_.size();
-  std::vector<std::size_t> bounds(split_.first.size());
-  for (std::size_t t = 0; t < bounds.size(); ++t) bounds[t] = n * split_.first[t] / chunks;
-  return bounds;
+  for (std::size_t t = 0; t < split_.bounds.size(); ++t) {
+    split_.bounds[t] = n * split_.first[t] / chunks;
+  }
+  return split_.bounds;
 }
 
 // After a force pass: a thread that took longer than its neighbour by more than one and a half
 // of its chunks gives that neighbour a chunk. The times are smoothed over steps, and the split
 // changes no result (forces are summed by chunk), only who computes what. This machine's two
 // vCPUs often run a third apart, and an even split left the fast one waiting.
-void System::balance_split(const std::vector<double>& seconds) {
+void System::balance_split() {
+  const std::vector<double>& seconds = split_.last;
   constexpr double kSmoothing = 0.2;
   for (std::size_t t = 0; t < seconds.size(); ++t) {
     split_.seconds[t] += kSmoothing * (seconds[t] - split_.seconds[t]);
@@ -1014,7 +1019,6 @@ void System::compute_forces(bool zeroed) {
   reset_split();
   const int threads = static_cast<int>(split_.first.size()) - 1;
   const std::size_t chunks = split_.first.back();
-  std::vector<double> seconds(static_cast<std::size_t>(threads), 0.0);
   foreign_.resize(chunks);
   batches_.resize(static_cast<std::size_t>(threads));
   wall_batches_.resize(static_cast<std::size_t>(threads));
@@ -1093,7 +1097,7 @@ void System::compute_forces(bool zeroed) {
       }
       add_wall_forces(lo, hi, wall_batches_[t]);
     }
-    seconds[t] = omp_get_wtime() - start;
+    split_.last[t] = omp_get_wtime() - start;
 #pragma omp barrier
     // The forces on partners in other chunks, in chunk order (the summation order is fixed);
     // each thread applies those on its own particles, whose cache lines it holds.
@@ -1111,7 +1115,7 @@ void System::compute_forces(bool zeroed) {
       }
     }
   }
-  balance_split(seconds);
+  balance_split();
   counters_.contacts = contacts;
 }
 

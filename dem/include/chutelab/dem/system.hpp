@@ -173,8 +173,8 @@ class System {
   std::vector<std::uint32_t> sort_by_cell();  // returns the new index of each old one
   void build_neighbor_list();
   void reset_split();
-  std::vector<std::size_t> thread_bounds() const;  // each thread's first particle, and n
-  void balance_split(const std::vector<double>& seconds);
+  const std::vector<std::size_t>& thread_bounds();
+  void balance_split();              // from the times in split_.last
   void compute_forces(bool zeroed);  // zeroed: forces and torques are 0 already
   void add_wall_forces(std::size_t lo, std::size_t hi, WallBatch& batch);
   void reindex();  // after the particle order changed
@@ -229,8 +229,10 @@ class System {
   };
   std::vector<ForeignForces> foreign_;  // per force chunk
   struct ThreadSplit {
-    std::vector<std::size_t> first;  // thread t: force chunks [first[t], first[t + 1])
-    std::vector<double> seconds;     // its force pass, smoothed over steps
+    std::vector<std::size_t> first;   // thread t: force chunks [first[t], first[t + 1])
+    std::vector<double> seconds;      // its force pass, smoothed over steps
+    std::vector<double> last;         // its last force pass
+    std::vector<std::size_t> bounds;  // thread_bounds()
   };
   ThreadSplit split_;
   std::vector<ContactBatch> batches_;  // per thread: touching pairs awaiting the kernel
