@@ -98,14 +98,7 @@ System::System(SystemConfig config) : config_(std::move(config)) {
       min_contact_time_ = std::min(min_contact_time_, coeff_pp_[a * S + b].contact_time);
     }
   }
-  for (const PairCoefficients& c : coeff_pp_) {
-    pp_kn_.push_back(c.kn);
-    pp_kt_.push_back(c.kt);
-    pp_eta_n_.push_back(c.eta_n);
-    pp_eta_t_.push_back(c.eta_t);
-    pp_mu_.push_back(c.mu);
-    pp_mu_r_.push_back(c.mu_r);
-  }
+  for (const PairCoefficients& c : coeff_pp_) pp_columns_.push_back(c);
   coeff_pw_.resize(static_cast<std::size_t>(S) * W);
   for (int s = 0; s < S; ++s) {
     for (int w = 0; w < W; ++w) {
@@ -117,15 +110,7 @@ System::System(SystemConfig config) : config_(std::move(config)) {
     }
   }
   for (int w = 0; w < W; ++w) {  // by wall, then species: one wall's batch reads a stretch
-    for (int s = 0; s < S; ++s) {
-      const PairCoefficients& c = coeff_pw_[s * W + w];
-      pw_kn_.push_back(c.kn);
-      pw_kt_.push_back(c.kt);
-      pw_eta_n_.push_back(c.eta_n);
-      pw_eta_t_.push_back(c.eta_t);
-      pw_mu_.push_back(c.mu);
-      pw_mu_r_.push_back(c.mu_r);
-    }
+    for (int s = 0; s < S; ++s) pw_columns_.push_back(coeff_pw_[s * W + w]);
   }
   if (!(config_.dt_s > 0.0)) {
     throw UserError("dt = " + format_number(config_.dt_s) + " must be > 0", "dt");
@@ -1024,8 +1009,7 @@ void System::compute_forces(bool zeroed) {
   wall_batches_.resize(static_cast<std::size_t>(threads));
   const ParticleMotion motion{p_.species.data(), p_.vx.data(), p_.vy.data(), p_.vz.data(),
                               p_.wx.data(),      p_.wy.data(), p_.wz.data()};
-  const CoefficientTable table{species_count(),  radius_.data(),   pp_kn_.data(), pp_kt_.data(),
-                               pp_eta_n_.data(), pp_eta_t_.data(), pp_mu_.data(), pp_mu_r_.data()};
+  const CoefficientTable table = pp_columns_.table(species_count(), radius_.data());
   PairScan scan;
   scan.x = p_.x.data();
   scan.y = p_.y.data();
@@ -1136,15 +1120,7 @@ void System::add_wall_forces(std::size_t lo, std::size_t hi, WallBatch& batch) {
   const ParticleMotion motion{p_.species.data(), p_.vx.data(), p_.vy.data(), p_.vz.data(),
                               p_.wx.data(),      p_.wy.data(), p_.wz.data()};
   for (int w = 0; w < W; ++w) {
-    const std::size_t o = static_cast<std::size_t>(w) * S;
-    const CoefficientTable table{S,
-                                 radius,
-                                 pw_kn_.data() + o,
-                                 pw_kt_.data() + o,
-                                 pw_eta_n_.data() + o,
-                                 pw_eta_t_.data() + o,
-                                 pw_mu_.data() + o,
-                                 pw_mu_r_.data() + o};
+    const CoefficientTable table = pw_columns_.table(S, radius, static_cast<std::size_t>(w) * S);
     const auto flush = [&] {
       evaluate_wall_batch(batch, motion, table, dt);
       for (int q = 0; q < batch.size; ++q) {

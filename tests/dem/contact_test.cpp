@@ -172,17 +172,9 @@ void expect_batch_matches_scalar_law(int S) {
   const std::vector<PairCoefficients> types =
       S == 2 ? std::vector<PairCoefficients>{same, mixed, mixed, same}
              : std::vector<PairCoefficients>{mixed};
-  std::vector<double> kn, kt, eta_n, eta_t, mu, mu_r;
-  for (const auto& c : types) {
-    kn.push_back(c.kn);
-    kt.push_back(c.kt);
-    eta_n.push_back(c.eta_n);
-    eta_t.push_back(c.eta_t);
-    mu.push_back(c.mu);
-    mu_r.push_back(c.mu_r);
-  }
-  const CoefficientTable table{
-      S, radius, kn.data(), kt.data(), eta_n.data(), eta_t.data(), mu.data(), mu_r.data()};
+  CoefficientColumns columns;
+  for (const auto& c : types) columns.push_back(c);
+  const CoefficientTable table = columns.table(S, radius);
   const int n = ContactBatch::kCapacity;
   std::vector<std::int32_t> species(2 * n);
   std::vector<double> vx(2 * n), vy(2 * n), vz(2 * n), wx(2 * n), wy(2 * n), wz(2 * n);
@@ -285,17 +277,9 @@ TEST(WallBatch, MatchesTheScalarContactLaw) {
   const double radius[2] = {0.0015, 0.001};
   const PairCoefficients by_species[2] = {pair_coefficients(p, 3.6e-5),
                                           pair_coefficients(p, 1.1e-5)};
-  std::vector<double> kn, kt, eta_n, eta_t, mu, mu_r;
-  for (const auto& c : by_species) {
-    kn.push_back(c.kn);
-    kt.push_back(c.kt);
-    eta_n.push_back(c.eta_n);
-    eta_t.push_back(c.eta_t);
-    mu.push_back(c.mu);
-    mu_r.push_back(c.mu_r);
-  }
-  const CoefficientTable table{
-      2, radius, kn.data(), kt.data(), eta_n.data(), eta_t.data(), mu.data(), mu_r.data()};
+  CoefficientColumns columns;
+  for (const auto& c : by_species) columns.push_back(c);
+  const CoefficientTable table = columns.table(2, radius);
   const int n = WallBatch::kCapacity;
   std::vector<std::int32_t> species(n);
   std::vector<double> vx(n), vy(n), vz(n), wx(n), wy(n), wz(n);

@@ -4,6 +4,7 @@
 // of a stretch of particles, this kernel computes their forces, and the loop applies them.
 // LinearSpringDashpot::evaluate stays the scalar reference; tests/dem compares the two.
 #include <cstdint>
+#include <vector>
 
 #include "chutelab/dem/contact.hpp"
 
@@ -36,6 +37,27 @@ struct CoefficientTable {
   int species_count;
   const double* radius;
   const double *kn, *kt, *eta_n, *eta_t, *mu, *mu_r;
+};
+
+// The storage behind a CoefficientTable: PairCoefficients split into one array per field.
+struct CoefficientColumns {
+  std::vector<double> kn, kt, eta_n, eta_t, mu, mu_r;
+
+  void push_back(const PairCoefficients& c) {
+    kn.push_back(c.kn);
+    kt.push_back(c.kt);
+    eta_n.push_back(c.eta_n);
+    eta_t.push_back(c.eta_t);
+    mu.push_back(c.mu);
+    mu_r.push_back(c.mu_r);
+  }
+  // The table of the types from `first` on.
+  CoefficientTable table(int species_count, const double* radius, std::size_t first = 0) const {
+    return {species_count,        radius,
+            kn.data() + first,    kt.data() + first,
+            eta_n.data() + first, eta_t.data() + first,
+            mu.data() + first,    mu_r.data() + first};
+  }
 };
 
 // Computes forces, torques and new springs of the batch's candidates; returns how many touch.

@@ -185,10 +185,9 @@ class System {
   SystemConfig config_;
   ParticleData p_;
   std::vector<PairCoefficients> coeff_pp_, coeff_pw_;
-  // coeff_pp_ field by field, for the batched contact kernel's gathers.
-  std::vector<double> pp_kn_, pp_kt_, pp_eta_n_, pp_eta_t_, pp_mu_, pp_mu_r_;
-  // coeff_pw_ the same way, ordered [w·S + s].
-  std::vector<double> pw_kn_, pw_kt_, pw_eta_n_, pw_eta_t_, pw_mu_, pw_mu_r_;
+  // coeff_pp_ field by field, for the batched contact kernel's gathers; coeff_pw_ the same
+  // way, ordered [w·S + s].
+  CoefficientColumns pp_columns_, pw_columns_;
   std::vector<double> inv_mass_, inv_inertia_, radius_;  // per species
   std::vector<std::uint8_t> fixed_;                      // per species
   // The same per particle, in particle order (the integrator's loop reads them contiguously).
