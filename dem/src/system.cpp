@@ -848,8 +848,6 @@ void System::build_neighbor_list() {
   }
   for (std::size_t i = 0; i < n; ++i) ++cell_start[cell[i] + 1];
   std::partial_sum(cell_start.begin(), cell_start.end(), cell_start.begin());
-  const auto& per = config_.periodic;
-  const double cut2 = cutoff * cutoff;
   // Neighbouring cells of a cell, wrapped and without duplicates (a periodic axis of two cells
   // reaches the same cell both ways), in ascending index order so that partners come out
   // sorted: each axis' coordinates ascending, combined z-major like the index.
@@ -886,13 +884,7 @@ void System::build_neighbor_list() {
   };
   // One pass in parallel: each thread collects the partners of a contiguous range of particles,
   // which then go into the list in order.
-  PairSelect select;
-  select.x = p_.x.data();
-  select.y = p_.y.data();
-  select.z = p_.z.data();
-  select.count = n;
-  for (int a = 0; a < 3; ++a) select.period[a] = per[a].enabled ? per[a].length() : 0.0;
-  select.cut2 = cut2;
+  const PairSelect select = pair_select(nullptr, nullptr, cutoff);
   const int threads = n > kParallelMin ? omp_get_max_threads() : 1;
   nbr_offset_.assign(n + 1, 0);
 #pragma omp parallel num_threads(threads)
@@ -955,23 +947,29 @@ void System::build_neighbor_list() {
   }
 }
 
+PairSelect System::pair_select(const std::uint32_t* owner, const std::uint32_t* partner,
+                               double cut) const {
+  PairSelect s;
+  s.x = p_.x.data();
+  s.y = p_.y.data();
+  s.z = p_.z.data();
+  s.count = p_.size();
+  s.owner = owner;
+  s.partner = partner;
+  for (int a = 0; a < 3; ++a) {
+    s.period[a] = config_.periodic[a].enabled ? config_.periodic[a].length() : 0.0;
+  }
+  s.cut2 = cut * cut;
+  return s;
+}
+
 // The near list: the Verlet list's pairs within 2·r_max + near skin now, in list order, with
 // zero springs. Built in parallel over the threads' ranges of owners, each a vector select.
 void System::build_near_list() {
   const std::size_t n = p_.size();
   const int threads = n > kParallelMin ? omp_get_max_threads() : 1;
-  const double cut = 2.0 * max_radius_ + near_skin_;
-  PairSelect select;
-  select.x = p_.x.data();
-  select.y = p_.y.data();
-  select.z = p_.z.data();
-  select.count = n;
-  select.owner = nbr_owner_.data();
-  select.partner = nbr_index_.data();
-  for (int a = 0; a < 3; ++a) {
-    select.period[a] = config_.periodic[a].enabled ? config_.periodic[a].length() : 0.0;
-  }
-  select.cut2 = cut * cut;
+  const PairSelect select =
+      pair_select(nbr_owner_.data(), nbr_index_.data(), 2.0 * max_radius_ + near_skin_);
   std::vector<std::vector<std::uint32_t>> found(static_cast<std::size_t>(threads));
   std::vector<std::size_t> start(static_cast<std::size_t>(threads) + 1, 0);
 #pragma omp parallel num_threads(threads)
@@ -1010,20 +1008,8 @@ void System::compute_forces(bool zeroed) {
   const ParticleMotion motion{p_.species.data(), p_.vx.data(), p_.vy.data(), p_.vz.data(),
                               p_.wx.data(),      p_.wy.data(), p_.wz.data()};
   const CoefficientTable table = pp_columns_.table(species_count(), radius_.data());
-  PairScan scan;
-  scan.x = p_.x.data();
-  scan.y = p_.y.data();
-  scan.z = p_.z.data();
-  scan.owner = near_owner_.data();
-  scan.partner = near_partner_.data();
-  scan.sx = near_sx_.data();
-  scan.sy = near_sy_.data();
-  scan.sz = near_sz_.data();
-  scan.count = n;
-  for (int a = 0; a < 3; ++a) {
-    scan.period[a] = config_.periodic[a].enabled ? config_.periodic[a].length() : 0.0;
-  }
-  scan.cut2 = 4.0 * max_radius_ * max_radius_;
+  const PairScan scan{pair_select(near_owner_.data(), near_partner_.data(), 2.0 * max_radius_),
+                      near_sx_.data(), near_sy_.data(), near_sz_.data()};
   std::uint64_t contacts = 0;
   // The cell-sorted particles are cut into a fixed number of chunks (force_chunks), shared out
   // between the threads by balance_split. A chunk owns its particles and the entries they own.

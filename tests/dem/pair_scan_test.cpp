@@ -57,21 +57,23 @@ RandomList random_list(int n, double cutoff, std::uint64_t seed) {
   return l;
 }
 
-// Runs a scan over the whole list in batches, as the force loop does.
-template <typename Scan>
-std::vector<Candidate> scan_all(RandomList& l, double cut2, Scan scan_fn) {
-  PairScan s;
+PairSelect pair_select(const RandomList& l, double cut2) {
+  PairSelect s;
   s.x = l.x.data();
   s.y = l.y.data();
   s.z = l.z.data();
   s.count = l.x.size();
   s.owner = l.owner.data();
   s.partner = l.partner.data();
-  s.sx = l.sx.data();
-  s.sy = l.sy.data();
-  s.sz = l.sz.data();
   s.period = l.period;
   s.cut2 = cut2;
+  return s;
+}
+
+// Runs a scan over the whole list in batches, as the force loop does.
+template <typename Scan>
+std::vector<Candidate> scan_all(RandomList& l, double cut2, Scan scan_fn) {
+  const PairScan s{pair_select(l, cut2), l.sx.data(), l.sy.data(), l.sz.data()};
   auto batch = std::make_unique<ContactBatch>();
   std::vector<Candidate> out;
   for (std::size_t k = 0; k < l.owner.size();) {
@@ -147,15 +149,7 @@ TEST(PairScan, FindsExactlyThePairsWithinTheCutAndZeroesTheRest) {
 TEST(PairSelect, FindsExactlyTheEntriesWithinTheCut) {
   const double cutoff = 0.0036, cut2 = 0.0032 * 0.0032;
   const RandomList l = random_list(600, cutoff, 5);
-  PairSelect s;
-  s.x = l.x.data();
-  s.y = l.y.data();
-  s.z = l.z.data();
-  s.count = l.x.size();
-  s.owner = l.owner.data();
-  s.partner = l.partner.data();
-  s.period = l.period;
-  s.cut2 = cut2;
+  const PairSelect s = pair_select(l, cut2);
   const auto within = [&](std::uint32_t i, std::uint32_t j) {
     const double dx = image(l.period[0], l.x[j] - l.x[i]), dy = l.y[j] - l.y[i],
                  dz = image(l.period[2], l.z[j] - l.z[i]);

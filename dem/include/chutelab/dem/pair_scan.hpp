@@ -16,13 +16,19 @@
 
 namespace chutelab::dem {
 
-struct PairScan {
+// A list of pairs and the positions it refers to.
+struct PairSelect {
   const double *x, *y, *z;  // positions of `count` particles
   std::size_t count = 0;
   const std::uint32_t *owner, *partner;   // list entry k is the pair (owner[k], partner[k])
-  double *sx, *sy, *sz;                   // tangential spring of each entry, seen from owner
   std::array<double, 3> period{0, 0, 0};  // box length of each periodic axis, 0 if not periodic
-  double cut2 = 0.0;                      // candidates: |d|² below (2·largest radius)²
+  double cut2 = 0.0;                      // the distance tested, squared
+};
+
+// The same with the tangential spring of each entry; candidates are the pairs with |d|² below
+// cut2 = (2·largest radius)².
+struct PairScan : PairSelect {
+  double *sx, *sy, *sz;  // seen from the owner
 };
 
 // Scans entries k, k+1, … until `end`, or until the batch could not take eight more, appending
@@ -33,13 +39,6 @@ std::size_t scan_pairs_scalar(const PairScan& scan, std::size_t k, std::size_t e
 // The entries of [k, end) within a distance (minimum image), for building the near list from
 // the Verlet list: their indices are written to `out`, which must have room for end − k +
 // kSelectPadding. Returns how many there are.
-struct PairSelect {
-  const double *x, *y, *z;  // positions of `count` particles
-  std::size_t count = 0;
-  const std::uint32_t *owner, *partner;
-  std::array<double, 3> period{0, 0, 0};
-  double cut2 = 0.0;
-};
 constexpr std::size_t kSelectPadding = 8;
 std::size_t select_pairs(const PairSelect& select, std::size_t k, std::size_t end,
                          std::uint32_t* out);

@@ -20,6 +20,7 @@
 
 #include "chutelab/dem/contact.hpp"
 #include "chutelab/dem/contact_batch.hpp"
+#include "chutelab/dem/pair_scan.hpp"
 
 namespace chutelab::dem {
 
@@ -168,6 +169,9 @@ class System {
   void rebuild_near(double travelled);
   void save_reference_positions();
   void build_near_list();
+  // The pair list (owner, partner) over the particles' positions and periods, tested at `cut`.
+  PairSelect pair_select(const std::uint32_t* owner, const std::uint32_t* partner,
+                         double cut) const;
   std::size_t find_near(std::uint32_t a, std::uint32_t b) const;  // size() if absent
   void set_near_spring(std::size_t e, Vec3 s);
   std::vector<std::uint32_t> sort_by_cell();  // returns the new index of each old one
