@@ -18,15 +18,6 @@ namespace {
 // The batch takes a whole vector of candidates only while this many slots are free.
 constexpr int kLanes = 8;
 
-// Minimum image along one axis (positions are wrapped every step, so one correction does).
-inline double min_image(double period, double d) {
-  if (period == 0.0) return d;
-  const double half = 0.5 * period;
-  if (d > half) return d - period;
-  if (d < -half) return d + period;
-  return d;
-}
-
 }  // namespace
 
 std::size_t scan_pairs_scalar(const PairScan& s, std::size_t k, std::size_t end, ContactBatch& b) {
@@ -95,6 +86,35 @@ inline __mmask8 live_lanes(std::size_t k, std::size_t end) {
   return static_cast<__mmask8>(left >= kLanes ? 0xffu : (1u << static_cast<unsigned>(left)) - 1u);
 }
 
+// The minimum image of eight separations along each axis (see min_image).
+class PeriodicImage8 {
+ public:
+  explicit PeriodicImage8(const std::array<double, 3>& period) {
+    for (int a = 0; a < 3; ++a) {
+      // half = +inf on an axis that is not periodic: no correction there.
+      const double h = period[a] == 0.0 ? std::numeric_limits<double>::infinity() : 0.5 * period[a];
+      half_[a] = _mm512_set1_pd(h);
+      neg_half_[a] = _mm512_set1_pd(-h);
+      period_[a] = _mm512_set1_pd(period[a]);
+    }
+  }
+
+  __m512d operator()(__m512d d, int a) const {
+    const __mmask8 above = _mm512_cmp_pd_mask(d, half_[a], _CMP_GT_OQ);
+    const __mmask8 below = _mm512_cmp_pd_mask(d, neg_half_[a], _CMP_LT_OQ);
+    d = _mm512_mask_sub_pd(d, above, d, period_[a]);
+    return _mm512_mask_add_pd(d, below, d, period_[a]);
+  }
+
+ private:
+  __m512d half_[3], neg_half_[3], period_[3];
+};
+
+// |d|², contracted as GCC contracts the scalar sum; the two may still differ in the last bit.
+inline __m512d squared_norm8(__m512d dx, __m512d dy, __m512d dz) {
+  return _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dx, dx, _mm512_mul_pd(dy, dy)));
+}
+
 // Minimum-image separations of eight list entries, d = r_partner − r_owner, and |d|².
 class Separations8 {
  public:
@@ -105,15 +125,7 @@ class Separations8 {
 
   Separations8(const double* x, const double* y, const double* z, std::size_t count,
                const std::array<double, 3>& period)
-      : c_{x, y, z}, count_(count) {
-    for (int a = 0; a < 3; ++a) {
-      // half = +inf on an axis that is not periodic: no correction there.
-      const double h = period[a] == 0.0 ? std::numeric_limits<double>::infinity() : 0.5 * period[a];
-      half_[a] = _mm512_set1_pd(h);
-      neg_half_[a] = _mm512_set1_pd(-h);
-      period_[a] = _mm512_set1_pd(period[a]);
-    }
-  }
+      : c_{x, y, z}, count_(count), image_(period) {}
 
   Lanes operator()(const std::uint32_t* owner, const std::uint32_t* partner, std::size_t k,
                    __mmask8 live) const {
@@ -135,24 +147,19 @@ class Separations8 {
       const __m512d cj = _mm512_mask_i32gather_pd(zero, live, l.partner, c_[a], 8);
       const __m512d ci = compact ? _mm512_permutexvar_pd(slot, _mm512_loadu_pd(c_[a] + first))
                                  : _mm512_mask_i32gather_pd(zero, live, l.owner, c_[a], 8);
-      d[a] = _mm512_sub_pd(cj, ci);
-      const __mmask8 above = _mm512_cmp_pd_mask(d[a], half_[a], _CMP_GT_OQ);
-      const __mmask8 below = _mm512_cmp_pd_mask(d[a], neg_half_[a], _CMP_LT_OQ);
-      d[a] = _mm512_mask_sub_pd(d[a], above, d[a], period_[a]);
-      d[a] = _mm512_mask_add_pd(d[a], below, d[a], period_[a]);
+      d[a] = image_(_mm512_sub_pd(cj, ci), a);
     }
     l.dx = d[0];
     l.dy = d[1];
     l.dz = d[2];
-    // Contracted as GCC contracts the scalar sum; the two may still differ in the last bit.
-    l.d2 = _mm512_fmadd_pd(l.dz, l.dz, _mm512_fmadd_pd(l.dx, l.dx, _mm512_mul_pd(l.dy, l.dy)));
+    l.d2 = squared_norm8(l.dx, l.dy, l.dz);
     return l;
   }
 
  private:
   const double* c_[3];
   std::size_t count_;
-  __m512d half_[3], neg_half_[3], period_[3];
+  PeriodicImage8 image_;
 };
 
 // Appends the lanes of v selected by m at out (a whole vector is written; there is room).
@@ -223,26 +230,17 @@ std::size_t select_in_ranges(const PairSelect& s, const std::uint32_t* from,
                              std::uint32_t* out) {
   const double* c[3] = {s.x, s.y, s.z};
   const __m512d ci[3] = {_mm512_set1_pd(xi), _mm512_set1_pd(yi), _mm512_set1_pd(zi)};
-  __m512d half[3], neg_half[3], period[3];
-  for (int a = 0; a < 3; ++a) {
-    const double h =
-        s.period[a] == 0.0 ? std::numeric_limits<double>::infinity() : 0.5 * s.period[a];
-    half[a] = _mm512_set1_pd(h);
-    neg_half[a] = _mm512_set1_pd(-h);
-    period[a] = _mm512_set1_pd(s.period[a]);
-  }
+  const PeriodicImage8 image(s.period);
   const __m512d cut2 = _mm512_set1_pd(s.cut2);
   std::size_t found = 0;
   for (int r = 0; r < ranges; ++r) {
     for (std::uint32_t j = from[r]; j < to[r]; j += kLanes) {
       const __mmask8 live = live_lanes(j, to[r]);
-      __m512d d2 = _mm512_setzero_pd();
+      __m512d d[3];
       for (int a = 0; a < 3; ++a) {  // the particles of a cell are contiguous: plain loads
-        __m512d d = _mm512_sub_pd(_mm512_maskz_loadu_pd(live, c[a] + j), ci[a]);
-        d = _mm512_mask_sub_pd(d, _mm512_cmp_pd_mask(d, half[a], _CMP_GT_OQ), d, period[a]);
-        d = _mm512_mask_add_pd(d, _mm512_cmp_pd_mask(d, neg_half[a], _CMP_LT_OQ), d, period[a]);
-        d2 = _mm512_fmadd_pd(d, d, d2);
+        d[a] = image(_mm512_sub_pd(_mm512_maskz_loadu_pd(live, c[a] + j), ci[a]), a);
       }
+      const __m512d d2 = squared_norm8(d[0], d[1], d[2]);
       const __mmask8 hit = _mm512_mask_cmp_pd_mask(live, d2, cut2, _CMP_LT_OQ);
       append(out + found, hit,
              _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(j)), kLaneIndex));

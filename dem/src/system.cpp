@@ -271,22 +271,8 @@ struct AdvancePass {
   double kx, ky, kz, axis_z, omega2;  // e_up, the axis' z and Ω²
   double cv, sv, cw, sw;              // cos, sin of −Ω·dt and −Ω·dt/2
   bool rotating;
-  std::array<double, 3> lo, hi, length, half;  // periodic axes: length 0 if not periodic
+  std::array<double, 3> lo, hi, length;  // periodic axes: length 0 if not periodic
 };
-
-// Minimum image of a separation along a periodic axis (length 0: not periodic). Positions are
-// wrapped every step and list partners are within a cutoff far below half the period, so one
-// correction suffices (std::round here was 15 % of a step).
-inline double min_image(double length, double half, double d) {
-  if (length == 0.0) return d;
-  if (d > half) return d - length;
-  if (d < -half) return d + length;
-  return d;
-}
-
-inline double min_image(const PeriodicAxis& a, double d) {
-  return a.enabled ? min_image(a.length(), 0.5 * a.length(), d) : d;
-}
 
 inline void rotate(double& x, double& y, double& z, double kx, double ky, double kz, double c,
                    double s) {
@@ -371,9 +357,9 @@ double advance_pass(const AdvancePass& pass, std::size_t lo, std::size_t hi) {
       z[i] = pz;
       if (kCheck) {
         // A periodic wrap moves a particle by a box length without it having travelled.
-        const double dx = min_image(c.length[0], c.half[0], px - c.x0[i]);
-        const double dy = min_image(c.length[1], c.half[1], py - c.y0[i]);
-        const double dz = min_image(c.length[2], c.half[2], pz - c.z0[i]);
+        const double dx = min_image(c.length[0], px - c.x0[i]);
+        const double dy = min_image(c.length[1], py - c.y0[i]);
+        const double dz = min_image(c.length[2], pz - c.z0[i]);
         moved2 = std::max(moved2, dx * dx + dy * dy + dz * dz);
       }
     }
@@ -478,7 +464,6 @@ double System::advance(bool finish_previous, bool start_next) {
     c.lo[a] = pa.lo;
     c.hi[a] = pa.hi;
     c.length[a] = pa.enabled ? pa.length() : 0.0;
-    c.half[a] = 0.5 * c.length[a];
   }
   reset_split();
   const std::vector<std::size_t>& bounds = thread_bounds();
@@ -567,13 +552,13 @@ std::vector<System::PairSpring> System::pair_springs() const {
 double System::elastic_energy() const {
   double e = 0.0;
   const int S = species_count(), W = wall_count();
-  const auto& per = config_.periodic;
+  const std::array<double, 3> period = pair_select(nullptr, nullptr, 0.0).period;
   for (std::size_t k = 0; list_valid_ && k < near_owner_.size(); ++k) {
     const std::uint32_t i = near_owner_[k], j = near_partner_[k];  // each pair once
     const int si = p_.species[i], sj = p_.species[j];
-    const double dx = min_image(per[0], p_.x[j] - p_.x[i]),
-                 dy = min_image(per[1], p_.y[j] - p_.y[i]),
-                 dz = min_image(per[2], p_.z[j] - p_.z[i]);
+    const double dx = min_image(period[0], p_.x[j] - p_.x[i]),
+                 dy = min_image(period[1], p_.y[j] - p_.y[i]),
+                 dz = min_image(period[2], p_.z[j] - p_.z[i]);
     const double overlap = radius_[si] + radius_[sj] - std::sqrt(dx * dx + dy * dy + dz * dz);
     if (overlap <= 0.0) continue;
     const PairCoefficients& c = coeff_pp_[si * S + sj];

@@ -16,6 +16,17 @@
 
 namespace chutelab::dem {
 
+// Minimum image of a separation along an axis of the given period (0: not periodic). Positions
+// are wrapped every step and list partners are within a cutoff far below half the period, so
+// one correction suffices (std::round here was 15 % of a step).
+inline double min_image(double period, double d) {
+  if (period == 0.0) return d;
+  const double half = 0.5 * period;
+  if (d > half) return d - period;
+  if (d < -half) return d + period;
+  return d;
+}
+
 // A list of pairs and the positions it refers to.
 struct PairSelect {
   const double *x, *y, *z;  // positions of `count` particles
