@@ -56,6 +56,32 @@ void check_contact_parameters(const ContactParameters& c, const std::string& wha
 
 }  // namespace
 
+// A cell grid over the particles: periodic axes exactly tile their period, the others span
+// the particles' bounding box. Cells are at least the list cutoff wide.
+struct CellGrid {
+  std::array<int, 3> n{1, 1, 1};
+  std::array<double, 3> lo{0, 0, 0};
+  std::array<double, 3> size{1, 1, 1};
+  std::array<bool, 3> periodic{false, false, false};
+
+  int coord(int axis, double v) const {
+    const int c = static_cast<int>(std::floor((v - lo[axis]) / size[axis]));
+    return std::clamp(c, 0, n[axis] - 1);
+  }
+  std::size_t index(int cx, int cy, int cz) const {
+    return (static_cast<std::size_t>(cz) * n[1] + cy) * n[0] + cx;
+  }
+  std::size_t count() const { return static_cast<std::size_t>(n[0]) * n[1] * n[2]; }
+};
+
+// The outcome of a sort by cell, for the Verlet-list build that follows it.
+struct CellSort {
+  CellGrid grid;
+  std::vector<std::size_t> cell;          // each (sorted) particle's cell
+  std::vector<std::uint32_t> start;       // cell c holds particles [start[c], start[c + 1])
+  std::vector<std::uint32_t> new_of_old;  // the new index of each old one
+};
+
 System::System(SystemConfig config) : config_(std::move(config)) {
   const int S = species_count(), W = wall_count();
   if (S == 0) throw UserError("at least one species is needed", "species");
@@ -628,8 +654,9 @@ void System::rebuild() {
     }
     carried_.clear();
   }
-  const std::vector<std::uint32_t> new_of_old = sort_by_cell();
-  build_neighbor_list();
+  const CellSort sorted = sort_by_cell();
+  const std::vector<std::uint32_t>& new_of_old = sorted.new_of_old;
+  build_neighbor_list(sorted);
   build_near_list();
   // The new list holds each pair at its lower new index, either way round from the old one.
   // Each pair is once in the list: the loop writes distinct entries.
@@ -731,24 +758,6 @@ void System::set_near_spring(std::size_t e, Vec3 s) {
 
 namespace {
 
-// A cell grid over the particles: periodic axes exactly tile their period, the others span
-// the particles' bounding box. Cells are at least the list cutoff wide.
-struct CellGrid {
-  std::array<int, 3> n{1, 1, 1};
-  std::array<double, 3> lo{0, 0, 0};
-  std::array<double, 3> size{1, 1, 1};
-  std::array<bool, 3> periodic{false, false, false};
-
-  int coord(int axis, double v) const {
-    const int c = static_cast<int>(std::floor((v - lo[axis]) / size[axis]));
-    return std::clamp(c, 0, n[axis] - 1);
-  }
-  std::size_t index(int cx, int cy, int cz) const {
-    return (static_cast<std::size_t>(cz) * n[1] + cy) * n[0] + cx;
-  }
-  std::size_t count() const { return static_cast<std::size_t>(n[0]) * n[1] * n[2]; }
-};
-
 CellGrid make_cell_grid(const ParticleData& p, const std::array<PeriodicAxis, 3>& periodic,
                         double cutoff) {
   CellGrid g;
@@ -772,22 +781,24 @@ CellGrid make_cell_grid(const ParticleData& p, const std::array<PeriodicAxis, 3>
 
 }  // namespace
 
-std::vector<std::uint32_t> System::sort_by_cell() {
+CellSort System::sort_by_cell() {
   const std::size_t n = p_.size();
   const double cutoff = 2.0 * max_radius_ + config_.skin_m;
-  const CellGrid g = make_cell_grid(p_, config_.periodic, cutoff);
+  CellSort sorted;
+  const CellGrid& g = sorted.grid = make_cell_grid(p_, config_.periodic, cutoff);
   std::vector<std::size_t> cell(n);
 #pragma omp parallel for schedule(static) if (n > kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
     cell[i] = g.index(g.coord(0, p_.x[i]), g.coord(1, p_.y[i]), g.coord(2, p_.z[i]));
   }
   // Stable counting sort: the order depends only on positions and the previous order.
-  std::vector<std::size_t> start(g.count() + 1, 0);
+  std::vector<std::uint32_t>& start = sorted.start;
+  start.assign(g.count() + 1, 0);
   for (std::size_t i = 0; i < n; ++i) ++start[cell[i] + 1];
   std::partial_sum(start.begin(), start.end(), start.begin());
   std::vector<std::size_t> order(n);
   {
-    std::vector<std::size_t> next(start.begin(), start.end() - 1);
+    std::vector<std::uint32_t> next(start.begin(), start.end() - 1);
     for (std::size_t i = 0; i < n; ++i) order[next[cell[i]]++] = i;
   }
   const auto permute = [&](auto& v) {
@@ -815,24 +826,22 @@ std::vector<std::uint32_t> System::sort_by_cell() {
     }
   }
   reindex();
-  std::vector<std::uint32_t> new_of_old(n);
-  for (std::size_t k = 0; k < n; ++k) new_of_old[order[k]] = static_cast<std::uint32_t>(k);
-  return new_of_old;
+  sorted.cell.resize(n);
+  sorted.new_of_old.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    sorted.cell[k] = cell[order[k]];
+    sorted.new_of_old[order[k]] = static_cast<std::uint32_t>(k);
+  }
+  return sorted;
 }
 
-void System::build_neighbor_list() {
+// The Verlet list of the particles just sorted: each cell is a range of indices.
+void System::build_neighbor_list(const CellSort& sorted) {
   const std::size_t n = p_.size();
   const double cutoff = 2.0 * max_radius_ + config_.skin_m;
-  const CellGrid g = make_cell_grid(p_, config_.periodic, cutoff);
-  // Particles are sorted by cell: each cell is a range of indices.
-  std::vector<std::uint32_t> cell_start(g.count() + 1, 0);
-  std::vector<std::size_t> cell(n);
-#pragma omp parallel for schedule(static) if (n > kParallelMin)
-  for (std::size_t i = 0; i < n; ++i) {
-    cell[i] = g.index(g.coord(0, p_.x[i]), g.coord(1, p_.y[i]), g.coord(2, p_.z[i]));
-  }
-  for (std::size_t i = 0; i < n; ++i) ++cell_start[cell[i] + 1];
-  std::partial_sum(cell_start.begin(), cell_start.end(), cell_start.begin());
+  const CellGrid& g = sorted.grid;
+  const std::vector<std::uint32_t>& cell_start = sorted.start;
+  const std::vector<std::size_t>& cell = sorted.cell;
   // Neighbouring cells of a cell, wrapped and without duplicates (a periodic axis of two cells
   // reaches the same cell both ways), in ascending index order so that partners come out
   // sorted: each axis' coordinates ascending, combined z-major like the index.

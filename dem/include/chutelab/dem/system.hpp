@@ -24,6 +24,8 @@
 
 namespace chutelab::dem {
 
+struct CellSort;  // system.cpp: a sort by cell, for the Verlet-list build
+
 struct Species {
   std::string name;
   double diameter_m = 0.003;
@@ -174,8 +176,8 @@ class System {
                          double cut) const;
   std::size_t find_near(std::uint32_t a, std::uint32_t b) const;  // size() if absent
   void set_near_spring(std::size_t e, Vec3 s);
-  std::vector<std::uint32_t> sort_by_cell();  // returns the new index of each old one
-  void build_neighbor_list();
+  CellSort sort_by_cell();
+  void build_neighbor_list(const CellSort& sorted);
   void reset_split();
   const std::vector<std::size_t>& thread_bounds();
   void balance_split();              // from the times in split_.last
