@@ -224,16 +224,23 @@ TEST(Box, ElasticFrictionlessGasConservesEnergy) {
   EXPECT_GT(s.counters().rebuilds, 1u);
 }
 
-// Forces are summed by fixed chunks of particles, whatever the threads and however the work
-// is shared between them: one and two threads give the same bits.
-TEST(Determinism, SameResultWithOneAndTwoThreads) {
+// A bed on the frictional base of a chute at 30° turning at 16 rpm, periodic across x in
+// [−half_width, half_width) and along z in [0, length): the determinism tests' setting.
+SystemConfig rotating_periodic_bed(double half_width, double length) {
   SystemConfig c = glass_config();
   c.frame = rotating(30, 16, kG);
   ContactParameters wall;
   wall.mu = 0.22;
   add_plane(c, PlaneWall{"base", {0, 0, 0}, {0, 1, 0}, {0, 0, 1}}, wall);
-  c.periodic[0] = {true, -0.033, 0.033};
-  c.periodic[2] = {true, 0.0, 0.2};
+  c.periodic[0] = {true, -half_width, half_width};
+  c.periodic[2] = {true, 0.0, length};
+  return c;
+}
+
+// Forces are summed by fixed chunks of particles, whatever the threads and however the work
+// is shared between them: one and two threads give the same bits.
+TEST(Determinism, SameResultWithOneAndTwoThreads) {
+  const SystemConfig c = rotating_periodic_bed(0.033, 0.2);
   // 8200 beads (four force chunks) on a lattice slightly tighter than a diameter: every bead
   // starts pressed against its neighbours, and the bed expands and falls.
   std::vector<ParticleInit> init;
@@ -264,13 +271,7 @@ TEST(Determinism, SameResultWithOneAndTwoThreads) {
 }
 
 TEST(Determinism, SameResultForTheSameThreadCountAndAfterRestart) {
-  SystemConfig c = glass_config();
-  c.frame = rotating(30, 16, kG);
-  ContactParameters wall;
-  wall.mu = 0.22;
-  add_plane(c, PlaneWall{"base", {0, 0, 0}, {0, 1, 0}, {0, 0, 1}}, wall);
-  c.periodic[0] = {true, -0.012, 0.012};
-  c.periodic[2] = {true, 0.0, 0.036};
+  const SystemConfig c = rotating_periodic_bed(0.012, 0.036);
   const auto fill = [&](System& s) {
     std::vector<ParticleInit> init;
     int id = 0;
