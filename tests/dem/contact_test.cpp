@@ -149,6 +149,18 @@ TEST(PairCoefficients, FollowEquations38And39) {
 namespace chutelab::dem {
 namespace {
 
+// A kernel's result against the scalar law's, to 1e-12 of the vector's scale.
+bool close_to(double x, double y, double z, Vec3 expected, double scale) {
+  const auto close = [&](double a, double b) { return std::abs(a - b) <= 1e-12 * scale; };
+  return close(x, expected.x) && close(y, expected.y) && close(z, expected.z);
+}
+
+// Whether the tangential force of a contact with normal n is at the Coulomb limit μ|Fn|.
+bool at_coulomb_limit(Vec3 force, Vec3 n, double mu) {
+  const Vec3 ft = force - dot(force, n) * n;
+  return norm(ft) >= mu * std::abs(dot(force, n)) * (1.0 - 1e-12);
+}
+
 // The vectorised batch kernel against the scalar contact law it mirrors, over random contacts
 // (of two species and three pair types, or of one): sticking and sliding, fresh and loaded
 // springs, with rolling friction, and candidates that turn out to be apart.
@@ -219,9 +231,6 @@ void expect_batch_matches_scalar_law(int S) {
   }
   EXPECT_EQ(evaluate_contact_batch(*batch, motion, table, dt), expected_touching);
   int sliding = 0;
-  const auto close = [](double a, double b, double scale) {
-    return std::abs(a - b) <= 1e-12 * scale;
-  };
   for (int q = 0; q < n; ++q) {
     const std::uint32_t i = batch->i[q], j = batch->j[q];
     const int si = species[i], sj = species[j];
@@ -247,18 +256,12 @@ void expect_batch_matches_scalar_law(int S) {
     const ContactForce f = LinearSpringDashpot::evaluate(c, g, ri, rj, dt, spring);
     const double fs = norm(f.force), ts = norm(f.torque_a) + norm(f.torque_b) + 1e-30,
                  ss = norm(spring) + 1e-30;
-    EXPECT_TRUE(close(batch->fx[q], f.force.x, fs) && close(batch->fy[q], f.force.y, fs) &&
-                close(batch->fz[q], f.force.z, fs))
+    EXPECT_TRUE(close_to(batch->fx[q], batch->fy[q], batch->fz[q], f.force, fs)) << q;
+    EXPECT_TRUE(close_to(batch->tax[q], batch->tay[q], batch->taz[q], f.torque_a, ts) &&
+                close_to(batch->tbx[q], batch->tby[q], batch->tbz[q], f.torque_b, ts))
         << q;
-    EXPECT_TRUE(close(batch->tax[q], f.torque_a.x, ts) && close(batch->tay[q], f.torque_a.y, ts) &&
-                close(batch->taz[q], f.torque_a.z, ts) && close(batch->tbx[q], f.torque_b.x, ts) &&
-                close(batch->tby[q], f.torque_b.y, ts) && close(batch->tbz[q], f.torque_b.z, ts))
-        << q;
-    EXPECT_TRUE(close(batch->sx[q], spring.x, ss) && close(batch->sy[q], spring.y, ss) &&
-                close(batch->sz[q], spring.z, ss))
-        << q;
-    const Vec3 ft = f.force - dot(f.force, g.n) * g.n;
-    sliding += norm(ft) >= c.mu * std::abs(dot(f.force, g.n)) * (1.0 - 1e-12);
+    EXPECT_TRUE(close_to(batch->sx[q], batch->sy[q], batch->sz[q], spring, ss)) << q;
+    sliding += at_coulomb_limit(f.force, g.n, c.mu);
   }
   EXPECT_GT(sliding, n / 8);  // both regimes are covered
   EXPECT_LT(sliding, n - n / 8);
@@ -310,9 +313,6 @@ TEST(WallBatch, MatchesTheScalarContactLaw) {
                               wx.data(),      wy.data(), wz.data()};
   const double dt = 2.5e-6;
   evaluate_wall_batch(*batch, motion, table, dt);
-  const auto close = [](double a, double b, double scale) {
-    return std::abs(a - b) <= 1e-12 * scale;
-  };
   int sliding = 0;
   for (int q = 0; q < n; ++q) {
     const double r = radius[species[q]];
@@ -327,17 +327,10 @@ TEST(WallBatch, MatchesTheScalarContactLaw) {
     const ContactForce f =
         LinearSpringDashpot::evaluate(by_species[species[q]], g, r, r, dt, spring);
     const double fs = norm(f.force), ts = norm(f.torque_a) + 1e-30, ss = norm(spring) + 1e-30;
-    EXPECT_TRUE(close(batch->fx[q], f.force.x, fs) && close(batch->fy[q], f.force.y, fs) &&
-                close(batch->fz[q], f.force.z, fs))
-        << q;
-    EXPECT_TRUE(close(batch->tx[q], f.torque_a.x, ts) && close(batch->ty[q], f.torque_a.y, ts) &&
-                close(batch->tz[q], f.torque_a.z, ts))
-        << q;
-    EXPECT_TRUE(close(batch->sx[q], spring.x, ss) && close(batch->sy[q], spring.y, ss) &&
-                close(batch->sz[q], spring.z, ss))
-        << q;
-    const Vec3 ft = f.force - dot(f.force, g.n) * g.n;
-    sliding += norm(ft) >= p.mu * std::abs(dot(f.force, g.n)) * (1.0 - 1e-12);
+    EXPECT_TRUE(close_to(batch->fx[q], batch->fy[q], batch->fz[q], f.force, fs)) << q;
+    EXPECT_TRUE(close_to(batch->tx[q], batch->ty[q], batch->tz[q], f.torque_a, ts)) << q;
+    EXPECT_TRUE(close_to(batch->sx[q], batch->sy[q], batch->sz[q], spring, ss)) << q;
+    sliding += at_coulomb_limit(f.force, g.n, p.mu);
   }
   EXPECT_GT(sliding, n / 8);  // both regimes are covered
   EXPECT_LT(sliding, n - n / 8);
