@@ -14,6 +14,8 @@ chutelab_add_library(core
     src/command.cpp
     src/describe.cpp
     src/error.cpp
+    src/field_error.cpp
+    src/outputs.cpp
     src/grid.cpp
     src/hdf5.cpp
     src/image.cpp
@@ -27,5 +29,5 @@ chutelab_add_library(core
     OpenMP::OpenMP_CXX
   PRIVATE_DEPS
     opencv_core opencv_imgproc opencv_imgcodecs
-    hdf5::hdf5_cpp hdf5::hdf5
+    hdf5::hdf5
 )

@@ -1,5 +1,7 @@
 #include "chutelab/core/atomic_file.hpp"
 
+#include <cerrno>
+#include <cstring>
 #include <system_error>
 
 #include "chutelab/core/error.hpp"
@@ -12,35 +14,39 @@ std::filesystem::path temporary_path(const std::filesystem::path& final_path) {
   return tmp;
 }
 
+std::string os_error_text(int error) {
+  if (error == ENOSPC || error == EDQUOT) return "disk full";
+  if (error == 0) return "write failed";
+  return std::strerror(error);
+}
+
 void rename_into_place(const std::filesystem::path& tmp, const std::filesystem::path& final_path) {
   std::error_code ec;
   std::filesystem::rename(tmp, final_path, ec);
   if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw UserError("cannot write output: " + ec.message(), final_path.string());
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
+    throw UserError("cannot write output: " + os_error_text(ec.value()), final_path.string());
   }
 }
 
 void write_bytes_atomically(const std::filesystem::path& final_path, std::span<const char> bytes) {
-  const auto tmp = temporary_path(final_path);
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw UserError("cannot open output for writing", final_path.string());
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    out.close();
-    if (!out) {
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw UserError("write failed", final_path.string());
-    }
-  }
-  rename_into_place(tmp, final_path);
+  AtomicTextFile out(final_path, std::ios::binary);
+  out.stream().write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  out.commit();
 }
 
-AtomicTextFile::AtomicTextFile(std::filesystem::path final_path)
+AtomicTextFile::AtomicTextFile(std::filesystem::path final_path, std::ios::openmode mode)
     : final_path_(std::move(final_path)), tmp_path_(temporary_path(final_path_)) {
-  out_.open(tmp_path_, std::ios::trunc);
-  if (!out_) throw UserError("cannot open output for writing", final_path_.string());
+  errno = 0;
+  out_.open(tmp_path_, std::ios::out | std::ios::trunc | mode);
+  if (!out_) {
+    const int error = errno;
+    std::error_code ec;
+    std::filesystem::remove(tmp_path_, ec);
+    throw UserError("cannot open output for writing: " + os_error_text(error),
+                    final_path_.string());
+  }
 }
 
 AtomicTextFile::~AtomicTextFile() {
@@ -51,11 +57,26 @@ AtomicTextFile::~AtomicTextFile() {
   }
 }
 
-void AtomicTextFile::commit() {
+void AtomicTextFile::finish() {
+  if (!out_.is_open()) return;
+  errno = 0;
+  out_.flush();
+  const int flush_error = errno;
   out_.close();
-  if (!out_) throw UserError("write failed", final_path_.string());
+  if (!out_) {
+    throw UserError("cannot write output: " + os_error_text(flush_error ? flush_error : errno),
+                    final_path_.string());
+  }
+}
+
+void AtomicTextFile::publish() {
   rename_into_place(tmp_path_, final_path_);
   committed_ = true;
+}
+
+void AtomicTextFile::commit() {
+  finish();
+  publish();
 }
 
 }  // namespace chutelab

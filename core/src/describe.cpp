@@ -1,7 +1,5 @@
 #include "chutelab/core/describe.hpp"
 
-#include <H5Cpp.h>
-
 #include <filesystem>
 #include <sstream>
 
@@ -13,14 +11,7 @@ namespace chutelab {
 std::string describe_input(const std::string& spec) {
   std::error_code ec;
   if (std::filesystem::is_regular_file(spec, ec)) {
-    bool hdf5 = false;
-    try {
-      H5::Exception::dontPrint();
-      hdf5 = H5::H5File::isHdf5(spec);
-    } catch (const H5::Exception&) {
-      hdf5 = false;
-    }
-    if (hdf5) return H5Reader(spec).describe();
+    if (is_hdf5_file(spec)) return H5Reader(spec).describe();
   }
   const ImageSequence seq = ImageSequence::open(spec);
   const Image first = seq.read(0);

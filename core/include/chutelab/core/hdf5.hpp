@@ -53,8 +53,14 @@ class H5Writer {
   // `parameters` (the case file or option set that produced the file, as text).
   void write_provenance(const std::string& parameters);
 
-  // Closes the file and renames it into place.
+  // Closes the file and renames it into place: finish() then publish(). A command with several
+  // outputs finishes them all before it publishes any (DESIGN.md "Errors").
   void commit();
+  // Closes the file; a write error (a full disk) is a UserError naming the file, and the
+  // temporary file stays until the destructor removes it.
+  void finish();
+  // Renames the finished file into place.
+  void publish();
   const std::filesystem::path& path() const { return final_path_; }
 
  private:
@@ -65,6 +71,12 @@ class H5Writer {
   bool committed_ = false;
 };
 
+// Whether the file starts with an HDF5 signature.
+bool is_hdf5_file(const std::filesystem::path& path);
+
+// Files are written in the HDF5 1.10 format, whose metadata is checksummed; strings are
+// fixed-length. The reader refuses what it cannot read safely: variable-length strings, and
+// datasets whose shape would not fit in the file.
 class H5Reader {
  public:
   // A missing file or one that is not HDF5 is a UserError naming it.
