@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "chutelab/core/command.hpp"
+#include "chutelab/core/error.hpp"
 #include "chutelab/core/run_context.hpp"
 #include "chutelab/core/version.hpp"
 #include "commands.hpp"
@@ -35,6 +36,33 @@ std::string quoted_command_line(int argc, char** argv) {
   return line;
 }
 
+// "chutelab piv" or "chutelab synth ptv": the command the message is about.
+std::string command_prefix(const CLI::App& app) {
+  std::string prefix = "chutelab";
+  for (const CLI::App* sub = &app;;) {
+    const auto parsed = sub->get_subcommands();
+    if (parsed.empty()) break;
+    sub = parsed.front();
+    prefix += " " + sub->get_name();
+  }
+  return prefix;
+}
+
+// CLI11's messages in our form: "what is wrong (which flag)". A value that does not convert is
+// reported with the flag it was given to; the other messages already read as one line.
+std::string parse_error_text(const CLI::ParseError& e) {
+  const std::string what = e.what();
+  const std::string head = "Could not convert: ";
+  if (dynamic_cast<const CLI::ConversionError*>(&e) && what.rfind(head, 0) == 0) {
+    const auto eq = what.find(" = ", head.size());
+    if (eq != std::string::npos) {
+      const std::string flag = what.substr(head.size(), eq - head.size());
+      return "'" + what.substr(eq + 3) + "' is not a valid value (" + flag + ")";
+    }
+  }
+  return what;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -44,8 +72,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(0, 1);
   app.fallthrough();
   chutelab::RunContext context;
-  app.add_option("--threads", context.threads, "OpenMP threads (default: all cores)")
-      ->check(CLI::PositiveNumber);
+  app.add_option("--threads", context.threads,
+                 "OpenMP threads, 1 to 4 x the cores (default: all cores)");
   app.add_flag("--quiet", context.quiet, "No progress reports on stderr");
 
   std::vector<std::pair<CLI::App*, chutelab::app::Action>> actions;
@@ -58,12 +86,16 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
-    const auto parsed = app.get_subcommands();
-    const std::string name = parsed.empty() ? "" : " " + parsed.front()->get_name();
-    std::cerr << "chutelab" << name << ": error: " << e.what() << "\n";
+    std::cerr << command_prefix(app) << ": error: " << parse_error_text(e) << "\n";
     return chutelab::kExitUserError;
   }
   context.command_line = quoted_command_line(argc, argv);
+  const auto why =
+      app.count("--threads") ? chutelab::thread_count_error(context.threads) : std::nullopt;
+  if (why) {
+    std::cerr << command_prefix(app) << ": error: " << *why << " (--threads)\n";
+    return chutelab::kExitUserError;
+  }
   chutelab::set_run_context(context);
 
   for (const auto& [sub, action] : actions) {

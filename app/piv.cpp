@@ -2,7 +2,9 @@
 #include <iostream>
 #include <memory>
 
+#include "chutelab/core/enum_names.hpp"
 #include "chutelab/core/error.hpp"
+#include "chutelab/core/field_error.hpp"
 #include "chutelab/core/run_context.hpp"
 #include "chutelab/piv/run.hpp"
 #include "commands.hpp"
@@ -21,6 +23,8 @@ struct PivFlags {
   std::string dry_mask = "off";
   std::string background = "off";
   std::string downstream = "right";
+  std::int64_t first_pair = 0;
+  std::int64_t max_pairs = 0;
   std::vector<double> limits;
   std::vector<double> origin;
   bool no_deform = false;
@@ -28,11 +32,40 @@ struct PivFlags {
   piv::PivRunOptions run;
 };
 
-template <class E>
-E parse_choice(const std::string& value, std::optional<E> parsed, const char* flag,
-               const char* allowed) {
-  if (!parsed) throw UserError("'" + value + "' is not one of: " + allowed, flag);
-  return *parsed;
+// Which flag sets which field of PivRunOptions / PivOptions (the library names only fields).
+constexpr FieldInput kPivFlags[] = {
+    {"input", "input"},
+    {"frame_a", "A"},
+    {"frame_b", "B"},
+    {"sequence", "--sequence"},
+    {"mask", "--mask"},
+    {"output", "--out/--csv"},
+    {"out_h5", "--out"},
+    {"out_csv", "--csv"},
+    {"passes", "--window"},
+    {"passes.window", "--window"},
+    {"passes.overlap", "--overlap"},
+    {"final_repeats", "--repeats"},
+    {"repeat_tolerance_px", "--tolerance"},
+    {"validation.median.epsilon_px", "--median-epsilon"},
+    {"validation.median.threshold", "--median-threshold"},
+    {"validation.min_peak_ratio", "--min-peak-ratio"},
+    {"validation.min_correlation", "--min-correlation"},
+    {"validation.limits", "--limits"},
+    {"dry_mask.min_std_fraction", "--dry-threshold"},
+    {"preprocess.background", "--background"},
+    {"preprocess.highpass_sigma_px", "--highpass"},
+    {"preprocess.cap_k", "--cap"},
+    {"preprocess.clahe_clip", "--clahe"},
+    {"sequence_options.ensemble", "--ensemble"},
+    {"units.dt_s", "--dt"},
+    {"units.m_per_px", "--scale"},
+    {"units.origin", "--origin"},
+};
+
+std::size_t count_flag(std::int64_t value, const char* flag) {
+  if (value < 0) throw UserError(std::to_string(value) + " is negative: give 0 or more", flag);
+  return static_cast<std::size_t>(value);
 }
 
 piv::PivRunOptions to_run_options(PivFlags f) {
@@ -53,24 +86,14 @@ piv::PivRunOptions to_run_options(PivFlags f) {
   if (!pairing)
     throw UserError("'" + f.pairing + "' is not ab, consecutive or skip:N", "--pairing");
   o.sequence_options.pairing = *pairing;
-  o.piv.interpolation =
-      parse_choice(f.interpolation, piv::interpolation_from_string(f.interpolation),
-                   "--interpolation", "bspline5, bspline3, bicubic");
-  o.piv.correlation = parse_choice(f.correlation, piv::correlation_mode_from_string(f.correlation),
-                                   "--correlation", "circular, linear");
-  o.piv.replacement.method = parse_choice(
-      f.replacement, piv::replacement_from_string(f.replacement), "--replace", "median, idw");
-  o.piv.dry_mask.mode = parse_choice(f.dry_mask, piv::dry_mask_from_string(f.dry_mask),
-                                     "--dry-mask", "off, pair, sequence");
-  if (f.background != "off" && f.background != "min" && f.background != "mean") {
-    throw UserError("'" + f.background + "' is not one of: off, min, mean", "--background");
-  }
-  o.piv.preprocess.subtract_background = f.background != "off";
-  o.piv.preprocess.background_is_mean = f.background == "mean";
-  if (f.downstream != "right" && f.downstream != "left") {
-    throw UserError("'" + f.downstream + "' is not one of: right, left", "--downstream");
-  }
-  o.units.downstream = f.downstream == "right" ? piv::Downstream::right : piv::Downstream::left;
+  o.sequence_options.first_pair = count_flag(f.first_pair, "--first-pair");
+  o.sequence_options.max_pairs = count_flag(f.max_pairs, "--max-pairs");
+  o.piv.interpolation = parse_enum<piv::Interpolation>(f.interpolation, "--interpolation");
+  o.piv.correlation = parse_enum<piv::CorrelationMode>(f.correlation, "--correlation");
+  o.piv.replacement.method = parse_enum<piv::Replacement>(f.replacement, "--replace");
+  o.piv.dry_mask.mode = parse_enum<piv::DryMask>(f.dry_mask, "--dry-mask");
+  o.piv.preprocess.background = parse_enum<piv::Background>(f.background, "--background");
+  o.units.downstream = parse_enum<piv::Downstream>(f.downstream, "--downstream");
   if (!f.limits.empty()) {
     if (f.limits.size() != 4) throw UserError("give four values umin,umax,vmin,vmax", "--limits");
     auto& v = o.piv.validation;
@@ -100,8 +123,8 @@ Action add_piv_command(CLI::App& sub) {
   sub.add_option("--pairing", f->pairing,
                  "ab (1-2, 3-4), consecutive (1-2, 2-3) or skip:N (i with i+N)")
       ->capture_default_str();
-  sub.add_option("--first-pair", o.sequence_options.first_pair, "First pair to process (0-based)");
-  sub.add_option("--max-pairs", o.sequence_options.max_pairs, "Process at most N pairs (0: all)");
+  sub.add_option("--first-pair", f->first_pair, "First pair to process (0-based)");
+  sub.add_option("--max-pairs", f->max_pairs, "Process at most N pairs (0: all)");
   sub.add_flag("--ensemble", o.sequence_options.ensemble,
                "Ensemble correlation: sum correlation planes over all pairs (steady mean field)");
   sub.add_option("--window", f->windows, "Window sizes of the passes, px, even (e.g. 64,32,16)")
@@ -159,7 +182,8 @@ Action add_piv_command(CLI::App& sub) {
   sub.add_option("--out", o.out_h5, "Result file (HDF5, layout in docs/formats.md)");
   sub.add_option("--csv", o.out_csv, "CSV x,y,u,v,flag of the pair, or of the sequence's mean");
   return [f] {
-    const piv::PivRunSummary s = piv::run_piv(to_run_options(*f));
+    piv::PivRunSummary s;
+    with_field_inputs(kPivFlags, [&] { s = piv::run_piv(to_run_options(*f)); });
     if (!run_context().quiet) {
       std::fprintf(stderr,
                    "piv: %zu pair%s, %zu vectors each, %.1f%% valid, %.2f s (%.1f pairs/s)\n",

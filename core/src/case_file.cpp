@@ -12,7 +12,7 @@
 namespace chutelab {
 
 bool Range::contains(double x) const {
-  if (std::isnan(x)) return false;
+  if (!std::isfinite(x)) return false;  // no setting of ours means anything at inf or NaN
   const bool above_min = min_inclusive ? x >= min : x > min;
   const bool below_max = max_inclusive ? x <= max : x < max;
   return above_min && below_max;
@@ -168,6 +168,11 @@ double CaseSection::checked_number(std::string_view key, const toml::node& value
   if (value.is_integer()) x = static_cast<double>(value.as_integer()->get());
   if (value.is_floating_point()) x = value.as_floating_point()->get();
   if (!x) wrong_type(key, value, "a number");
+  if (!std::isfinite(*x)) {
+    throw UserError(
+        "key '" + key_path(key) + "' = " + format_number(*x) + " is not a finite number",
+        location(key));
+  }
   if (!range.contains(*x)) {
     throw UserError("key '" + key_path(key) + "' = " + format_number(*x) +
                         " is outside the allowed range " + range.to_string(),

@@ -5,8 +5,11 @@
 
 namespace chutelab {
 
+FieldUserError::FieldUserError(FieldError error)
+    : UserError(error.problem, error.field), error_(std::move(error)) {}
+
 FieldError field_error(std::string field, double value, std::string_view rule) {
-  return {std::move(field), "= " + format_number(value) + " " + std::string(rule)};
+  return {std::move(field), format_number(value) + " " + std::string(rule)};
 }
 
 std::string field_pattern(std::string_view field) {
@@ -41,8 +44,11 @@ std::optional<std::string_view> input_for_field(std::string_view field,
 void throw_field_error(const FieldError& error, std::span<const FieldInput> table,
                        std::string_view fallback_input) {
   const auto input = input_for_field(error.field, table);
-  // The field's own name stays in the message: it says which pass, species or wall is meant.
-  throw UserError(error.field + " " + error.problem, std::string(input ? *input : fallback_input));
+  const bool indexed = error.field.find('[') != std::string::npos;
+  const std::string where = input                     ? std::string(*input)
+                            : !fallback_input.empty() ? std::string(fallback_input)
+                                                      : error.field;
+  throw UserError(indexed ? error.field + ": " + error.problem : error.problem, where);
 }
 
 }  // namespace chutelab

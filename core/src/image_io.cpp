@@ -64,6 +64,15 @@ Image image_from_mat(const cv::Mat& input, const std::string& name) {
       mat.convertTo(mat, CV_MAKETYPE(CV_32F, mat.channels()));
       type = PixelType::f32;
   }
+  if (type == PixelType::f32) {
+    // One NaN would spread through every filter and correlation that touches it.
+    cv::Point at;
+    if (!cv::checkRange(mat, true, &at)) {
+      throw UserError("pixel (" + std::to_string(at.x) + ", " + std::to_string(at.y) +
+                          ") is not finite: float images must hold finite values",
+                      name);
+    }
+  }
   if (mat.channels() == 3) cv::cvtColor(mat, mat, cv::COLOR_BGR2RGB);
   Image image(mat.cols, mat.rows, mat.channels(), type);
   const std::size_t row_bytes = static_cast<std::size_t>(mat.cols) * mat.elemSize();

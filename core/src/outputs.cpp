@@ -21,71 +21,69 @@ fs::path resolved(const fs::path& p) {
   return ec ? p.lexically_normal() : r;
 }
 
-void check_folder_writable(const fs::path& folder, const std::string& input,
-                           const fs::path& named) {
+std::optional<FieldError> check_folder_writable(const fs::path& folder, const std::string& field) {
   std::error_code ec;
   const fs::path dir = folder.empty() ? fs::path(".") : folder;
-  if (!fs::exists(dir, ec)) {
-    throw UserError("folder '" + dir.string() + "' does not exist", input + " " + named.string());
-  }
-  if (!fs::is_directory(dir, ec)) {
-    throw UserError("'" + dir.string() + "' is not a folder", input + " " + named.string());
-  }
+  if (!fs::exists(dir, ec))
+    return FieldError{field, "folder '" + dir.string() + "' does not exist"};
+  if (!fs::is_directory(dir, ec))
+    return FieldError{field, "'" + dir.string() + "' is not a folder"};
   if (::access(dir.c_str(), W_OK | X_OK) != 0) {
-    throw UserError("cannot write in folder '" + dir.string() + "': " + std::strerror(errno),
-                    input + " " + named.string());
+    return FieldError{field,
+                      "cannot write in folder '" + dir.string() + "': " + std::strerror(errno)};
   }
+  return std::nullopt;
 }
 
 }  // namespace
 
-void check_output_files(const std::vector<NamedPath>& inputs,
-                        const std::vector<NamedPath>& outputs) {
+std::optional<FieldError> check_output_files(const std::vector<NamedPath>& inputs,
+                                             const std::vector<NamedPath>& outputs) {
   std::vector<fs::path> seen;
   for (const NamedPath& in : inputs) {
     if (!in.path.empty()) seen.push_back(resolved(in.path));
   }
   const std::size_t input_count = seen.size();
   for (const NamedPath& out : outputs) {
-    if (out.path.empty()) throw UserError("the output path is empty", out.input);
+    if (out.path.empty()) continue;
+    const std::string name = "'" + out.path.string() + "'";
     std::error_code ec;
     if (fs::is_directory(out.path, ec)) {
-      throw UserError("is a folder; give a file name", out.input + " " + out.path.string());
+      return FieldError{out.field, name + " is a folder; give a file name"};
     }
-    check_folder_writable(out.path.parent_path(), out.input, out.path);
+    if (auto e = check_folder_writable(out.path.parent_path(), out.field)) return e;
     const fs::path r = resolved(out.path);
     fs::path r_tmp = r;
     r_tmp += ".tmp";
     for (std::size_t k = 0; k < seen.size(); ++k) {
       if (seen[k] == r || seen[k] == r_tmp) {
-        const bool is_input = k < input_count;
-        throw UserError(std::string("output would overwrite ") +
-                            (is_input ? "an input" : "another output") + " ('" + seen[k].string() +
-                            "')",
-                        out.input + " " + out.path.string());
+        return FieldError{out.field, name + " would overwrite " +
+                                         (k < input_count ? "an input" : "another output")};
       }
     }
     seen.push_back(r);
   }
+  return std::nullopt;
 }
 
-void check_output_folder(const NamedPath& folder, bool replace) {
-  if (folder.path.empty()) throw UserError("the output folder is empty", folder.input);
+std::optional<FieldError> check_output_folder(const NamedPath& folder, bool replace) {
+  if (folder.path.empty()) return FieldError{folder.field, "no output folder given"};
   std::error_code ec;
-  const fs::path p = folder.path.lexically_normal();
-  fs::path parent = p.has_filename() ? p.parent_path() : p.parent_path().parent_path();
-  check_folder_writable(parent, folder.input, folder.path);
+  fs::path p = folder.path.lexically_normal();
+  if (!p.has_filename()) p = p.parent_path();
+  const std::string name = "'" + folder.path.string() + "'";
+  if (auto e = check_folder_writable(p.parent_path(), folder.field)) return e;
   if (fs::exists(p, ec)) {
-    if (!fs::is_directory(p, ec)) {
-      throw UserError("exists and is not a folder", folder.input + " " + folder.path.string());
-    }
+    if (!fs::is_directory(p, ec))
+      return FieldError{folder.field, name + " exists and is not a folder"};
     if (!replace && !fs::is_empty(p, ec)) {
-      throw UserError(
-          "folder is not empty (frames of an earlier run would mix with this one's); give an "
-          "empty or new folder, or --force to replace it",
-          folder.input + " " + folder.path.string());
+      return FieldError{folder.field,
+                        name +
+                            " is not empty (an earlier run's frames would mix with these); "
+                            "give a new folder, or --force to replace it"};
     }
   }
+  return std::nullopt;
 }
 
 void OutputSet::add(std::function<void()> finish, std::function<void()> publish) {

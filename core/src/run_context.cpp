@@ -2,8 +2,10 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <ctime>
+#include <thread>
 
 namespace chutelab {
 namespace {
@@ -12,6 +14,13 @@ RunContext& mutable_context() {
   return context;
 }
 }  // namespace
+
+std::optional<std::string> thread_count_error(long long threads) {
+  const long long cores = std::max(1u, std::thread::hardware_concurrency());
+  if (threads >= 1 && threads <= 4 * cores) return std::nullopt;
+  return std::to_string(threads) + " threads: give 1 to " + std::to_string(4 * cores) +
+         " (4 x the " + std::to_string(cores) + " cores)";
+}
 
 void set_run_context(RunContext context) {
   if (context.threads > 0) omp_set_num_threads(context.threads);

@@ -1,18 +1,53 @@
 #include "chutelab/dem/case.hpp"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <limits>
-#include <map>
 #include <numbers>
 #include <sstream>
+#include <unordered_map>
 
 #include "chutelab/core/error.hpp"
+#include "chutelab/core/field_error.hpp"
 
 namespace chutelab::dem {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// The case key of each SystemConfig field, for the engine's own checks.
+constexpr FieldInput kCaseKeys[] = {
+    {"species", "species"},
+    {"species.diameter_m", "species.diameter"},
+    {"species.density_kg_m3", "species.density"},
+    {"contact", "contact"},
+    {"contact.kn", "contact.kn"},
+    {"contact.en", "contact.en"},
+    {"contact.et", "contact.et"},
+    {"contact.mu", "contact.mu"},
+    {"contact.mu_r", "contact.mu_r"},
+    {"wall_contact", "wall_contact"},
+    {"wall_contact.kn", "wall_contact.kn"},
+    {"wall_contact.en", "wall_contact.en"},
+    {"wall_contact.et", "wall_contact.et"},
+    {"wall_contact.mu", "wall_contact.mu"},
+    {"wall_contact.mu_r", "wall_contact.mu_r"},
+    {"dt_s", "dem.dt"},
+    {"skin_m", "dem.skin"},
+    {"periodic", "periodic"},
+    {"planes.point", "wall.point"},
+    {"planes.normal", "wall.normal"},
+    {"planes.axis1", "wall.axis1"},
+    {"planes.half_lengths", "wall.half_lengths"},
+    {"cylinders.radius_m", "wall.radius"},
+    {"cylinders.z_range", "wall.z_range"},
+    {"frame.inclination_rad", "frame.inclination_deg"},
+    {"frame.omega_rad_s", "frame.omega_rpm"},
+    {"frame.z_axis_m", "frame.z_axis"},
+    {"frame.gravity_m_s2", "frame.gravity"},
+};
 
 Vec3 vec3(const CaseSection& s, std::string_view key, Vec3 fallback,
           const Range& range = Range::any()) {
@@ -234,10 +269,18 @@ void read_particles(const CaseSection& root, DemCase& out, const std::filesystem
                       s.location("spacing"));
     }
     const Vec3 v = vec3(s, "velocity", {});
-    const auto count = [&](double lo, double hi) {
-      return static_cast<int>(std::floor((hi - lo) / a + 1e-9));
-    };
-    const int nx = count(box[0], box[1]), ny = count(box[2], box[3]), nz = count(box[4], box[5]);
+    const auto count = [&](double lo, double hi) { return std::floor((hi - lo) / a + 1e-9); };
+    // Counted before anything is allocated: a box of 1 m at 1 µm spacing is 10^18 particles.
+    const double total = count(box[0], box[1]) * count(box[2], box[3]) * count(box[4], box[5]);
+    if (!(total + static_cast<double>(out.particles.size()) <=
+          static_cast<double>(kMaxParticles))) {
+      throw UserError("this lattice holds " + format_number(total) + " particles; at most " +
+                          std::to_string(kMaxParticles) + " in all (about 0.5 kB of memory each)",
+                      s.location("spacing"));
+    }
+    const int nx = static_cast<int>(count(box[0], box[1]));
+    const int ny = static_cast<int>(count(box[2], box[3]));
+    const int nz = static_cast<int>(count(box[4], box[5]));
     for (int k = 0; k < nz; ++k) {
       for (int j = 0; j < ny; ++j) {
         for (int i = 0; i < nx; ++i) {
@@ -296,31 +339,83 @@ std::vector<ParticleInit> read_particle_csv(const std::filesystem::path& path,
   return out;
 }
 
+namespace {
+
+// Minimum-image difference b − a along one axis.
+double separation(double a, double b, const PeriodicAxis& axis) {
+  double d = b - a;
+  if (axis.enabled) {
+    const double L = axis.length();
+    d -= L * std::round(d / L);
+  }
+  return d;
+}
+
+// Cells of at least the largest diameter; along a periodic axis they tile the period.
+struct OverlapGrid {
+  std::array<double, 3> lo{}, size{};
+  std::array<long long, 3> n{};  // cells along a periodic axis; 0 on the others
+  std::array<long long, 3> cell(const Vec3& p) const {
+    const double v[3] = {p.x, p.y, p.z};
+    std::array<long long, 3> c{};
+    for (int a = 0; a < 3; ++a) {
+      c[a] = static_cast<long long>(std::floor((v[a] - lo[a]) / size[a]));
+      if (n[a] > 0) c[a] = ((c[a] % n[a]) + n[a]) % n[a];
+    }
+    return c;
+  }
+};
+
+struct CellHash {
+  std::size_t operator()(const std::array<long long, 3>& c) const {
+    return static_cast<std::size_t>(c[0] * 73856093LL ^ c[1] * 19349663LL ^ c[2] * 83492791LL);
+  }
+};
+
+}  // namespace
+
 std::optional<Overlap> find_initial_overlap(const std::vector<ParticleInit>& particles,
-                                            const std::vector<Species>& species) {
+                                            const std::vector<Species>& species,
+                                            const std::array<PeriodicAxis, 3>& periodic) {
   double dmax = 0.0;
   for (const auto& s : species) dmax = std::max(dmax, s.diameter_m);
-  // Hash particles into cells of the largest diameter; overlapping pairs share or neighbour a cell.
-  std::map<std::array<long long, 3>, std::vector<std::size_t>> cells;
-  const auto cell_of = [&](const Vec3& p) {
-    return std::array<long long, 3>{static_cast<long long>(std::floor(p.x / dmax)),
-                                    static_cast<long long>(std::floor(p.y / dmax)),
-                                    static_cast<long long>(std::floor(p.z / dmax))};
-  };
+  OverlapGrid grid;
+  for (int a = 0; a < 3; ++a) {
+    grid.size[a] = dmax;
+    if (periodic[a].enabled) {
+      grid.lo[a] = periodic[a].lo;
+      grid.n[a] = std::max(1LL, static_cast<long long>(periodic[a].length() / dmax));
+      grid.size[a] = periodic[a].length() / static_cast<double>(grid.n[a]);
+    }
+  }
+  // Overlapping pairs share or neighbour a cell, across periodic boundaries too.
+  std::unordered_map<std::array<long long, 3>, std::vector<std::size_t>, CellHash> cells;
   for (std::size_t i = 0; i < particles.size(); ++i)
-    cells[cell_of(particles[i].position)].push_back(i);
+    cells[grid.cell(particles[i].position)].push_back(i);
+  std::vector<std::array<long long, 3>> visited;
   for (std::size_t i = 0; i < particles.size(); ++i) {
-    const auto c = cell_of(particles[i].position);
+    const auto c = grid.cell(particles[i].position);
     const double ri = species[particles[i].species].radius();
+    visited.clear();
     for (long long dz = -1; dz <= 1; ++dz) {
       for (long long dy = -1; dy <= 1; ++dy) {
         for (long long dx = -1; dx <= 1; ++dx) {
-          const auto it = cells.find({c[0] + dx, c[1] + dy, c[2] + dz});
+          std::array<long long, 3> nb{c[0] + dx, c[1] + dy, c[2] + dz};
+          for (int a = 0; a < 3; ++a) {
+            if (grid.n[a] > 0) nb[a] = ((nb[a] % grid.n[a]) + grid.n[a]) % grid.n[a];
+          }
+          // A period of one or two cells reaches the same cell twice.
+          if (std::find(visited.begin(), visited.end(), nb) != visited.end()) continue;
+          visited.push_back(nb);
+          const auto it = cells.find(nb);
           if (it == cells.end()) continue;
           for (std::size_t j : it->second) {
             if (j <= i) continue;
+            const Vec3 &pi = particles[i].position, &pj = particles[j].position;
+            const Vec3 d{separation(pi.x, pj.x, periodic[0]), separation(pi.y, pj.y, periodic[1]),
+                         separation(pi.z, pj.z, periodic[2])};
             const double rj = species[particles[j].species].radius();
-            const double overlap = ri + rj - norm(particles[j].position - particles[i].position);
+            const double overlap = ri + rj - norm(d);
             if (overlap > 0.01 * std::min(ri, rj)) {
               return Overlap{particles[i].id, particles[j].id, overlap};  // lowest i first
             }
@@ -328,6 +423,74 @@ std::optional<Overlap> find_initial_overlap(const std::vector<ParticleInit>& par
         }
       }
     }
+  }
+  return std::nullopt;
+}
+
+std::optional<std::string> initial_state_problem(const std::vector<ParticleInit>& particles,
+                                                 const SystemConfig& config) {
+  if (particles.size() > kMaxParticles) {
+    return std::to_string(particles.size()) + " particles: at most " +
+           std::to_string(kMaxParticles) + " (about 0.5 kB of memory each)";
+  }
+  const auto id = [](const ParticleInit& p) { return "particle " + std::to_string(p.id) + ": "; };
+  const auto finite = [](Vec3 v) {
+    return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+  };
+  for (const ParticleInit& p : particles) {
+    if (!finite(p.position) || std::abs(p.position.x) > kMaxCoordinate_m ||
+        std::abs(p.position.y) > kMaxCoordinate_m || std::abs(p.position.z) > kMaxCoordinate_m) {
+      return id(p) + "position must be finite and within " + format_number(kMaxCoordinate_m) +
+             " m of the origin";
+    }
+    if (!finite(p.velocity) || norm(p.velocity) > kMaxSpeed_m_s) {
+      return id(p) + "speed must be finite and at most " + format_number(kMaxSpeed_m_s) + " m/s";
+    }
+    if (!finite(p.angular_velocity) || norm(p.angular_velocity) > kMaxSpin_rad_s) {
+      return id(p) + "angular velocity must be finite and at most " +
+             format_number(kMaxSpin_rad_s) + " rad/s";
+    }
+    const double pos[3] = {p.position.x, p.position.y, p.position.z};
+    for (int a = 0; a < 3; ++a) {
+      const PeriodicAxis& axis = config.periodic[a];
+      if (axis.enabled && !(pos[a] >= axis.lo && pos[a] < axis.hi)) {
+        return id(p) + std::string(1, "xyz"[a]) + " = " + format_number(pos[a]) +
+               " is outside the periodic box [" + format_number(axis.lo) + ", " +
+               format_number(axis.hi) + ")";
+      }
+    }
+    const Species& sp = config.species[p.species];
+    if (sp.fixed) continue;  // a rough base may sit in its wall
+    if (const auto w = wall_penetration(config, p.position, sp.radius())) {
+      return id(p) + "is " + format_number(w->depth_m) + " m inside wall '" + w->wall +
+             "' (allowed: 1 % of its radius)";
+    }
+  }
+  if (const auto o = find_initial_overlap(particles, config.species, config.periodic)) {
+    return "particles " + std::to_string(o->id_a) + " and " + std::to_string(o->id_b) +
+           " overlap by " + format_number(o->overlap_m) +
+           " m (allowed: 1 % of the smaller radius; periodic images count)";
+  }
+  return std::nullopt;
+}
+
+std::optional<WallPenetration> wall_penetration(const SystemConfig& config, Vec3 p, double r) {
+  const double allowed = 0.01 * r;
+  for (const PlaneWall& w : config.planes) {
+    const Vec3 n = (1.0 / norm(w.normal)) * w.normal;
+    Vec3 a1 = w.axis1 - dot(w.axis1, n) * n;
+    a1 = (1.0 / norm(a1)) * a1;
+    const Vec3 rel = p - w.point;
+    const double dn = dot(rel, n);
+    // A centre behind the wall counts too: the particle is outside the chute.
+    const bool within = std::abs(dot(rel, a1)) <= w.half_length1 &&
+                        std::abs(dot(rel, cross(n, a1))) <= w.half_length2;
+    if (within && r - dn > allowed) return WallPenetration{w.name, r - dn};
+  }
+  for (const HalfCylinderWall& c : config.cylinders) {
+    if (p.z < c.z_min || p.z > c.z_max || p.y > c.radius_m) continue;
+    const double rho = std::hypot(p.x, p.y - c.radius_m);
+    if (rho + r - c.radius_m > allowed) return WallPenetration{c.name, rho + r - c.radius_m};
   }
   return std::nullopt;
 }
@@ -361,20 +524,16 @@ DemCase parse_dem_case(const std::string& text, const std::string& source_name) 
   const std::filesystem::path base = std::filesystem::path(source_name).parent_path();
   read_particles(root, out, base);
   file.reject_unknown_keys();
-  // The engine's own checks (tc/20, periodic lengths, geometry) against the case's keys.
-  try {
-    const System check(out.system);
-  } catch (const UserError& e) {
-    if (e.input() == "dt") {
-      throw UserError("key 'dem.dt': " + e.problem(), dem.location("dt"));
-    }
-    throw UserError(e.problem(), source_name + ": " + e.input());
+  // The engine's own checks (tc/20, periodic lengths, geometry), reported by the case's keys.
+  if (const auto error = out.system.validate()) {
+    const std::string key(input_for_field(error->field, kCaseKeys).value_or(error->field));
+    const bool indexed = error->field.find('[') != std::string::npos;
+    throw UserError(
+        "key '" + key + "'" + (indexed ? " of " + error->field : "") + ": " + error->problem,
+        key == "dem.dt" ? dem.location("dt") : source_name);
   }
-  if (const auto o = find_initial_overlap(out.particles, out.system.species)) {
-    throw UserError("initial particles " + std::to_string(o->id_a) + " and " +
-                        std::to_string(o->id_b) + " overlap by " + format_number(o->overlap_m) +
-                        " m (allowed: 1 % of the smaller radius)",
-                    source_name);
+  if (const auto problem = initial_state_problem(out.particles, out.system)) {
+    throw UserError("initial state: " + *problem, source_name);
   }
   return out;
 }

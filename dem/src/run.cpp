@@ -8,6 +8,8 @@
 
 #include "chutelab/core/atomic_file.hpp"
 #include "chutelab/core/error.hpp"
+#include "chutelab/core/field_error.hpp"
+#include "chutelab/core/outputs.hpp"
 #include "chutelab/core/progress.hpp"
 #include "chutelab/dem/case.hpp"
 #include "chutelab/dem/run_file.hpp"
@@ -34,7 +36,7 @@ void write_trajectory_rows(AtomicTextFile& csv, const System& s,
   char line[512];
   for (std::int64_t id : ids) {
     const std::int64_t i = s.index_of(id);
-    if (i < 0) continue;  // not (or no longer) in the system
+    if (i < 0) continue;  // no longer in the system
     const auto k = static_cast<std::size_t>(i);
     std::snprintf(line, sizeof line, "%.9g,%lld,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n",
                   s.time(), static_cast<long long>(id), p.x[k], p.y[k], p.z[k], p.vx[k], p.vy[k],
@@ -43,16 +45,59 @@ void write_trajectory_rows(AtomicTextFile& csv, const System& s,
   }
 }
 
+[[noreturn]] void fail(std::string field, std::string problem) {
+  throw FieldUserError({std::move(field), std::move(problem)});
+}
+
+void validate_options(const DemRunOptions& o) {
+  if (o.duration_s && !(*o.duration_s > 0.0 && std::isfinite(*o.duration_s))) {
+    fail("duration_s", format_number(*o.duration_s) + " must be finite and > 0");
+  }
+  if (o.trajectory_csv.empty() != o.trajectory_ids.empty()) {
+    if (o.trajectory_csv.empty()) fail("trajectory_ids", "ids are for a trajectory CSV: give one");
+    fail("trajectory_ids", "the trajectory CSV needs the particles to follow: ids 0,1,...");
+  }
+  const std::string checkpoint =
+      o.checkpoint.empty() ? default_checkpoint_path(o.out) : o.checkpoint;
+  const std::vector<NamedPath> outputs = {
+      {o.out, "out"}, {xdmf_path(o.out), "out"}, {o.trajectory_csv, "trajectory_csv"}};
+  // The checkpoint may replace the one the run restarts from (it is read whole, first).
+  if (auto e = check_output_files({{o.case_path, "case_path"}, {o.restart, "restart"}}, outputs)) {
+    throw FieldUserError(*e);
+  }
+  std::vector<NamedPath> all = outputs;
+  all.push_back({checkpoint, "checkpoint"});
+  if (auto e = check_output_files({{o.case_path, "case_path"}}, all)) throw FieldUserError(*e);
+}
+
+// The first particle with a non-finite position or velocity, if any.
+std::optional<std::int64_t> non_finite_particle(const ParticleData& p) {
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double sum =
+        p.x[i] + p.y[i] + p.z[i] + p.vx[i] + p.vy[i] + p.vz[i] + p.wx[i] + p.wy[i] + p.wz[i];
+    if (!std::isfinite(sum)) return p.id[i];
+  }
+  return std::nullopt;
+}
+
+// Bytes of one snapshot in RUN.h5 (id, species, three vectors and a radius per particle).
+constexpr double kSnapshotBytesPerParticle = 8 + 4 + 3 * 24 + 4;
+
 }  // namespace
 
 DemRunSummary run_dem(const DemRunOptions& o) {
-  if (o.out.empty()) throw UserError("give the run file with --out RUN.h5", "--out");
-  if (!(o.duration_s >= 0.0)) throw UserError("must be > 0", "--duration");
-  if (!o.trajectory_csv.empty() && o.trajectory_ids.empty()) {
-    throw UserError("--trajectory-csv needs the particles to follow: --ids 0,1,...", "--ids");
-  }
+  validate_options(o);
   const DemCase dem_case = read_dem_case(o.case_path);
-  const double duration = o.duration_s > 0.0 ? o.duration_s : dem_case.duration_s;
+  const double duration = o.duration_s.value_or(dem_case.duration_s);
+  const double dt = dem_case.system.dt_s;
+  // Counted in floating point before anything is converted: --duration 1e300 is not 2^64 steps.
+  const double wanted_steps = std::round(duration / dt);
+  if (!(wanted_steps <= kMaxSteps)) {
+    fail(o.duration_s ? "duration_s" : "case_path",
+         "a duration of " + format_number(duration) + " s at dt = " + format_number(dt) + " s is " +
+             format_number(wanted_steps) + " steps; at most " + format_number(kMaxSteps));
+  }
+  const auto total = static_cast<std::uint64_t>(wanted_steps);
   System system(dem_case.system);
   std::size_t next_snapshot = 0;
   if (o.restart.empty()) {
@@ -62,18 +107,38 @@ DemRunSummary run_dem(const DemRunOptions& o) {
     next_snapshot = c.next_snapshot;
     system.restore(std::move(c.particles), c.time, c.steps, c.springs);
   }
-  const double dt = dem_case.system.dt_s;
-  const std::uint64_t total = static_cast<std::uint64_t>(std::llround(duration / dt));
   if (system.step_count() >= total) {
-    throw UserError("the checkpoint is at step " + std::to_string(system.step_count()) +
-                        ", the run ends at step " + std::to_string(total) + ": nothing to do",
-                    "--restart/--duration");
+    fail(o.restart.empty() ? "duration_s" : "restart",
+         "the run would end at step " + std::to_string(total) + " but starts at step " +
+             std::to_string(system.step_count()) + ": nothing to do");
+  }
+  for (std::int64_t id : o.trajectory_ids) {
+    if (system.index_of(id) < 0) {
+      fail("trajectory_ids", "particle " + std::to_string(id) + " is not in the starting state");
+    }
   }
   const std::uint64_t snap_every = steps_per(dem_case.output.snapshot_interval_s, dt);
   // Double frames: a second snapshot `second` steps after each regular one.
   const std::uint64_t second = dem_case.output.double_frame_dt_s > 0.0
                                    ? steps_per(dem_case.output.double_frame_dt_s, dt)
                                    : 0;
+  const double snapshots =
+      (static_cast<double>(total - system.step_count()) / static_cast<double>(snap_every) + 1.0) *
+      (second > 0 ? 2.0 : 1.0);
+  if (snapshots > kMaxSnapshots) {
+    fail("case_path", format_number(std::round(snapshots)) + " snapshots; at most " +
+                          format_number(kMaxSnapshots) + " (raise output.snapshot_interval)");
+  }
+  const double run_bytes =
+      snapshots * kSnapshotBytesPerParticle * static_cast<double>(system.particles().size());
+  std::error_code ec;
+  const auto space = std::filesystem::space(std::filesystem::absolute(o.out).parent_path(), ec);
+  if (!ec && run_bytes > static_cast<double>(space.available)) {
+    fail("out", "the run file needs about " + format_number(std::round(run_bytes / 1e6)) +
+                    " MB, its disk has " +
+                    format_number(std::round(static_cast<double>(space.available) / 1e6)) +
+                    " MB free");
+  }
   const auto is_snapshot = [&](std::uint64_t step) {
     return step % snap_every == 0 || (second > 0 && step % snap_every == second);
   };
@@ -106,6 +171,7 @@ DemRunSummary run_dem(const DemRunOptions& o) {
   const std::uint64_t first_step = system.step_count();
   Progress progress("dem", total - first_step, "steps");
   char detail[160];
+  std::string last_checkpoint = o.restart;
   while (system.step_count() < total) {
     const std::uint64_t now = system.step_count();
     // Run to the next snapshot, checkpoint or end, at most 1000 steps for progress reports.
@@ -113,6 +179,15 @@ DemRunSummary run_dem(const DemRunOptions& o) {
     next = std::min(next, next_snapshot_after(now));
     if (ckpt_every) next = std::min(next, (now / ckpt_every + 1) * ckpt_every);
     system.run(next - now);
+    if (const auto id = non_finite_particle(system.particles())) {
+      throw UserError(
+          "the state turned non-finite by step " + std::to_string(system.step_count()) +
+              " (particle " + std::to_string(*id) +
+              "): dt too large for the contacts, or a particle escaped; " +
+              (last_checkpoint.empty() ? "no checkpoint was written"
+                                       : "the last good checkpoint is " + last_checkpoint),
+          o.case_path);
+    }
     progress.advance(next - now);
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -127,14 +202,20 @@ DemRunSummary run_dem(const DemRunOptions& o) {
     if (ckpt_every && step % ckpt_every == 0 && step < total) {
       system.prepare_checkpoint();
       write_checkpoint(checkpoint, system, next_snapshot + run.snapshots(), dem_case.text);
+      last_checkpoint = checkpoint;
     }
   }
   // A final checkpoint lets a finished run be extended with --restart and a longer --duration.
+  // It is committed with the other outputs: all of them appear, or none.
   system.prepare_checkpoint();
-  write_checkpoint(checkpoint, system, next_snapshot + run.snapshots(), dem_case.text);
+  H5Writer final_checkpoint(checkpoint);
+  write_checkpoint(final_checkpoint, system, next_snapshot + run.snapshots(), dem_case.text);
   progress.finish();
-  run.commit();
-  if (csv) csv->commit();
+  OutputSet outputs;
+  outputs.add([&] { run.finish(); }, [&] { run.publish(); });
+  if (csv) outputs.add([&] { csv->finish(); }, [&] { csv->publish(); });
+  outputs.add([&] { final_checkpoint.finish(); }, [&] { final_checkpoint.publish(); });
+  outputs.commit();
 
   DemRunSummary s;
   s.steps = system.step_count() - first_step;

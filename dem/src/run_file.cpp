@@ -113,12 +113,12 @@ void RunWriter::write_snapshot(const System& system) {
   snapshots_.push_back({g, system.time(), n});
 }
 
-void RunWriter::commit() {
+void RunWriter::finish() {
   out_.set_attribute("/", "snapshot_count", static_cast<std::int64_t>(snapshots_.size()));
-  out_.commit();
+  out_.finish();
   // The sidecar names the final file, relative, so run and sidecar can move together.
-  AtomicTextFile xmf(xdmf_path(path_));
-  std::ostream& os = xmf.stream();
+  xmf_.emplace(xdmf_path(path_));
+  std::ostream& os = xmf_->stream();
   const std::string h5 = path_.filename().string();
   os << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
      << "  <Grid Name=\"run\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
@@ -150,13 +150,25 @@ void RunWriter::commit() {
        << "   </Grid>\n";
   }
   os << "  </Grid>\n </Domain>\n</Xdmf>\n";
-  xmf.commit();
+  xmf_->finish();
+}
+
+void RunWriter::publish() {
+  out_.publish();
+  xmf_->publish();
 }
 
 void write_checkpoint(const std::filesystem::path& path, const System& system,
                       std::size_t next_snapshot, const std::string& case_text) {
   H5Writer out(path);
+  write_checkpoint(out, system, next_snapshot, case_text);
+  out.commit();
+}
+
+void write_checkpoint(H5Writer& out, const System& system, std::size_t next_snapshot,
+                      const std::string& case_text) {
   out.write_provenance(case_text);
+  out.set_attribute("/", "physics", describe_physics(system.config()));
   out.set_attribute("/", "format", std::string(kCheckpointFormat));
   const ParticleData& p = system.particles();
   const std::size_t n = p.size(), W = system.config().wall_count();
@@ -197,7 +209,6 @@ void write_checkpoint(const std::filesystem::path& path, const System& system,
   out.set_attribute("/", "step", static_cast<std::int64_t>(system.step_count()));
   out.set_attribute("/", "next_snapshot", static_cast<std::int64_t>(next_snapshot));
   out.set_attribute("/", "dt_s", system.config().dt_s);
-  out.commit();
 }
 
 Checkpoint read_checkpoint(const std::filesystem::path& path, const SystemConfig& config) {
@@ -207,10 +218,19 @@ Checkpoint read_checkpoint(const std::filesystem::path& path, const SystemConfig
   }
   Checkpoint c;
   c.dt_s = in.attribute_double("/", "dt_s");
-  if (c.dt_s != config.dt_s) {
-    throw UserError("checkpoint was written with dt = " + format_number(c.dt_s) +
-                        " s, the case has " + format_number(config.dt_s),
-                    path.string());
+  // Line by line: the first setting that differs is the one the message names.
+  std::istringstream then(in.attribute_string("/", "physics")), now(describe_physics(config));
+  std::string a, b;
+  while (true) {
+    const bool more_a = static_cast<bool>(std::getline(then, a));
+    const bool more_b = static_cast<bool>(std::getline(now, b));
+    if (!more_a && !more_b) break;
+    if (a != b) {
+      throw UserError("the case's physics differs from the checkpoint's: it was written with " +
+                          (more_a ? a : "nothing more") + ", the case has " +
+                          (more_b ? b : "nothing more"),
+                      path.string());
+    }
   }
   ParticleData& p = c.particles;
   p.id = in.read<std::int64_t>("particles/id", {kAnyExtent});

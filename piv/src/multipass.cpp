@@ -163,7 +163,8 @@ bool finish_pass(const PivOptions& options, int run, int passes, PassOutput&& ou
 
 PivProcessor::PivProcessor(PivOptions options, int width, int height)
     : options_(std::move(options)), width_(width), height_(height) {
-  if (auto error = options_.validate()) throw UserError(*error, "PIV options");
+  if (auto error = options_.validate())
+    throw UserError(error->field + " " + error->problem, "PIV options");
   for (std::size_t p = 0; p < options_.passes.size(); ++p) {
     const PassOptions& po = options_.passes[p];
     if (po.window > width || po.window > height) {

@@ -1,74 +1,11 @@
 #include "chutelab/piv/options.hpp"
 
-#include <array>
 #include <cmath>
-#include <utility>
-
-#include "chutelab/core/case_file.hpp"
 
 namespace chutelab::piv {
-namespace {
 
-template <class E, std::size_t N>
-std::optional<E> lookup(const std::array<std::pair<E, std::string_view>, N>& table,
-                        std::string_view s) {
-  for (const auto& [value, name] : table) {
-    if (name == s) return value;
-  }
-  return std::nullopt;
-}
-template <class E, std::size_t N>
-std::string_view name_of(const std::array<std::pair<E, std::string_view>, N>& table, E v) {
-  for (const auto& [value, name] : table) {
-    if (value == v) return name;
-  }
-  return "?";
-}
-
-constexpr std::array<std::pair<CorrelationMode, std::string_view>, 2> kCorrelation{
-    {{CorrelationMode::circular, "circular"}, {CorrelationMode::linear, "linear"}}};
-constexpr std::array<std::pair<Interpolation, std::string_view>, 3> kInterpolation{
-    {{Interpolation::bspline5, "bspline5"},
-     {Interpolation::bspline3, "bspline3"},
-     {Interpolation::bicubic, "bicubic"}}};
-constexpr std::array<std::pair<Replacement, std::string_view>, 2> kReplacement{
-    {{Replacement::median, "median"}, {Replacement::inverse_distance, "idw"}}};
-constexpr std::array<std::pair<DryMask, std::string_view>, 3> kDryMask{
-    {{DryMask::off, "off"}, {DryMask::pair, "pair"}, {DryMask::sequence, "sequence"}}};
-
-std::string field_error(const std::string& field, double value, const std::string& rule) {
-  return field + " = " + format_number(value) + " " + rule;
-}
-
-}  // namespace
-
-std::string_view to_string(CorrelationMode v) {
-  return name_of(kCorrelation, v);
-}
-std::string_view to_string(Interpolation v) {
-  return name_of(kInterpolation, v);
-}
-std::string_view to_string(Replacement v) {
-  return name_of(kReplacement, v);
-}
-std::string_view to_string(DryMask v) {
-  return name_of(kDryMask, v);
-}
-std::optional<CorrelationMode> correlation_mode_from_string(std::string_view s) {
-  return lookup(kCorrelation, s);
-}
-std::optional<Interpolation> interpolation_from_string(std::string_view s) {
-  return lookup(kInterpolation, s);
-}
-std::optional<Replacement> replacement_from_string(std::string_view s) {
-  return lookup(kReplacement, s);
-}
-std::optional<DryMask> dry_mask_from_string(std::string_view s) {
-  return lookup(kDryMask, s);
-}
-
-std::optional<std::string> PivOptions::validate() const {
-  if (passes.empty()) return "passes: at least one pass (window size) is needed";
+std::optional<FieldError> PivOptions::validate() const {
+  if (passes.empty()) return FieldError{"passes", "is empty: at least one pass is needed"};
   for (std::size_t p = 0; p < passes.size(); ++p) {
     const std::string at = "passes[" + std::to_string(p) + "]";
     const int w = passes[p].window;
@@ -81,20 +18,35 @@ std::optional<std::string> PivOptions::validate() const {
   if (final_repeats < 0 || final_repeats > 20) {
     return field_error("final_repeats", final_repeats, "must be in [0, 20]");
   }
-  if (!(repeat_tolerance_px >= 0.0)) {
-    return field_error("repeat_tolerance_px", repeat_tolerance_px, "must be ≥ 0");
+  if (!(repeat_tolerance_px >= 0.0 && std::isfinite(repeat_tolerance_px))) {
+    return field_error("repeat_tolerance_px", repeat_tolerance_px, "must be finite and ≥ 0");
   }
   const auto& m = validation.median;
-  if (!(m.epsilon_px > 0.0)) return field_error("median.epsilon_px", m.epsilon_px, "must be > 0");
-  if (!(m.threshold > 0.0)) return field_error("median.threshold", m.threshold, "must be > 0");
-  if (!(validation.min_peak_ratio >= 1.0)) {
-    return field_error("min_peak_ratio", validation.min_peak_ratio, "must be ≥ 1 (1 disables)");
+  if (!(m.epsilon_px > 0.0 && std::isfinite(m.epsilon_px))) {
+    return field_error("validation.median.epsilon_px", m.epsilon_px, "must be finite and > 0");
+  }
+  if (!(m.threshold > 0.0 && std::isfinite(m.threshold))) {
+    return field_error("validation.median.threshold", m.threshold, "must be finite and > 0");
+  }
+  if (!(validation.min_peak_ratio >= 1.0 && std::isfinite(validation.min_peak_ratio))) {
+    return field_error("validation.min_peak_ratio", validation.min_peak_ratio,
+                       "must be finite and ≥ 1 (1 disables)");
   }
   if (!(validation.min_correlation >= 0.0 && validation.min_correlation < 1.0)) {
-    return field_error("min_correlation", validation.min_correlation, "must be in [0, 1)");
+    return field_error("validation.min_correlation", validation.min_correlation,
+                       "must be in [0, 1)");
   }
-  if (!(validation.u_min_px < validation.u_max_px)) return "u limits: u_min must be below u_max";
-  if (!(validation.v_min_px < validation.v_max_px)) return "v limits: v_min must be below v_max";
+  // Limits may be infinite (that disables them) but not NaN.
+  for (double limit :
+       {validation.u_min_px, validation.u_max_px, validation.v_min_px, validation.v_max_px}) {
+    if (std::isnan(limit)) return field_error("validation.limits", limit, "is not a number");
+  }
+  if (!(validation.u_min_px < validation.u_max_px)) {
+    return field_error("validation.limits", validation.u_min_px, "(u_min) must be below u_max");
+  }
+  if (!(validation.v_min_px < validation.v_max_px)) {
+    return field_error("validation.limits", validation.v_min_px, "(v_min) must be below v_max");
+  }
   if (replacement.max_iterations < 0) {
     return field_error("replacement.max_iterations", replacement.max_iterations, "must be ≥ 0");
   }
@@ -102,12 +54,22 @@ std::optional<std::string> PivOptions::validate() const {
     return field_error("dry_mask.min_std_fraction", dry_mask.min_std_fraction, "must be in (0, 1)");
   }
   const auto& pre = preprocess;
-  if (!(pre.highpass_sigma_px >= 0.0)) {
-    return field_error("highpass_sigma_px", pre.highpass_sigma_px, "must be ≥ 0 (0 disables)");
+  // A blur wider than any frame the rig records only costs memory and time: the kernel spans
+  // 6σ, and σ = 1000 px already flattens a whole 1080 px frame.
+  if (!(pre.highpass_sigma_px >= 0.0 && pre.highpass_sigma_px <= kMaxHighpassSigmaPx)) {
+    return field_error("preprocess.highpass_sigma_px", pre.highpass_sigma_px,
+                       "must be in [0, 1000] px (0 disables)");
   }
-  if (!(pre.cap_k >= 0.0)) return field_error("cap_k", pre.cap_k, "must be ≥ 0 (0 disables)");
-  if (!(pre.clahe_clip >= 0.0)) return field_error("clahe_clip", pre.clahe_clip, "must be ≥ 0");
-  if (pre.clahe_tile_px < 8) return field_error("clahe_tile_px", pre.clahe_tile_px, "must be ≥ 8");
+  if (!(pre.cap_k >= 0.0 && std::isfinite(pre.cap_k))) {
+    return field_error("preprocess.cap_k", pre.cap_k, "must be finite and ≥ 0 (0 disables)");
+  }
+  if (!(pre.clahe_clip >= 0.0 && pre.clahe_clip <= 1000.0)) {
+    return field_error("preprocess.clahe_clip", pre.clahe_clip,
+                       "must be in [0, 1000] (0 disables)");
+  }
+  if (pre.clahe_tile_px < 8) {
+    return field_error("preprocess.clahe_tile_px", pre.clahe_tile_px, "must be ≥ 8");
+  }
   return std::nullopt;
 }
 

@@ -29,8 +29,7 @@ double PhysicalUnits::vx(double v_px) const {
   return downstream == Downstream::right ? -v : v;
 }
 
-void write_piv_csv(const std::filesystem::path& path, const VectorField2D& field) {
-  AtomicTextFile out(path);
+void write_piv_csv(AtomicTextFile& out, const VectorField2D& field) {
   std::ostream& os = out.stream();
   os << "x,y,u,v,flag\n";
   const Grid2D& g = field.grid;
@@ -48,7 +47,6 @@ void write_piv_csv(const std::filesystem::path& path, const VectorField2D& field
       os << line;
     }
   }
-  out.commit();
 }
 
 VectorField2D average_as_field(const TimeAverage& average) {
@@ -97,9 +95,8 @@ void write_field_group(H5Writer& out, const std::string& group, const PivField& 
 
 }  // namespace
 
-void write_piv_h5(const std::filesystem::path& path, const SequenceResult& result,
-                  const PhysicalUnits& units, const std::string& parameters) {
-  H5Writer out(path);
+void write_piv_h5(H5Writer& out, const SequenceResult& result, const PhysicalUnits& units,
+                  const std::string& parameters) {
   out.write_provenance(parameters);
   const Grid2D& g = result.average.grid;
   const std::size_t nx = static_cast<std::size_t>(g.nx), ny = static_cast<std::size_t>(g.ny);
@@ -181,10 +178,8 @@ void write_piv_h5(const std::filesystem::path& path, const SequenceResult& resul
     out.set_attribute("velocity", "m_per_px", units.m_per_px);
     out.set_attribute("velocity", "origin_x_px", units.origin_x_px);
     out.set_attribute("velocity", "origin_y_px", units.origin_y_px);
-    out.set_attribute("velocity", "downstream",
-                      std::string(units.downstream == Downstream::right ? "right" : "left"));
+    out.set_attribute("velocity", "downstream", std::string(enum_to_string(units.downstream)));
   }
-  out.commit();
 }
 
 }  // namespace chutelab::piv

@@ -40,7 +40,7 @@ std::vector<float> BackgroundAccumulator::background() const {
 
 void preprocess_frame(std::span<float> frame, int width, int height,
                       const PreprocessOptions& options, std::span<const float> background) {
-  if (options.subtract_background) {
+  if (options.background != Background::off) {
     CHUTELAB_ASSERT(background.size() == frame.size());
     for (std::size_t k = 0; k < frame.size(); ++k)
       frame[k] = std::max(0.0f, frame[k] - background[k]);

@@ -1,31 +1,19 @@
 #include "chutelab/piv/run.hpp"
 
 #include <chrono>
+#include <cmath>
 
+#include "chutelab/core/atomic_file.hpp"
 #include "chutelab/core/case_file.hpp"
 #include "chutelab/core/error.hpp"
+#include "chutelab/core/hdf5.hpp"
 #include "chutelab/core/image_io.hpp"
+#include "chutelab/core/outputs.hpp"
 #include "chutelab/core/progress.hpp"
 #include "chutelab/piv/preprocess.hpp"
 #include "chutelab/piv/status.hpp"
 
 namespace chutelab::piv {
-
-std::string flag_for_option_field(const std::string& message) {
-  const auto has = [&](const char* s) { return message.find(s) != std::string::npos; };
-  if (has(".window") || has("passes:")) return "--window";
-  if (has(".overlap")) return "--overlap";
-  if (has("median.")) return "--median-threshold/--median-epsilon";
-  if (has("min_peak_ratio")) return "--min-peak-ratio";
-  if (has("min_correlation")) return "--min-correlation";
-  if (has("limits")) return "--limits";
-  if (has("final_repeats") || has("repeat_tolerance")) return "--repeats/--tolerance";
-  if (has("dry_mask")) return "--dry-threshold";
-  if (has("highpass")) return "--highpass";
-  if (has("cap_k")) return "--cap";
-  if (has("clahe")) return "--clahe";
-  return "options";
-}
 
 std::string describe_options(const PivRunOptions& o) {
   std::string s;
@@ -72,9 +60,7 @@ std::string describe_options(const PivRunOptions& o) {
   line("dry_mask", quote(std::string(to_string(o.piv.dry_mask.mode))));
   line("dry_threshold", num(o.piv.dry_mask.min_std_fraction));
   const auto& pre = o.piv.preprocess;
-  line("background", quote(!pre.subtract_background ? "off"
-                           : pre.background_is_mean ? "mean"
-                                                    : "min"));
+  line("background", quote(std::string(to_string(pre.background))));
   line("highpass_sigma_px", num(pre.highpass_sigma_px));
   line("cap_k", num(pre.cap_k));
   line("clahe_clip", num(pre.clahe_clip));
@@ -82,35 +68,56 @@ std::string describe_options(const PivRunOptions& o) {
   line("dt_s", num(o.units.dt_s));
   line("m_per_px", num(o.units.m_per_px));
   line("origin_px", "[" + num(o.units.origin_x_px) + ", " + num(o.units.origin_y_px) + "]");
-  line("downstream", quote(o.units.downstream == Downstream::right ? "right" : "left"));
+  line("downstream", quote(std::string(enum_to_string(o.units.downstream))));
   return s;
 }
 
 namespace {
 
-void check_options(const PivRunOptions& o) {
+std::optional<FieldError> validate_units(const PhysicalUnits& u) {
+  for (const auto& [field, value] :
+       {std::pair{"units.dt_s", u.dt_s}, {"units.m_per_px", u.m_per_px}}) {
+    if (!(value >= 0.0 && std::isfinite(value))) {
+      return field_error(field, value, "must be finite and > 0");
+    }
+  }
+  if ((u.dt_s > 0.0) != (u.m_per_px > 0.0)) {
+    return FieldError{u.dt_s > 0.0 ? "units.m_per_px" : "units.dt_s",
+                      "velocities need both the time between frames and the scale"};
+  }
+  if (!std::isfinite(u.origin_x_px) || !std::isfinite(u.origin_y_px)) {
+    return FieldError{"units.origin", "must be two finite pixel coordinates"};
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+std::optional<FieldError> validate(const PivRunOptions& o) {
   const bool pair_mode = !o.frame_a.empty() || !o.frame_b.empty();
   if (pair_mode == !o.sequence.empty()) {
-    throw UserError("give either two images A B or --sequence, not both or neither", "input");
+    return FieldError{"input", "give either two images A B or a sequence, not both or neither"};
   }
   if (pair_mode && (o.frame_a.empty() || o.frame_b.empty())) {
-    throw UserError("pair mode needs two images, A and B", "input");
+    return FieldError{"input", "pair mode needs two images, A and B"};
   }
   if (o.out_h5.empty() && o.out_csv.empty()) {
-    throw UserError("nothing to write: give --out FILE.h5 and/or --csv FILE.csv", "output");
+    return FieldError{"output", "nothing to write: give an HDF5 and/or a CSV result file"};
   }
-  if (auto error = o.piv.validate()) throw UserError(*error, flag_for_option_field(*error));
-  if (pair_mode && o.piv.preprocess.subtract_background) {
-    throw UserError("background subtraction needs a sequence", "--background");
+  if (auto error = o.piv.validate()) return error;
+  if (pair_mode && o.piv.preprocess.background != Background::off) {
+    return FieldError{"preprocess.background", "background subtraction needs a sequence"};
   }
   if (pair_mode && o.sequence_options.ensemble) {
-    throw UserError("ensemble correlation needs a sequence", "--ensemble");
+    return FieldError{"sequence_options.ensemble", "ensemble correlation needs a sequence"};
   }
-  if (o.units.dt_s < 0.0 || o.units.m_per_px < 0.0 ||
-      ((o.units.dt_s > 0.0) != (o.units.m_per_px > 0.0))) {
-    throw UserError("velocities need both --dt > 0 and --scale > 0", "--dt/--scale");
-  }
+  if (auto error = validate_units(o.units)) return error;
+  return check_output_files(
+      {{o.frame_a, "frame_a"}, {o.frame_b, "frame_b"}, {o.sequence, "sequence"}, {o.mask, "mask"}},
+      {{o.out_h5, "out_h5"}, {o.out_csv, "out_csv"}});
 }
+
+namespace {
 
 PixelMask load_mask(const std::string& path, int width, int height) {
   if (path.empty()) return {};
@@ -163,7 +170,7 @@ SequenceResult run_pair(const PivRunOptions& o) {
 }  // namespace
 
 PivRunSummary run_piv(const PivRunOptions& o) {
-  check_options(o);
+  if (const auto error = validate(o)) throw FieldUserError(*error);
   const auto start = std::chrono::steady_clock::now();
   SequenceResult result;
   if (o.sequence.empty()) {
@@ -180,14 +187,24 @@ PivRunSummary run_piv(const PivRunOptions& o) {
     progress.finish();
   }
 
-  // Each file is written under a temporary name and appears only when complete.
+  // Each file is written under a temporary name; they appear together, when both are complete.
+  OutputSet outputs;
+  std::optional<AtomicTextFile> csv;
+  std::optional<H5Writer> h5;
   if (!o.out_csv.empty()) {
     const VectorField2D csv_field = result.pairs.size() == 1 ? result.pairs.front().field
                                     : result.ensemble        ? result.ensemble->field
                                                              : average_as_field(result.average);
-    write_piv_csv(o.out_csv, csv_field);
+    csv.emplace(o.out_csv);
+    write_piv_csv(*csv, csv_field);
+    outputs.add([&] { csv->finish(); }, [&] { csv->publish(); });
   }
-  if (!o.out_h5.empty()) write_piv_h5(o.out_h5, result, o.units, describe_options(o));
+  if (!o.out_h5.empty()) {
+    h5.emplace(o.out_h5);
+    write_piv_h5(*h5, result, o.units, describe_options(o));
+    outputs.add([&] { h5->finish(); }, [&] { h5->publish(); });
+  }
+  outputs.commit();
 
   PivRunSummary summary;
   summary.pairs = result.frames.size();

@@ -109,7 +109,7 @@ struct SequenceStatistics {
 SequenceStatistics sequence_statistics(const ImageSequence& seq, const PivOptions& options,
                                        const std::vector<std::size_t>& frames, Progress* progress) {
   SequenceStatistics stats;
-  const bool need_background = options.preprocess.subtract_background;
+  const bool need_background = options.preprocess.background != Background::off;
   const bool need_texture = options.dry_mask.mode == DryMask::sequence;
   if (!need_background && !need_texture) return stats;
   const int w = seq.width(), h = seq.height();
@@ -117,7 +117,7 @@ SequenceStatistics sequence_statistics(const ImageSequence& seq, const PivOption
   const int threads = thread_count();
   std::vector<BackgroundAccumulator> backgrounds(
       static_cast<std::size_t>(threads),
-      BackgroundAccumulator(w, h, options.preprocess.background_is_mean));
+      BackgroundAccumulator(w, h, options.preprocess.background == Background::mean));
   std::vector<BackgroundAccumulator> textures(static_cast<std::size_t>(threads),
                                               BackgroundAccumulator(w, h, true));
   FirstError errors;

@@ -169,7 +169,7 @@ TEST(DemCli, BadCaseFilesAreOneLineErrorsAndLeaveNoOutput) {
        replace(kCase, "en = 0.96\net = 0.33\nmu = 0.1", "en = 1.2\net = 0.33\nmu = 0.1"),
        "key 'contact[0].en' = 1.2 is outside the allowed range (0, 1]"},
       {"dt above tc/20", replace(kCase, "dt = 2.5e-6", "dt = 5e-5"),
-       "key 'dem.dt': dt = 5e-05 s is above tc/20"},
+       "key 'dem.dt': 5e-05 s is above tc/20"},
       {"overlapping particles",
        replace(kCase, "spacing = 0.0031",
                "spacing = 0.0031\n\n[[particle]]\nid = 100000\nspecies = \"glass\"\nposition = "

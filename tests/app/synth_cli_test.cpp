@@ -145,7 +145,8 @@ csv = "beads.csv"
       const std::array<double, 2> p{ux(rng), uz(rng)};
       bool free = true;
       for (const auto& q : beads) {
-        const double dx = q[0] - p[0], dz = q[1] - p[1];
+        // Minimum image along the periodic z: beads at the two ends must not overlap either.
+        const double dx = q[0] - p[0], dz = std::remainder(q[1] - p[1], 0.2);
         free = free && dx * dx + dz * dz >= 0.0031 * 0.0031;
       }
       if (free) beads.push_back(p);

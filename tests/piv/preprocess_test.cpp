@@ -46,7 +46,7 @@ TEST(Preprocess, MinimumBackgroundRemovesAStaticOffset) {
     matched += std::abs(background[k] - glare[k]) < 0.5f;
   EXPECT_GT(matched, static_cast<int>(0.99 * glare.size()));
   PreprocessOptions o;
-  o.subtract_background = true;
+  o.background = Background::min;
   auto f = frames[0];
   preprocess_frame(f, kW, kH, o, background);
   // Where a particle covers a pixel in every frame the minimum overestimates the glare there,

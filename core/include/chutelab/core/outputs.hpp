@@ -5,26 +5,29 @@
 
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "chutelab/core/field_error.hpp"
+
 namespace chutelab {
 
-// A path and the input that named it ("--out", "--csv", "case file").
+// A path and the options field that holds it ("out_h5", "case_path").
 struct NamedPath {
   std::filesystem::path path;
-  std::string input;
+  std::string field;
 };
 
-// Refuses, as a UserError naming the input: an empty path, an output that is a directory, whose
-// folder does not exist or cannot be written to, and an output that is one of the inputs or
-// another output (compared after resolving links; NAME.tmp counts as NAME).
-void check_output_files(const std::vector<NamedPath>& inputs,
-                        const std::vector<NamedPath>& outputs);
+// Refuses, naming the output's field: an output that is a folder, whose folder does not exist or
+// cannot be written to, and an output that is one of the inputs or another output (compared
+// after resolving links; NAME.tmp counts as NAME). Empty paths are skipped.
+std::optional<FieldError> check_output_files(const std::vector<NamedPath>& inputs,
+                                             const std::vector<NamedPath>& outputs);
 
 // An output folder (synth's frames): the same checks, and an existing folder that is not empty
 // is refused unless `replace` (--force) is set.
-void check_output_folder(const NamedPath& folder, bool replace);
+std::optional<FieldError> check_output_folder(const NamedPath& folder, bool replace);
 
 // Outputs finished but not yet renamed into place. Each step of a command adds its output's
 // finish (close, flush: may fail) and publish (rename); commit() finishes them all, then

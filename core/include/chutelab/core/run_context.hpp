@@ -3,6 +3,7 @@
 // (--threads, nowhere else: DESIGN.md), whether to report progress (--quiet), and the command
 // line itself, which every output file records.
 
+#include <optional>
 #include <string>
 
 namespace chutelab {
@@ -12,6 +13,10 @@ struct RunContext {
   bool quiet = false;
   std::string command_line;
 };
+
+// Thread counts from 1 to 4 × the cores are allowed (0: all cores); more only oversubscribe
+// the machine, and OpenMP's runtime fails on absurd counts. The problem, or nothing.
+std::optional<std::string> thread_count_error(long long threads);
 
 // Sets the context and applies the thread count to OpenMP.
 void set_run_context(RunContext context);

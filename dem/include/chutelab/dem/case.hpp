@@ -38,13 +38,36 @@ DemCase parse_dem_case(const std::string& text, const std::string& source_name);
 std::vector<ParticleInit> read_particle_csv(const std::filesystem::path& path,
                                             const std::vector<Species>& species);
 
+// Limits on a starting state (docs/dem.md "Limits"): beyond them a run is a mistake, not physics.
+inline constexpr std::size_t kMaxParticles = 20'000'000;  // about 10 GB of engine state
+inline constexpr double kMaxCoordinate_m = 1e4;
+inline constexpr double kMaxSpeed_m_s = 1e3;
+inline constexpr double kMaxSpin_rad_s = 1e6;
+
 // The first pair of particles overlapping by more than 1 % of the smaller radius, if any
-// (touching particles at rest overlap by the weight they carry, far less than that).
+// (touching particles at rest overlap by the weight they carry, far less than that), with
+// periodic images.
 struct Overlap {
   std::int64_t id_a, id_b;
   double overlap_m;
 };
 std::optional<Overlap> find_initial_overlap(const std::vector<ParticleInit>& particles,
-                                            const std::vector<Species>& species);
+                                            const std::vector<Species>& species,
+                                            const std::array<PeriodicAxis, 3>& periodic = {});
+
+// How deep a sphere reaches into a wall, beyond 1 % of its radius (a centre behind a plane
+// within its extents counts: the particle is outside the chute).
+struct WallPenetration {
+  std::string wall;
+  double depth_m;
+};
+std::optional<WallPenetration> wall_penetration(const SystemConfig& config, Vec3 position,
+                                                double radius);
+
+// What is wrong with a starting state, if anything: too many particles, non-finite or absurd
+// positions, speeds and spins, particles outside the periodic box, inside a wall, or
+// overlapping (across periodic boundaries too).
+std::optional<std::string> initial_state_problem(const std::vector<ParticleInit>& particles,
+                                                 const SystemConfig& config);
 
 }  // namespace chutelab::dem

@@ -5,9 +5,11 @@
 
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "chutelab/core/atomic_file.hpp"
 #include "chutelab/core/hdf5.hpp"
 #include "chutelab/dem/case.hpp"
 #include "chutelab/dem/system.hpp"
@@ -15,14 +17,19 @@
 namespace chutelab::dem {
 
 inline constexpr const char* kRunFormat = "chutelab-dem-run 1";
-inline constexpr const char* kCheckpointFormat = "chutelab-dem-checkpoint 1";
+inline constexpr const char* kCheckpointFormat = "chutelab-dem-checkpoint 2";
 
 class RunWriter {
  public:
-  // Opens RUN.h5.tmp; the file and its .xmf sidecar appear under their names at commit().
+  // Opens RUN.h5.tmp; the file and its .xmf sidecar appear under their names at publish().
   RunWriter(std::filesystem::path path, const DemCase& dem_case);
   void write_snapshot(const System& system);
-  void commit();
+  void finish();   // closes RUN.h5.tmp and writes RUN.xmf.tmp (a full disk: UserError)
+  void publish();  // renames both into place
+  void commit() {
+    finish();
+    publish();
+  }
   std::size_t snapshots() const { return snapshots_.size(); }
 
  private:
@@ -33,6 +40,7 @@ class RunWriter {
   };
   std::filesystem::path path_;
   H5Writer out_;
+  std::optional<AtomicTextFile> xmf_;
   std::vector<SnapshotInfo> snapshots_;
   std::size_t first_index_ = 0;
 
@@ -53,10 +61,16 @@ struct Checkpoint {
   double dt_s = 0.0;
 };
 
-// Writes the full state (after System::prepare_checkpoint) under a temporary name.
+// Writes the full state (after System::prepare_checkpoint) into `out`, with the physics of the
+// configuration (describe_physics) that a restart must match.
+void write_checkpoint(H5Writer& out, const System& system, std::size_t next_snapshot,
+                      const std::string& case_text);
+// The same, committed under its name at once.
 void write_checkpoint(const std::filesystem::path& path, const System& system,
                       std::size_t next_snapshot, const std::string& case_text);
-// Reads a checkpoint and checks it fits the configuration (species, walls, dt).
+// Reads a checkpoint and checks it fits the configuration: every physical setting (species,
+// walls, contacts, periodic box, frame, dt, skin) must be the one it was written with, and a
+// difference is a UserError naming the first setting that differs.
 Checkpoint read_checkpoint(const std::filesystem::path& path, const SystemConfig& config);
 
 // One snapshot as stored: particles in the engine's order at that time.

@@ -14,10 +14,12 @@
 #include <array>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 #include <unordered_map>
 #include <vector>
 
+#include "chutelab/core/field_error.hpp"
 #include "chutelab/dem/contact.hpp"
 #include "chutelab/dem/contact_batch.hpp"
 #include "chutelab/dem/pair_scan.hpp"
@@ -89,7 +91,16 @@ struct SystemConfig {
   double skin_m = 0.0006;  // Verlet skin: rebuild when a particle moved half of it
 
   std::size_t wall_count() const { return planes.size() + cylinders.size(); }
+
+  // The first field that is wrong, by its own name ("species[glass].density_kg_m3",
+  // "contact[glass,glass].kn", "dt_s"), with its value and the rule: finite values, ranges, the
+  // time step below tc/20 (eq. 3.8), periodic lengths of at least two cells, wall geometry.
+  std::optional<FieldError> validate() const;
 };
+
+// Every physical setting of a configuration, one "field = value" line each, in a fixed order:
+// recorded in checkpoints, so that a restart with other physics is refused by name.
+std::string describe_physics(const SystemConfig& config);
 
 // Particle data, structure of arrays. Indices change when the engine re-sorts particles by
 // cell; ids never do (index_of maps one to the other).

@@ -8,6 +8,9 @@
 #include <string_view>
 #include <vector>
 
+#include "chutelab/core/enum_names.hpp"
+#include "chutelab/core/field_error.hpp"
+
 namespace chutelab::piv {
 
 enum class CorrelationMode {
@@ -30,14 +33,27 @@ enum class DryMask {
   sequence,  // decided once from the whole sequence (time-averaged texture)
 };
 
-std::string_view to_string(CorrelationMode v);
-std::string_view to_string(Interpolation v);
-std::string_view to_string(Replacement v);
-std::string_view to_string(DryMask v);
-std::optional<CorrelationMode> correlation_mode_from_string(std::string_view s);
-std::optional<Interpolation> interpolation_from_string(std::string_view s);
-std::optional<Replacement> replacement_from_string(std::string_view s);
-std::optional<DryMask> dry_mask_from_string(std::string_view s);
+enum class Background {
+  off,
+  min,   // per-pixel minimum over the sequence: the base without particles
+  mean,  // per-pixel mean
+};
+
+inline std::string_view to_string(CorrelationMode v) {
+  return enum_to_string(v);
+}
+inline std::string_view to_string(Interpolation v) {
+  return enum_to_string(v);
+}
+inline std::string_view to_string(Replacement v) {
+  return enum_to_string(v);
+}
+inline std::string_view to_string(DryMask v) {
+  return enum_to_string(v);
+}
+inline std::string_view to_string(Background v) {
+  return enum_to_string(v);
+}
 
 struct PassOptions {
   int window = 32;       // interrogation window side, px; even, ≥ 8
@@ -73,13 +89,14 @@ struct DryMaskOptions {
   double min_std_fraction = 0.05;
 };
 
+inline constexpr double kMaxHighpassSigmaPx = 1000.0;
+
 struct PreprocessOptions {
-  bool subtract_background = false;  // subtract the background image of the sequence
-  bool background_is_mean = false;   // background = minimum (default) or mean over frames
-  double highpass_sigma_px = 0.0;    // subtract a Gaussian blur of this σ; 0 disables
-  double cap_k = 0.0;                // cap intensities at mean + k·std (Shavit et al.); 0 disables
-  double clahe_clip = 0.0;           // OpenCV CLAHE clip limit; 0 disables
-  int clahe_tile_px = 64;            // CLAHE tile size, px
+  Background background = Background::off;  // subtract this background image of the sequence
+  double highpass_sigma_px = 0.0;           // subtract a Gaussian blur of this σ; 0 disables
+  double cap_k = 0.0;       // cap intensities at mean + k·std (Shavit et al.); 0 disables
+  double clahe_clip = 0.0;  // OpenCV CLAHE clip limit; 0 disables
+  int clahe_tile_px = 64;   // CLAHE tile size, px
 };
 
 struct PivOptions {
@@ -99,8 +116,40 @@ struct PivOptions {
   DryMaskOptions dry_mask;
   PreprocessOptions preprocess;
 
-  // An empty result means valid; otherwise one line naming the field, value and rule.
-  std::optional<std::string> validate() const;
+  // An empty result means valid; otherwise the field ("passes[1].window"), its value and rule.
+  std::optional<FieldError> validate() const;
 };
 
 }  // namespace chutelab::piv
+
+// The one name table of each choice (CLI flags, file attributes).
+template <>
+struct chutelab::EnumNames<chutelab::piv::CorrelationMode> {
+  using E = chutelab::piv::CorrelationMode;
+  static constexpr std::array<std::pair<E, std::string_view>, 2> table{
+      {{E::circular, "circular"}, {E::linear, "linear"}}};
+};
+template <>
+struct chutelab::EnumNames<chutelab::piv::Interpolation> {
+  using E = chutelab::piv::Interpolation;
+  static constexpr std::array<std::pair<E, std::string_view>, 3> table{
+      {{E::bspline5, "bspline5"}, {E::bspline3, "bspline3"}, {E::bicubic, "bicubic"}}};
+};
+template <>
+struct chutelab::EnumNames<chutelab::piv::Replacement> {
+  using E = chutelab::piv::Replacement;
+  static constexpr std::array<std::pair<E, std::string_view>, 2> table{
+      {{E::median, "median"}, {E::inverse_distance, "idw"}}};
+};
+template <>
+struct chutelab::EnumNames<chutelab::piv::DryMask> {
+  using E = chutelab::piv::DryMask;
+  static constexpr std::array<std::pair<E, std::string_view>, 3> table{
+      {{E::off, "off"}, {E::pair, "pair"}, {E::sequence, "sequence"}}};
+};
+template <>
+struct chutelab::EnumNames<chutelab::piv::Background> {
+  using E = chutelab::piv::Background;
+  static constexpr std::array<std::pair<E, std::string_view>, 3> table{
+      {{E::off, "off"}, {E::min, "min"}, {E::mean, "mean"}}};
+};

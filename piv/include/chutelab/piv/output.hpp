@@ -4,6 +4,9 @@
 #include <filesystem>
 #include <string>
 
+#include "chutelab/core/atomic_file.hpp"
+#include "chutelab/core/enum_names.hpp"
+#include "chutelab/core/hdf5.hpp"
 #include "chutelab/piv/sequence.hpp"
 
 namespace chutelab::piv {
@@ -32,12 +35,20 @@ struct PhysicalUnits {
 
 // CSV of one field: header `x,y,u,v,flag`, x, y the window centre and u, v the displacement, px.
 // u, v are `nan` where flag is 2.
-void write_piv_csv(const std::filesystem::path& path, const VectorField2D& field);
+// Written into `out`; the caller commits it with the command's other outputs.
+void write_piv_csv(AtomicTextFile& out, const VectorField2D& field);
 
 // The time average as a field for the CSV: flag 0 where a valid vector was averaged, else 2.
 VectorField2D average_as_field(const TimeAverage& average);
 
-void write_piv_h5(const std::filesystem::path& path, const SequenceResult& result,
-                  const PhysicalUnits& units, const std::string& parameters);
+void write_piv_h5(H5Writer& out, const SequenceResult& result, const PhysicalUnits& units,
+                  const std::string& parameters);
 
 }  // namespace chutelab::piv
+
+template <>
+struct chutelab::EnumNames<chutelab::piv::Downstream> {
+  using E = chutelab::piv::Downstream;
+  static constexpr std::array<std::pair<E, std::string_view>, 2> table{
+      {{E::right, "right"}, {E::left, "left"}}};
+};

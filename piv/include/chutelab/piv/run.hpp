@@ -2,7 +2,10 @@
 // `chutelab piv`: one pair or a sequence, from files to result files. The program parses its
 // flags into PivRunOptions and calls run_piv; the end-to-end tests call it the same way.
 
+#include <optional>
 #include <string>
+
+#include "chutelab/core/field_error.hpp"
 
 #include "chutelab/piv/output.hpp"
 #include "chutelab/piv/sequence.hpp"
@@ -21,6 +24,10 @@ struct PivRunOptions {
   PivOptions piv;
 };
 
+// Everything checked before any work: the PIV options, the units, inputs and outputs (an output
+// that is a folder, in a missing folder, or the same file as an input or the other output).
+std::optional<FieldError> validate(const PivRunOptions& options);
+
 // The options as TOML text, recorded as the `parameters` attribute of the HDF5 file.
 std::string describe_options(const PivRunOptions& options);
 
@@ -32,10 +39,7 @@ struct PivRunSummary {
   double seconds = 0.0;
 };
 
-// Checks everything before any output is written; throws UserError naming the input.
+// Validates (a UserError naming the field), runs and writes all outputs together at the end.
 PivRunSummary run_piv(const PivRunOptions& options);
-
-// The flag a PivOptions field is set by, for messages ("passes[1].window" → "--window").
-std::string flag_for_option_field(const std::string& message);
 
 }  // namespace chutelab::piv
