@@ -2,6 +2,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "chutelab/core/field_error.hpp"
 #include "chutelab/core/run_context.hpp"
 #include "chutelab/data_synthetic/run.hpp"
 #include "commands.hpp"
@@ -9,6 +10,10 @@
 namespace chutelab::app {
 
 namespace {
+
+// Which flag sets which SynthRunOptions field.
+constexpr FieldInput kSynthFlags[] = {
+    {"case_path", "case"}, {"out_dir", "--out"}, {"from_run", "--from"}};
 
 using Runner = synth::SynthSummary (*)(const synth::SynthRunOptions&);
 
@@ -18,6 +23,7 @@ void add_scene(CLI::App& sub, const char* name, const char* help, const char* ou
   CLI::App* cmd = sub.add_subcommand(name, help);
   cmd->add_option("case", o->case_path, "Case file (TOML, keys in docs/synthetic.md)")->required();
   cmd->add_option("--out", o->out_dir, out_help)->required();
+  cmd->add_flag("--force", o->force, "Replace the output folder if it is not empty");
   if (from_help) cmd->add_option("--from", o->from_run, from_help);
   cmd->callback([chosen, runner] { *chosen = runner; });
 }
@@ -40,7 +46,8 @@ Action add_synth_command(CLI::App& sub) {
             "Output directory: CAMERA/plate_NNNNNN.png per camera and truth.h5", nullptr,
             synth::run_synth_calib, chosen, o);
   return [o, chosen] {
-    const synth::SynthSummary s = (*chosen)(*o);
+    synth::SynthSummary s;
+    with_field_inputs(kSynthFlags, [&] { s = (*chosen)(*o); });
     if (!run_context().quiet) {
       std::fprintf(stderr, "synth: %zu images of %zu %s (%.1f%% in view) in %s\n", s.images,
                    s.objects, s.object_name.c_str(), 100.0 * s.visible_fraction,

@@ -8,6 +8,7 @@
 #include <random>
 #include <unordered_map>
 
+#include "chutelab/core/case_file.hpp"
 #include "chutelab/core/error.hpp"
 #include "chutelab/core/grid.hpp"
 #include "chutelab/core/hdf5.hpp"
@@ -109,8 +110,9 @@ std::vector<FrameScene> analytic_frames(const PivSceneOptions& o) {
   std::mt19937_64 rng(o.seed);
   const double d = o.bead_diameter_m, r = 0.5 * d, half = 0.5 * o.chute_width_m - r;
   const double z_lo = o.camera_z_m - half_view - travel, z_hi = o.camera_z_m + half_view + 0.02;
-  const auto target = static_cast<std::size_t>(o.coverage * (2.0 * half) * (z_hi - z_lo) /
-                                               (std::numbers::pi * d * d / 4.0));
+  const std::size_t target = checked_bead_count(
+      o.coverage * (2.0 * half) * (z_hi - z_lo) / (std::numbers::pi * d * d / 4.0),
+      "the beads that pass the camera during the sequence (flow.speed, sequence.pairs)");
   const std::vector<Eigen::Vector3d> start =
       scatter_spheres({-half, r, z_lo}, {half, r, z_hi}, d, target, rng);
   std::bernoulli_distribution is_tracer(o.tracer_fraction);
@@ -151,14 +153,46 @@ std::vector<FrameScene> analytic_frames(const PivSceneOptions& o) {
   return out;
 }
 
-std::vector<FrameScene> dem_frames(const dem::RunReader& run, const PivSceneOptions& o) {
+std::vector<std::pair<std::size_t, std::size_t>> double_frame_pairs(const dem::RunReader& run,
+                                                                    const std::string& name) {
+  const double gap = run.double_frame_dt_s();
+  if (!(gap > 0.0)) {
+    throw UserError(
+        "the DEM run was not written at double-frame timing: set "
+        "output.double_frame_dt in its case (1.2e-3 s on the rig)",
+        name);
+  }
+  // Frames A and B of a pair are double_frame_dt apart (to half a time step); a snapshot without
+  // a partner may open or close the run (a restarted run starts with one), nowhere else.
   const std::size_t n = run.snapshot_count();
-  if (n < 2)
-    throw UserError("a DEM run with at least two snapshots (one pair) is needed", "--from");
+  const double tolerance = 0.5 * run.dt_s() + 1e-12 * gap;
+  std::vector<std::pair<std::size_t, std::size_t>> pairs;
+  for (std::size_t k = 0; k + 1 < n;) {
+    if (std::abs(run.time(k + 1) - run.time(k) - gap) <= tolerance) {
+      pairs.emplace_back(k, k + 1);
+      k += 2;
+      continue;
+    }
+    if (k != 0) {
+      throw UserError("snapshots at t = " + format_number(run.time(k)) + " and " +
+                          format_number(run.time(k + 1)) + " s are neither a double frame (" +
+                          format_number(gap) + " s apart) nor the start of one",
+                      name);
+    }
+    ++k;
+  }
+  if (pairs.empty()) {
+    throw UserError("no two snapshots are " + format_number(gap) + " s apart: no PIV pair", name);
+  }
+  return pairs;
+}
+
+std::vector<FrameScene> dem_frames(const dem::RunReader& run, const PivSceneOptions& o,
+                                   const std::string& name) {
   std::vector<FrameScene> out;
-  for (std::size_t k = 0; k + 1 < n; k += 2) {  // consecutive snapshots are the frames of a pair
-    out.push_back(dem_frame(run, k, o.seed, o.tracer_fraction));
-    out.push_back(dem_frame(run, k + 1, o.seed, o.tracer_fraction));
+  for (const auto& [a, b] : double_frame_pairs(run, name)) {
+    out.push_back(dem_frame(run, a, o.seed, o.tracer_fraction));
+    out.push_back(dem_frame(run, b, o.seed, o.tracer_fraction));
   }
   return out;
 }
@@ -166,10 +200,6 @@ std::vector<FrameScene> dem_frames(const dem::RunReader& run, const PivSceneOpti
 SynthSummary render_piv_frames(const std::vector<FrameScene>& frames, const PivSceneOptions& o,
                                const std::filesystem::path& dir, const std::string& parameters) {
   CHUTELAB_ASSERT(frames.size() % 2 == 0);
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec || !std::filesystem::is_directory(dir))
-    throw UserError("cannot create output directory", dir.string());
   const PinholeCamera camera = piv_camera(o);
   const RayTable rays(camera, o.render.supersampling);
   const int count_frames = static_cast<int>(frames.size());
@@ -240,7 +270,10 @@ SynthSummary render_piv_frames(const std::vector<FrameScene>& frames, const PivS
     const FrameScene &fa = frames[2 * p], &fb = frames[2 * p + 1];
     std::unordered_map<std::int64_t, std::size_t> in_b;
     for (std::size_t b = 0; b < fb.id.size(); ++b) in_b[fb.id[b]] = b;
-    std::vector<double> su(grid.size(), 0.0), sv(grid.size(), 0.0);
+    // What the camera sees: each bead weighted by the sub-pixel rays it owns in the two frames,
+    // as the correlation weighs its image. An equal weight would count beads of a lower layer
+    // that show a sliver between the top ones, and make the truth slower than the surface.
+    std::vector<double> su(grid.size(), 0.0), sv(grid.size(), 0.0), sw(grid.size(), 0.0);
     for (std::size_t a = 0; a < fa.id.size(); ++a) {
       const auto it = in_b.find(fa.id[a]);
       if (it == in_b.end() || !results[2 * p].visible[a] || !results[2 * p + 1].visible[it->second])
@@ -257,13 +290,16 @@ SynthSummary render_piv_frames(const std::vector<FrameScene>& frames, const PivS
       const Eigen::Vector2d expected = *ahead_px - pa;
       if ((pb - pa - expected).norm() > 1.0 + 0.5 * expected.norm()) continue;
       const Eigen::Vector2d mid = 0.5 * (pa + pb);
+      const double weight =
+          static_cast<double>(results[2 * p].rays[a] + results[2 * p + 1].rays[it->second]);
       for (int j = 0; j < grid.ny; ++j) {
         if (std::abs(mid.y() - grid.y(j)) > 0.5 * win) continue;
         for (int i = 0; i < grid.nx; ++i) {
           if (std::abs(mid.x() - grid.x(i)) > 0.5 * win) continue;
           const std::size_t k = grid.index(i, j);
-          su[k] += pb.x() - pa.x();
-          sv[k] += pb.y() - pa.y();
+          su[k] += weight * (pb.x() - pa.x());
+          sv[k] += weight * (pb.y() - pa.y());
+          sw[k] += weight;
           ++count[p * grid.size() + k];
         }
       }
@@ -271,8 +307,8 @@ SynthSummary render_piv_frames(const std::vector<FrameScene>& frames, const PivS
     for (std::size_t k = 0; k < grid.size(); ++k) {
       const std::int32_t m = count[p * grid.size() + k];
       if (m == 0) continue;
-      u[p * grid.size() + k] = su[k] / m;
-      v[p * grid.size() + k] = sv[k] / m;
+      u[p * grid.size() + k] = su[k] / sw[k];
+      v[p * grid.size() + k] = sv[k] / sw[k];
     }
   }
   std::vector<double> gx(grid.nx), gy(grid.ny);
@@ -283,7 +319,9 @@ SynthSummary render_piv_frames(const std::vector<FrameScene>& frames, const PivS
   out.write<double>("piv/grid_x", gx, {gx.size()}, {"px", "window centres"});
   out.write<double>("piv/grid_y", gy, {gy.size()}, {"px", "window centres"});
   out.write<double>("piv/u", u, shape,
-                    {"px", "true displacement A→B: mean over the visible beads in each window"});
+                    {"px",
+                     "true displacement A→B: mean over the visible beads in each window, "
+                     "weighted by the sub-pixel rays each bead owns in A and B"});
   out.write<double>("piv/v", v, shape, {"px", "true displacement A→B"});
   out.write<std::int32_t>("piv/count", count, shape, {"", "visible beads averaged per window"});
   out.commit();

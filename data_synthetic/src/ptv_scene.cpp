@@ -95,8 +95,9 @@ AnalyticBed::AnalyticBed(const PtvCase& c) : bed_(c.bed), tracks_(c.tracks) {
   const double y_lo = r + a, y_hi = std::max(y_lo, bed_.depth_m - r - a);
   y_top_ = y_hi;
   const double volume = bed_.chute_width_m * bed_.depth_m * bed_.chute_length_m;
-  const auto target = static_cast<std::size_t>(bed_.volume_fraction * volume /
-                                               (std::numbers::pi * d * d * d / 6.0));
+  const std::size_t target =
+      checked_bead_count(bed_.volume_fraction * volume / (std::numbers::pi * d * d * d / 6.0),
+                         "the bed (bed.chute_length, chute_width, depth, diameter)");
   std::mt19937_64 rng(c.seed);
   start_ = scatter_spheres({-half, y_lo, 0.0}, {half, y_hi, bed_.chute_length_m}, d, target, rng);
   std::uniform_real_distribution<double> angle(0.0, 2.0 * std::numbers::pi);

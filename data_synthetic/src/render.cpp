@@ -93,9 +93,15 @@ void read_render_options(const CaseSection& r, RenderOptions& o) {
   o.photons_at_full_scale = r.number("photons", o.photons_at_full_scale, Range::non_negative());
   o.side_gradient_per_m = r.number("side_gradient", o.side_gradient_per_m);
   o.colour = r.boolean("colour", o.colour);
-  const bool wide =
-      r.integer("bit_depth", o.type == PixelType::u16 ? 16 : 8, Range::closed(8, 16)) > 8;
-  o.type = wide ? PixelType::u16 : PixelType::u8;
+  const auto bits =
+      r.integer("bit_depth", o.type == PixelType::u16 ? o.bits_u16 : 8, Range::closed(8, 16));
+  if (bits % 2 != 0) {
+    throw UserError("key '" + r.key_path("bit_depth") + "' = " + std::to_string(bits) +
+                        " is not one of 8, 10, 12, 14, 16",
+                    r.location("bit_depth"));
+  }
+  o.type = bits > 8 ? PixelType::u16 : PixelType::u8;
+  if (bits > 8) o.bits_u16 = static_cast<int>(bits);
   o.base_rgb = rgb_key(r, "base_rgb", o.base_rgb);
   o.bead_rgb = rgb_key(r, "bead_rgb", o.bead_rgb);
   o.tracer_rgb = rgb_key(r, "tracer_rgb", o.tracer_rgb);
@@ -112,7 +118,7 @@ Image expose(const RayTable& rays, const std::vector<float>& rgb, const RenderOp
   std::normal_distribution<double> gauss(0.0, 1.0);
   const int channels = o.colour ? 3 : 1;
   Image image(w, h, channels, o.type);
-  const double top = o.type == PixelType::u16 ? 65535.0 : 255.0;
+  const double top = o.type == PixelType::u16 ? std::ldexp(1.0, o.bits_u16) - 1.0 : 255.0;
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
       const float* px = &rgb[(static_cast<std::size_t>(y) * w + x) * 3];
@@ -162,6 +168,7 @@ RenderResult render_spheres(const RayTable& rays, const SphereScene& scene,
   rgb.assign(static_cast<std::size_t>(w) * h * 3, 0.0f);
   RenderResult result;
   result.visible.assign(n, 0);
+  result.rays.assign(n, 0);
   result.projected.assign(n, Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN()));
   for (std::size_t i = 0; i < n; ++i) {
     if (const auto p = cam.project(scene.centre[i])) result.projected[i] = *p;
@@ -238,7 +245,10 @@ RenderResult render_spheres(const RayTable& rays, const SphereScene& scene,
               acc += o.base_rgb.cast<float>();
               continue;
             }
-            if (s == times / 2) result.visible[static_cast<std::size_t>(i)] = 1;
+            if (s == times / 2) {
+              result.visible[static_cast<std::size_t>(i)] = 1;
+              ++result.rays[static_cast<std::size_t>(i)];
+            }
             const Eigen::Vector3d d = rays.direction(x, y, sx, sy).cast<double>();
             const Eigen::Vector3d c = position_at(static_cast<std::size_t>(i), tau);
             const Eigen::Vector3d normal = (eye + depth[k] * d - c).normalized();

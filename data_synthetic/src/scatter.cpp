@@ -1,6 +1,10 @@
 #include "scatter.hpp"
 
 #include <algorithm>
+#include <cmath>
+
+#include "chutelab/core/case_file.hpp"
+#include "chutelab/core/error.hpp"
 
 namespace chutelab::synth {
 
@@ -41,6 +45,15 @@ std::vector<Eigen::Vector3d> scatter_spheres(const Eigen::Vector3d& lo, const Ei
     out.push_back(p);
   }
   return out;
+}
+
+std::size_t checked_bead_count(double count, const std::string& what) {
+  if (!(count <= kMaxSceneBeads)) {
+    throw UserError(what + " number " + format_number(std::round(count)) + "; at most " +
+                        format_number(kMaxSceneBeads),
+                    "case file");
+  }
+  return static_cast<std::size_t>(std::max(0.0, count));
 }
 
 bool tracer_of(std::int64_t id, std::uint64_t seed, double fraction) {

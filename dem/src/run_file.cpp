@@ -87,6 +87,7 @@ RunWriter::RunWriter(std::filesystem::path path, const DemCase& dem_case)
   out_.set_attribute("/", "format", std::string(kRunFormat));
   out_.set_attribute("/", "dt_s", dem_case.system.dt_s);
   out_.set_attribute("/", "snapshot_interval_s", dem_case.output.snapshot_interval_s);
+  out_.set_attribute("/", "double_frame_dt_s", dem_case.output.double_frame_dt_s);
   write_species(out_, dem_case.system.species);
   out_.create_group("snapshots");
 }
@@ -269,6 +270,15 @@ RunReader::RunReader(const std::filesystem::path& path) : in_(path) {
   }
   species_ = read_species(in_);
   for (const auto& name : in_.members("snapshots")) groups_.push_back("snapshots/" + name);
+  if (in_.has_attribute("/", "double_frame_dt_s")) {
+    double_frame_dt_s_ = in_.attribute_double("/", "double_frame_dt_s");
+  }
+  dt_s_ = in_.attribute_double("/", "dt_s");
+}
+
+double RunReader::time(std::size_t index) const {
+  CHUTELAB_ASSERT(index < groups_.size());
+  return in_.attribute_double(groups_[index], "time");
 }
 
 Snapshot RunReader::read(std::size_t index) const {

@@ -57,9 +57,14 @@ PinholeCamera piv_camera(const PivSceneOptions& o);
 
 // Beads scattered on the base and moved along the analytic flow: 2·pairs frames.
 std::vector<FrameScene> analytic_frames(const PivSceneOptions& options);
-// The snapshots of a DEM run, consecutive ones forming the pairs (write the run with
-// output.double_frame_dt for the rig's timing). Tracers are chosen by a hash of the id.
-std::vector<FrameScene> dem_frames(const dem::RunReader& run, const PivSceneOptions& options);
+// The double frames of a DEM run written with output.double_frame_dt (the rig's timing): pairs
+// of snapshots that far apart, found by their times; a run without them is a UserError naming
+// `name`. An unpaired snapshot may open the run (a restart starts with one), nowhere else.
+std::vector<std::pair<std::size_t, std::size_t>> double_frame_pairs(const dem::RunReader& run,
+                                                                    const std::string& name);
+// Their frames, A and B of each pair. Tracers are chosen by a hash of the id.
+std::vector<FrameScene> dem_frames(const dem::RunReader& run, const PivSceneOptions& options,
+                                   const std::string& name);
 
 // Renders the frames as DIR/frame_000000.png … (pairing `ab`) and writes DIR/truth.h5.
 struct SynthSummary {

@@ -35,8 +35,11 @@ struct RenderOptions {
   Eigen::Vector3d base_rgb{0.02, 0.02, 0.02};    // black base for PIV (§2.2), white for PTV
   // Non-uniform illumination from side lights (§4.2): brightness × (1 + gradient·x), x spanwise.
   double side_gradient_per_m = 0.0;
-  bool colour = false;                 // RGB output, else gray (Rec. 601 luma)
-  PixelType type = PixelType::u8;      // u8 or u16
+  bool colour = false;             // RGB output, else gray (Rec. 601 luma)
+  PixelType type = PixelType::u8;  // u8 or u16
+  // Significant bits of a u16 image (10, 12, 14 or 16): a 12-bit camera stores 0–4095 in 16-bit
+  // words, and so does the renderer.
+  int bits_u16 = 16;
   double full_scale = 1.0;             // shaded intensity that maps to the largest value
   double photons_at_full_scale = 0.0;  // shot noise (Poisson, Gaussian approximation); 0: none
   double read_noise = 0.0;             // read noise, std as a fraction of full scale
@@ -46,6 +49,7 @@ struct RenderOptions {
 struct RenderResult {
   Image image;
   std::vector<std::uint8_t> visible;       // per sphere: owns at least one sub-pixel ray
+  std::vector<std::uint32_t> rays;         // per sphere: sub-pixel rays it owns (mid-exposure)
   std::vector<Eigen::Vector2d> projected;  // per sphere: image of its centre (NaN behind)
 };
 

@@ -9,8 +9,9 @@ namespace chutelab::synth {
 
 struct SynthRunOptions {
   std::string case_path;
-  std::string out_dir;
+  std::string out_dir;   // written as OUT.tmp/ and renamed into place when complete
   std::string from_run;  // a DEM run file: render its snapshots instead of the analytic scene
+  bool force = false;    // replace a folder that is not empty (else a FieldUserError, "out_dir")
 };
 
 SynthSummary run_synth_piv(const SynthRunOptions& options);

@@ -87,11 +87,17 @@ class RunReader {
   explicit RunReader(const std::filesystem::path& path);
   std::size_t snapshot_count() const { return groups_.size(); }
   Snapshot read(std::size_t index) const;
+  double time(std::size_t index) const;  // of one snapshot, without reading its particles
+  // The run's output.double_frame_dt (0: evenly spaced snapshots) and time step.
+  double double_frame_dt_s() const { return double_frame_dt_s_; }
+  double dt_s() const { return dt_s_; }
   const std::vector<Species>& species() const { return species_; }
 
  private:
   H5Reader in_;
   std::vector<std::string> groups_;
+  double double_frame_dt_s_ = 0.0;
+  double dt_s_ = 0.0;
   std::vector<Species> species_;
 };
 
