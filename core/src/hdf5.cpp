@@ -334,8 +334,19 @@ void H5Writer::write(const std::string& name, std::span<const T> data,
                      ? H5Screate(H5S_SCALAR)
                      : H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
                  H5Sclose);
+  // Data are checksummed (Fletcher-32, in chunks of at most 4 MiB), as the metadata are by the
+  // file format: a damaged byte anywhere is refused when read.
+  const Id dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  if (count > 0 && !dims.empty()) {
+    std::vector<hsize_t> chunk = dims;
+    std::size_t row = sizeof(T);
+    for (std::size_t k = 1; k < chunk.size(); ++k) row *= chunk[k];
+    chunk[0] = std::clamp<hsize_t>((4u << 20) / std::max<std::size_t>(row, 1), 1, chunk[0]);
+    H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data());
+    H5Pset_fletcher32(dcpl.get());
+  }
   const Id ds(H5Dcreate2(file, name.c_str(), native_type<T>(), space.get(), H5P_DEFAULT,
-                         H5P_DEFAULT, H5P_DEFAULT),
+                         dcpl.get(), H5P_DEFAULT),
               H5Dclose);
   if (!ds.valid()) impl_->fail("cannot create dataset '" + name + "'", final_path_);
   if (count > 0 &&
@@ -484,8 +495,8 @@ std::vector<T> H5Reader::read(const std::string& name,
           path_.string());
     }
   }
-  // The data must fit in the file (we write uncompressed): a damaged shape is refused before
-  // anything is allocated for it.
+  // The data must fit in the file (we write uncompressed; checksums add to the storage): a
+  // damaged shape is refused before anything is allocated for it.
   long double bytes = sizeof(T);
   for (auto n : dims) bytes *= static_cast<long double>(n);
   if (bytes > static_cast<long double>(impl_->file_bytes) ||

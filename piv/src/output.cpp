@@ -146,15 +146,20 @@ void write_piv_h5(H5Writer& out, const SequenceResult& result, const PhysicalUni
   }
   if (result.ensemble) write_field_group(out, "ensemble", *result.ensemble);
 
+  // An ensemble run has one field, not a time average of pairs: no mean/ group, and the
+  // velocities below come from the ensemble field, without a standard deviation.
+  const bool ensemble = result.ensemble.has_value();
   const TimeAverage& a = result.average;
   const std::vector<std::size_t> shape = {ny, nx};
-  out.write<double>("mean/u", a.mean_u, shape, {"px", "mean of the valid displacements"});
-  out.write<double>("mean/v", a.mean_v, shape, {"px", "mean of the valid displacements"});
-  out.write<double>("mean/std_u", a.std_u, shape,
-                    {"px", "standard deviation of the valid displacements"});
-  out.write<double>("mean/std_v", a.std_v, shape,
-                    {"px", "standard deviation of the valid displacements"});
-  out.write<std::int32_t>("mean/count", a.count, shape, {"", "number of valid vectors averaged"});
+  if (!ensemble) {
+    out.write<double>("mean/u", a.mean_u, shape, {"px", "mean of the valid displacements"});
+    out.write<double>("mean/v", a.mean_v, shape, {"px", "mean of the valid displacements"});
+    out.write<double>("mean/std_u", a.std_u, shape,
+                      {"px", "standard deviation of the valid displacements"});
+    out.write<double>("mean/std_v", a.std_v, shape,
+                      {"px", "standard deviation of the valid displacements"});
+    out.write<std::int32_t>("mean/count", a.count, shape, {"", "number of valid vectors averaged"});
+  }
 
   if (units.enabled()) {
     std::vector<double> z(nx), x(ny);
@@ -172,8 +177,10 @@ void write_piv_h5(H5Writer& out, const SequenceResult& result, const PhysicalUni
     }
     out.write<double>("velocity/mean_vz", vz, shape, {"m/s", "mean streamwise surface velocity"});
     out.write<double>("velocity/mean_vx", vx, shape, {"m/s", "mean spanwise surface velocity"});
-    out.write<double>("velocity/std_vz", svz, shape, {"m/s", "standard deviation of vz"});
-    out.write<double>("velocity/std_vx", svx, shape, {"m/s", "standard deviation of vx"});
+    if (!ensemble) {
+      out.write<double>("velocity/std_vz", svz, shape, {"m/s", "standard deviation of vz"});
+      out.write<double>("velocity/std_vx", svx, shape, {"m/s", "standard deviation of vx"});
+    }
     out.set_attribute("velocity", "dt_s", units.dt_s);
     out.set_attribute("velocity", "m_per_px", units.m_per_px);
     out.set_attribute("velocity", "origin_x_px", units.origin_x_px);
