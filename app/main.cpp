@@ -99,7 +99,10 @@ int main(int argc, char** argv) {
   chutelab::set_run_context(context);
 
   for (const auto& [sub, action] : actions) {
-    if (sub->parsed()) return chutelab::run_command(sub->get_name(), action, std::cerr);
+    if (sub->parsed()) {
+      const std::string command = command_prefix(app).substr(std::string("chutelab ").size());
+      return chutelab::run_command(command, action, std::cerr);
+    }
   }
   std::cout << app.help();
   return chutelab::kExitUserError;

@@ -26,6 +26,10 @@ constexpr hsize_t kMaxAttributeBytes = 16u << 20;
 
 void silence_hdf5() {
   static const bool once = [] {
+    // A file whose close failed (a full disk) stays open inside HDF5, and closing it again at
+    // exit crashes HDF5 1.10: the library's own exit-time clean-up is left out. The process
+    // ends anyway; the operating system closes the file.
+    H5dont_atexit();
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
     return true;
   }();
