@@ -899,6 +899,17 @@ CellGrid make_cell_grid(const ParticleData& p, const std::array<PeriodicAxis, 3>
       g.size[a] = std::max(cutoff, (*mx - *mn) / g.n[a] * (1.0 + 1e-12));
     }
   }
+  // Cap the cells at a few per particle in all: particles spread along three open axes (a bed
+  // blown apart) would otherwise ask for 4096³ cells. Wider cells only cost list-build time.
+  const double cap = std::max(4096.0, 4.0 * static_cast<double>(p.size()));
+  for (int round = 0; round < 8 && static_cast<double>(g.count()) > cap; ++round) {
+    for (int a = 0; a < 3; ++a) {
+      if (g.periodic[a] || g.n[a] == 1) continue;
+      const int n = std::max(1, g.n[a] / 2);
+      g.size[a] *= static_cast<double>(g.n[a]) / n;
+      g.n[a] = n;
+    }
+  }
   return g;
 }
 

@@ -410,3 +410,53 @@ TEST(SynthCli, BadCaseIsAOneLineErrorAndWritesNothing) {
 
 }  // namespace
 }  // namespace chutelab
+
+namespace chutelab {
+namespace {
+
+TEST(SynthCli, ARestartedRunPairsItsSnapshotsByTime) {
+  // Double frames 1.2 ms apart every 2 ms. The run is cut at t = 2.6 ms, between A (2 ms) and
+  // B (3.2 ms): the restarted file starts with a B. Its pairs must still be 1.2 ms apart, never
+  // B of one pair with A of the next (0.8 ms).
+  chutelab::testing::TempDir dir;
+  std::ofstream(dir / "dem.toml") << R"([dem]
+dt = 2.5e-6
+duration = 0.0065
+[output]
+snapshot_interval = 0.002
+double_frame_dt = 0.0012
+)" << kGlassOnABase << R"([periodic]
+x = [-0.04, 0.04]
+z = [0.4, 0.5]
+[[lattice]]
+species = "glass"
+box = [-0.04, 0.04, 0.0, 0.0031, 0.4, 0.5]
+spacing = 0.0031
+velocity = [0, 0, 1.5]
+)";
+  const std::string dem = "dem " + (dir / "dem.toml").string();
+  std::string err;
+  ASSERT_EQ(run_chutelab(dem + " --out " + (dir / "first.h5").string() + " --duration 0.0026", &err),
+            0)
+      << err;
+  ASSERT_EQ(run_chutelab(dem + " --out " + (dir / "rest.h5").string() + " --restart " +
+                             (dir / "first.checkpoint.h5").string(),
+                         &err),
+            0)
+      << err;
+  std::ofstream(dir / "synth.toml") << piv_camera() << "[sequence]\nseed = 2\n";
+  ASSERT_EQ(run_chutelab("synth piv " + (dir / "synth.toml").string() + " --from " +
+                             (dir / "rest.h5").string() + " --out " + (dir / "frames").string(),
+                         &err),
+            0)
+      << err;
+  const H5Reader truth(dir / "frames" / "truth.h5");
+  const auto t = truth.read<double>("frames/time");
+  // Snapshots of the restarted file: 3.2 (B), 4, 5.2, 6 (A without its B) ms: one pair.
+  ASSERT_EQ(t.size(), 2u);
+  EXPECT_NEAR(t[0], 0.004, 1e-9);
+  EXPECT_NEAR(t[1] - t[0], 0.0012, 1e-9);
+}
+
+}  // namespace
+}  // namespace chutelab
