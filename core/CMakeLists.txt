@@ -29,5 +29,5 @@ chutelab_add_library(core
     OpenMP::OpenMP_CXX
   PRIVATE_DEPS
     opencv_core opencv_imgproc opencv_imgcodecs
-    hdf5::hdf5
+    hdf5::hdf5 ZLIB::ZLIB
 )

@@ -20,7 +20,7 @@ done
 
 packages=(
   cmake ninja-build g++ pkg-config git clang-format
-  libopencv-dev libeigen3-dev libceres-dev libfftw3-dev libhdf5-dev hdf5-tools
+  libopencv-dev libeigen3-dev libceres-dev libfftw3-dev libhdf5-dev hdf5-tools zlib1g-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libtomlplusplus-dev
 )
 missing=()

@@ -2,9 +2,13 @@
 
 #include <glob.h>
 
+#include <zlib.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cstring>
+#include <fstream>
+#include <iterator>
 #include <opencv2/core.hpp>
 #include <opencv2/core/utils/logger.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -108,9 +112,42 @@ void require_readable_file(const std::filesystem::path& path) {
   if (!std::filesystem::is_regular_file(path, ec)) throw UserError("not a file", path.string());
 }
 
+// libpng, under OpenCV, prints its own "libpng error: ..." on stderr before OpenCV gives up on
+// a damaged file. The chunks of a PNG are checked here first (lengths, CRCs, IEND), so that a
+// damaged file becomes our one-line error and libpng only ever sees whole files.
+void check_png_chunks(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), {});
+  static constexpr unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (bytes.size() < 8 || !std::equal(kSignature, kSignature + 8, bytes.begin())) {
+    throw UserError("not a PNG file (no PNG signature)", path.string());
+  }
+  std::size_t at = 8;
+  while (true) {
+    if (bytes.size() - at < 12) throw UserError("damaged PNG: truncated", path.string());
+    const std::uint32_t length = (std::uint32_t{bytes[at]} << 24) |
+                                 (std::uint32_t{bytes[at + 1]} << 16) |
+                                 (std::uint32_t{bytes[at + 2]} << 8) | bytes[at + 3];
+    if (length > bytes.size() - at - 12) throw UserError("damaged PNG: truncated", path.string());
+    const unsigned char* type = &bytes[at + 4];
+    const uLong crc = crc32(crc32(0L, Z_NULL, 0), type, 4 + length);
+    const unsigned char* stored = type + 4 + length;
+    const uLong expected = (uLong{stored[0]} << 24) | (uLong{stored[1]} << 16) |
+                           (uLong{stored[2]} << 8) | uLong{stored[3]};
+    if (crc != expected) {
+      throw UserError("damaged PNG: checksum of chunk '" + std::string(type, type + 4) +
+                          "' at byte " + std::to_string(at) + " does not match",
+                      path.string());
+    }
+    if (std::equal(type, type + 4, "IEND")) return;
+    at += 12 + length;
+  }
+}
+
 Image read_page(const std::filesystem::path& path, int page) {
   quiet_opencv();
   require_readable_file(path);
+  if (lower_extension(path) == ".png") check_png_chunks(path);
   cv::Mat mat;
   try {
     if (page == 0) {

@@ -1,6 +1,7 @@
 #include "chutelab/core/run_context.hpp"
 
 #include <omp.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -33,6 +34,11 @@ const RunContext& run_context() {
 
 int thread_count() {
   return omp_get_max_threads();
+}
+
+double physical_memory_bytes() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), size = ::sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && size > 0 ? static_cast<double>(pages) * static_cast<double>(size) : 0.0;
 }
 
 std::string utc_timestamp() {

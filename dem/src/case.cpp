@@ -278,6 +278,10 @@ void read_particles(const CaseSection& root, DemCase& out, const std::filesystem
                           std::to_string(kMaxParticles) + " in all (about 0.5 kB of memory each)",
                       s.location("spacing"));
     }
+    if (total < 1.0) {
+      throw UserError("this lattice holds no particle: the box is smaller than the spacing",
+                      s.location("box"));
+    }
     const int nx = static_cast<int>(count(box[0], box[1]));
     const int ny = static_cast<int>(count(box[2], box[3]));
     const int nz = static_cast<int>(count(box[4], box[5]));
@@ -431,7 +435,7 @@ std::optional<std::string> initial_state_problem(const std::vector<ParticleInit>
                                                  const SystemConfig& config) {
   if (particles.size() > kMaxParticles) {
     return std::to_string(particles.size()) + " particles: at most " +
-           std::to_string(kMaxParticles) + " (about 0.5 kB of memory each)";
+           std::to_string(kMaxParticles) + " (about 1 kB of memory each)";
   }
   const auto id = [](const ParticleInit& p) { return "particle " + std::to_string(p.id) + ": "; };
   const auto finite = [](Vec3 v) {

@@ -11,6 +11,7 @@
 #include "chutelab/core/field_error.hpp"
 #include "chutelab/core/outputs.hpp"
 #include "chutelab/core/progress.hpp"
+#include "chutelab/core/run_context.hpp"
 #include "chutelab/dem/case.hpp"
 #include "chutelab/dem/run_file.hpp"
 
@@ -98,6 +99,20 @@ DemRunSummary run_dem(const DemRunOptions& o) {
              format_number(wanted_steps) + " steps; at most " + format_number(kMaxSteps));
   }
   const auto total = static_cast<std::uint64_t>(wanted_steps);
+  // The memory the engine will hold, said before the work (a large lattice takes a while to
+  // build) and refused when the machine does not have it.
+  const double particles = static_cast<double>(dem_case.particles.size());
+  const double memory = particles * kBytesPerParticle, installed = physical_memory_bytes();
+  if (installed > 0.0 && memory > 0.8 * installed) {
+    fail("case_path", format_number(particles) + " particles need about " +
+                          format_number(std::round(memory / 1e9)) +
+                          " GB of memory; this machine has " +
+                          format_number(std::round(installed / 1e9)) + " GB");
+  }
+  if (!run_context().quiet && particles >= 1e6) {
+    std::fprintf(stderr, "dem: %.0f particles, about %.1f GB of memory, %.3g steps\n", particles,
+                 memory / 1e9, wanted_steps);
+  }
   System system(dem_case.system);
   std::size_t next_snapshot = 0;
   if (o.restart.empty()) {

@@ -186,7 +186,7 @@ TEST(PivCli, BadInputIsOneLineExitOneAndNoOutput) {
        "passes[0].overlap: 1 must be in [0, 1) (--overlap)"},
       {"empty glob", "--sequence '" + (dir / "*.tif").string() + "'", "no files match the pattern"},
       {"unreadable", a + " " + (dir / "broken.png").string(),
-       "unreadable or empty image (" + (dir / "broken.png").string() + ")"},
+       "not a PNG file (no PNG signature) (" + (dir / "broken.png").string() + ")"},
       {"missing", a + " " + (dir / "none.png").string(), "no such file"},
       {"bad pairing", "--sequence " + a + " --pairing xy",
        "'xy' is not ab, consecutive or skip:N (--pairing)"},

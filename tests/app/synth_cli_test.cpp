@@ -436,8 +436,8 @@ velocity = [0, 0, 1.5]
 )";
   const std::string dem = "dem " + (dir / "dem.toml").string();
   std::string err;
-  ASSERT_EQ(run_chutelab(dem + " --out " + (dir / "first.h5").string() + " --duration 0.0026", &err),
-            0)
+  ASSERT_EQ(
+      run_chutelab(dem + " --out " + (dir / "first.h5").string() + " --duration 0.0026", &err), 0)
       << err;
   ASSERT_EQ(run_chutelab(dem + " --out " + (dir / "rest.h5").string() + " --restart " +
                              (dir / "first.checkpoint.h5").string(),

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <iterator>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -170,8 +171,28 @@ TEST(ImageSequence, BadInputsAreUserErrorsNamingTheInput) {
     FAIL() << "garbage accepted";
   } catch (const UserError& e) {
     EXPECT_EQ(e.input(), garbage.string());
-    EXPECT_EQ(e.problem(), "unreadable or empty image");
+    EXPECT_EQ(e.problem(), "not a PNG file (no PNG signature)");
   }
+  // A whole PNG cut short, and one with a byte of its image data changed: refused by their
+  // chunk lengths and CRCs before libpng sees them (it would print its own line first).
+  Image image(32, 16, 1, PixelType::u8);
+  for (int x = 0; x < 32; ++x) image.at<std::uint8_t>(x, x % 16) = 200;
+  write_image(dir / "whole.png", image);
+  std::ifstream in(dir / "whole.png", std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  std::ofstream(dir / "cut.png", std::ios::binary) << bytes.substr(0, bytes.size() - 20);
+  std::string flipped = bytes;
+  flipped[bytes.find("IDAT") + 8] ^= 0x10;
+  std::ofstream(dir / "flipped.png", std::ios::binary) << flipped;
+  for (const char* name : {"cut.png", "flipped.png"}) {
+    try {
+      read_image(dir / name);
+      FAIL() << name << " accepted";
+    } catch (const UserError& e) {
+      EXPECT_EQ(e.problem().rfind("damaged PNG", 0), 0u) << e.problem();
+    }
+  }
+  EXPECT_EQ(read_image(dir / "whole.png").width(), 32);
   EXPECT_THROW(read_image(dir / "missing.png"), UserError);
   EXPECT_THROW(ImageSequence::open(dir.path().string()), UserError);  // no images in it
 }

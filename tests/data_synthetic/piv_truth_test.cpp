@@ -72,10 +72,11 @@ TEST(PivTruth, OnATwoLayerBedIsWhatPivMeasures) {
   const double dt = o.dt_s;
   std::mt19937_64 rng(11);
   const double half_x = 0.5 * 128 * m_per_px + 4 * d, half_z = 0.5 * 256 * m_per_px + 4 * d;
-  const auto low = random_layer(-half_x, half_x, o.camera_z_m - half_z, o.camera_z_m + half_z, d,
-                                6000, rng);
+  const auto low =
+      random_layer(-half_x, half_x, o.camera_z_m - half_z, o.camera_z_m + half_z, d, 6000, rng);
   // Most of the lower layer shows as slivers between the beads above.
-  const auto top = dense_layer(-half_x, half_x, o.camera_z_m - half_z, o.camera_z_m + half_z, d, rng);
+  const auto top =
+      dense_layer(-half_x, half_x, o.camera_z_m - half_z, o.camera_z_m + half_z, d, rng);
   std::vector<FrameScene> frames(2);
   for (int f = 0; f < 2; ++f) {
     FrameScene& fs = frames[f];

@@ -25,6 +25,9 @@ const RunContext& run_context();
 // The number of OpenMP threads parallel regions will use.
 int thread_count();
 
+// The machine's physical memory, bytes (0 if unknown): the bound for up-front estimates.
+double physical_memory_bytes();
+
 // Current UTC time as ISO 8601 ("2026-12-13T02:46:23Z"), for file provenance.
 std::string utc_timestamp();
 

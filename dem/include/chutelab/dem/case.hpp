@@ -39,7 +39,10 @@ std::vector<ParticleInit> read_particle_csv(const std::filesystem::path& path,
                                             const std::vector<Species>& species);
 
 // Limits on a starting state (docs/dem.md "Limits"): beyond them a run is a mistake, not physics.
-inline constexpr std::size_t kMaxParticles = 20'000'000;  // about 10 GB of engine state
+inline constexpr std::size_t kMaxParticles = 20'000'000;
+// Engine state per particle: 0.6 kB measured on a loose lattice; contacts and lists of a dense
+// bed add to it. Runs needing more than 80 % of the machine's memory are refused up front.
+inline constexpr double kBytesPerParticle = 1000.0;
 inline constexpr double kMaxCoordinate_m = 1e4;
 inline constexpr double kMaxSpeed_m_s = 1e3;
 inline constexpr double kMaxSpin_rad_s = 1e6;
