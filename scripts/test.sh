@@ -14,5 +14,6 @@ if [ ! -f "$build_dir/CTestTestfile.cmake" ]; then
 fi
 # Sanitizer builds: fail on the first report, and keep UBSan's stack for the log.
 export ASAN_OPTIONS=${ASAN_OPTIONS:-abort_on_error=1:detect_leaks=1}
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/tests/lsan.supp:print_suppressions=0}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 ctest --test-dir "$build_dir" --output-on-failure --timeout 600 -j "$(nproc)" "$@"
