@@ -58,6 +58,7 @@ constexpr FieldInput kPivFlags[] = {
     {"preprocess.cap_k", "--cap"},
     {"preprocess.clahe_clip", "--clahe"},
     {"sequence_options.ensemble", "--ensemble"},
+    {"sequence_options.first_pair", "--first-pair"},
     {"units.dt_s", "--dt"},
     {"units.m_per_px", "--scale"},
     {"units.origin", "--origin"},

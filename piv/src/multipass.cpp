@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "chutelab/core/error.hpp"
+#include "chutelab/core/field_error.hpp"
 #include "chutelab/core/parallel.hpp"
 #include "chutelab/core/progress.hpp"
 #include "chutelab/core/run_context.hpp"
@@ -163,14 +164,14 @@ bool finish_pass(const PivOptions& options, int run, int passes, PassOutput&& ou
 
 PivProcessor::PivProcessor(PivOptions options, int width, int height)
     : options_(std::move(options)), width_(width), height_(height) {
-  if (auto error = options_.validate())
-    throw UserError(error->field + " " + error->problem, "PIV options");
+  if (auto error = options_.validate()) throw FieldUserError(*error);
   for (std::size_t p = 0; p < options_.passes.size(); ++p) {
     const PassOptions& po = options_.passes[p];
     if (po.window > width || po.window > height) {
-      throw UserError("window " + std::to_string(po.window) + " px is larger than the " +
-                          std::to_string(width) + "x" + std::to_string(height) + " px image",
-                      "--window");
+      throw FieldUserError({"passes[" + std::to_string(p) + "].window",
+                            std::to_string(po.window) + " px is larger than the " +
+                                std::to_string(width) + "x" + std::to_string(height) +
+                                " px image"});
     }
     Pass pass;
     pass.window = po.window;

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "chutelab/core/error.hpp"
+#include "chutelab/core/field_error.hpp"
 #include "chutelab/core/parallel.hpp"
 #include "chutelab/core/progress.hpp"
 #include "chutelab/core/run_context.hpp"
@@ -149,11 +150,11 @@ SequenceResult process_sequence(const ImageSequence& seq, const PivOptions& opti
   SequenceResult result;
   auto all = make_pairs(seq.size(), so.pairing);
   if (so.first_pair >= all.size()) {
-    throw UserError("the sequence has " + std::to_string(seq.size()) + " frames, which make " +
-                        std::to_string(all.size()) + " pairs with pairing " +
-                        to_string(so.pairing) + "; none left from pair " +
-                        std::to_string(so.first_pair),
-                    "--sequence");
+    throw FieldUserError({"sequence_options.first_pair",
+                          "the sequence has " + std::to_string(seq.size()) +
+                              " frames, which make " + std::to_string(all.size()) +
+                              " pairs with pairing " + to_string(so.pairing) +
+                              "; none left from pair " + std::to_string(so.first_pair)});
   }
   const std::size_t end =
       so.max_pairs == 0 ? all.size() : std::min(all.size(), so.first_pair + so.max_pairs);

@@ -178,7 +178,7 @@ TEST(PivCli, BadInputIsOneLineExitOneAndNoOutput) {
       {"size mismatch", a + " " + (dir / "small.png").string(),
        "image B is 50x40 px but image A is 160x96 (" + (dir / "small.png").string() + ")"},
       {"window too large", a + " " + b + " --window 128",
-       "window 128 px is larger than the 160x96 px image (--window)"},
+       "passes[0].window: 128 px is larger than the 160x96 px image (--window)"},
       {"odd window", a + " " + b + " --window 32,15",
        "passes[1].window: 15 is odd: windows must be even (--window)"},
       {"zero window", a + " " + b + " --window 0", "passes[0].window: 0 is too small"},
