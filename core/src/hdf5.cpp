@@ -349,8 +349,8 @@ void H5Writer::write(const std::string& name, std::span<const T> data,
     H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data());
     H5Pset_fletcher32(dcpl.get());
   }
-  const Id ds(H5Dcreate2(file, name.c_str(), native_type<T>(), space.get(), H5P_DEFAULT,
-                         dcpl.get(), H5P_DEFAULT),
+  const Id ds(H5Dcreate2(file, name.c_str(), native_type<T>(), space.get(), H5P_DEFAULT, dcpl.get(),
+                         H5P_DEFAULT),
               H5Dclose);
   if (!ds.valid()) impl_->fail("cannot create dataset '" + name + "'", final_path_);
   if (count > 0 &&

@@ -51,6 +51,10 @@ std::optional<FieldError> check_output_files(const std::vector<NamedPath>& input
     if (fs::is_directory(out.path, ec)) {
       return FieldError{out.field, name + " is a folder; give a file name"};
     }
+    // A device or pipe would be replaced by the rename that commits the output.
+    if (fs::exists(out.path, ec) && !fs::is_regular_file(out.path, ec)) {
+      return FieldError{out.field, name + " is not a regular file (a device or pipe?)"};
+    }
     if (auto e = check_folder_writable(out.path.parent_path(), out.field)) return e;
     const fs::path r = resolved(out.path);
     fs::path r_tmp = r;

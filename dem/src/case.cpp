@@ -7,7 +7,6 @@
 #include <limits>
 #include <numbers>
 #include <sstream>
-#include <unordered_map>
 
 #include "chutelab/core/error.hpp"
 #include "chutelab/core/field_error.hpp"
@@ -355,65 +354,105 @@ double separation(double a, double b, const PeriodicAxis& axis) {
   return d;
 }
 
-// Cells of at least the largest diameter; along a periodic axis they tile the period.
+// Cells of at least the largest diameter in a dense grid (counting sort): along a periodic
+// axis they tile the period, along the others the particles' extent, coarsened until there are
+// at most a few cells per particle (a few particles far away must not make a huge grid).
 struct OverlapGrid {
   std::array<double, 3> lo{}, size{};
-  std::array<long long, 3> n{};  // cells along a periodic axis; 0 on the others
-  std::array<long long, 3> cell(const Vec3& p) const {
-    const double v[3] = {p.x, p.y, p.z};
-    std::array<long long, 3> c{};
-    for (int a = 0; a < 3; ++a) {
-      c[a] = static_cast<long long>(std::floor((v[a] - lo[a]) / size[a]));
-      if (n[a] > 0) c[a] = ((c[a] % n[a]) + n[a]) % n[a];
+  std::array<long long, 3> n{1, 1, 1};
+  std::array<bool, 3> periodic{};
+  long long coord(int a, double v) const {
+    long long c = static_cast<long long>(std::floor((v - lo[a]) / size[a]));
+    if (periodic[a]) return ((c % n[a]) + n[a]) % n[a];
+    return std::clamp(c, 0LL, n[a] - 1);
+  }
+  // The distinct neighbour coordinates of c along axis a (a period of one or two cells
+  // reaches the same cell from both sides).
+  int neighbours(int a, long long c, long long out[3]) const {
+    int k = 0;
+    for (long long d = -1; d <= 1; ++d) {
+      long long m = c + d;
+      if (periodic[a]) {
+        m = ((m % n[a]) + n[a]) % n[a];
+      } else if (m < 0 || m >= n[a]) {
+        continue;
+      }
+      if (std::find(out, out + k, m) == out + k) out[k++] = m;
     }
-    return c;
+    return k;
   }
 };
 
-struct CellHash {
-  std::size_t operator()(const std::array<long long, 3>& c) const {
-    return static_cast<std::size_t>(c[0] * 73856093LL ^ c[1] * 19349663LL ^ c[2] * 83492791LL);
+OverlapGrid overlap_grid(const std::vector<ParticleInit>& particles, double dmax,
+                         const std::array<PeriodicAxis, 3>& periodic) {
+  OverlapGrid g;
+  for (int a = 0; a < 3; ++a) {
+    g.size[a] = dmax;
+    g.periodic[a] = periodic[a].enabled;
+    if (periodic[a].enabled) {
+      g.lo[a] = periodic[a].lo;
+      g.n[a] = std::max(1LL, static_cast<long long>(periodic[a].length() / dmax));
+      g.size[a] = periodic[a].length() / static_cast<double>(g.n[a]);
+      continue;
+    }
+    double mn = std::numeric_limits<double>::infinity(), mx = -mn;
+    for (const auto& p : particles) {
+      const double v = a == 0 ? p.position.x : a == 1 ? p.position.y : p.position.z;
+      mn = std::min(mn, v);
+      mx = std::max(mx, v);
+    }
+    g.lo[a] = mn;
+    g.n[a] = static_cast<long long>(std::min(1e6, std::floor((mx - mn) / dmax) + 1.0));
   }
-};
+  const double cap = std::max(1e6, 4.0 * static_cast<double>(particles.size()));
+  while (static_cast<double>(g.n[0]) * static_cast<double>(g.n[1]) * static_cast<double>(g.n[2]) >
+         cap) {
+    for (int a = 0; a < 3; ++a) {
+      if (g.periodic[a] || g.n[a] == 1) continue;
+      g.n[a] = (g.n[a] + 1) / 2;
+      g.size[a] *= 2.0;
+    }
+  }
+  return g;
+}
 
 }  // namespace
 
 std::optional<Overlap> find_initial_overlap(const std::vector<ParticleInit>& particles,
                                             const std::vector<Species>& species,
                                             const std::array<PeriodicAxis, 3>& periodic) {
+  if (particles.empty()) return std::nullopt;
   double dmax = 0.0;
   for (const auto& s : species) dmax = std::max(dmax, s.diameter_m);
-  OverlapGrid grid;
-  for (int a = 0; a < 3; ++a) {
-    grid.size[a] = dmax;
-    if (periodic[a].enabled) {
-      grid.lo[a] = periodic[a].lo;
-      grid.n[a] = std::max(1LL, static_cast<long long>(periodic[a].length() / dmax));
-      grid.size[a] = periodic[a].length() / static_cast<double>(grid.n[a]);
-    }
-  }
-  // Overlapping pairs share or neighbour a cell, across periodic boundaries too.
-  std::unordered_map<std::array<long long, 3>, std::vector<std::size_t>, CellHash> cells;
-  for (std::size_t i = 0; i < particles.size(); ++i)
-    cells[grid.cell(particles[i].position)].push_back(i);
-  std::vector<std::array<long long, 3>> visited;
+  const OverlapGrid g = overlap_grid(particles, dmax, periodic);
+  const auto flat = [&](long long x, long long y, long long z) {
+    return static_cast<std::size_t>((z * g.n[1] + y) * g.n[0] + x);
+  };
+  // Particles sorted by cell: start[c] … start[c + 1] in `order`.
+  const std::size_t cells = static_cast<std::size_t>(g.n[0] * g.n[1] * g.n[2]);
+  std::vector<std::array<long long, 3>> coord(particles.size());
+  std::vector<std::size_t> start(cells + 1, 0), order(particles.size());
   for (std::size_t i = 0; i < particles.size(); ++i) {
-    const auto c = grid.cell(particles[i].position);
+    const Vec3& p = particles[i].position;
+    coord[i] = {g.coord(0, p.x), g.coord(1, p.y), g.coord(2, p.z)};
+    ++start[flat(coord[i][0], coord[i][1], coord[i][2]) + 1];
+  }
+  for (std::size_t c = 0; c < cells; ++c) start[c + 1] += start[c];
+  std::vector<std::size_t> fill(start.begin(), start.end() - 1);
+  for (std::size_t i = 0; i < particles.size(); ++i) {
+    order[fill[flat(coord[i][0], coord[i][1], coord[i][2])]++] = i;
+  }
+  for (std::size_t i = 0; i < particles.size(); ++i) {
     const double ri = species[particles[i].species].radius();
-    visited.clear();
-    for (long long dz = -1; dz <= 1; ++dz) {
-      for (long long dy = -1; dy <= 1; ++dy) {
-        for (long long dx = -1; dx <= 1; ++dx) {
-          std::array<long long, 3> nb{c[0] + dx, c[1] + dy, c[2] + dz};
-          for (int a = 0; a < 3; ++a) {
-            if (grid.n[a] > 0) nb[a] = ((nb[a] % grid.n[a]) + grid.n[a]) % grid.n[a];
-          }
-          // A period of one or two cells reaches the same cell twice.
-          if (std::find(visited.begin(), visited.end(), nb) != visited.end()) continue;
-          visited.push_back(nb);
-          const auto it = cells.find(nb);
-          if (it == cells.end()) continue;
-          for (std::size_t j : it->second) {
+    long long nx[3], ny[3], nz[3];
+    const int cx = g.neighbours(0, coord[i][0], nx), cy = g.neighbours(1, coord[i][1], ny),
+              cz = g.neighbours(2, coord[i][2], nz);
+    for (int kz = 0; kz < cz; ++kz) {
+      for (int ky = 0; ky < cy; ++ky) {
+        for (int kx = 0; kx < cx; ++kx) {
+          const std::size_t c = flat(nx[kx], ny[ky], nz[kz]);
+          for (std::size_t e = start[c]; e < start[c + 1]; ++e) {
+            const std::size_t j = order[e];
             if (j <= i) continue;
             const Vec3 &pi = particles[i].position, &pj = particles[j].position;
             const Vec3 d{separation(pi.x, pj.x, periodic[0]), separation(pi.y, pj.y, periodic[1]),

@@ -149,10 +149,8 @@ DemRunSummary run_dem(const DemRunOptions& o) {
   std::error_code ec;
   const auto space = std::filesystem::space(std::filesystem::absolute(o.out).parent_path(), ec);
   if (!ec && run_bytes > static_cast<double>(space.available)) {
-    fail("out", "the run file needs about " + format_number(std::round(run_bytes / 1e6)) +
-                    " MB, its disk has " +
-                    format_number(std::round(static_cast<double>(space.available) / 1e6)) +
-                    " MB free");
+    fail("out", "the run file needs about " + format_bytes(run_bytes) + ", its disk has " +
+                    format_bytes(static_cast<double>(space.available)) + " free (disk full)");
   }
   const auto is_snapshot = [&](std::uint64_t step) {
     return step % snap_every == 0 || (second > 0 && step % snap_every == second);

@@ -290,6 +290,13 @@ Snapshot RunReader::read(std::size_t index) const {
   s.id = in_.read<std::int64_t>(g + "/id", {kAnyExtent});
   const auto n = static_cast<std::int64_t>(s.id.size());
   s.species = in_.read<std::int32_t>(g + "/species", {n});
+  for (const std::int32_t sp : s.species) {
+    if (sp < 0 || sp >= static_cast<std::int32_t>(species_.size())) {
+      throw UserError(g + " has species index " + std::to_string(sp) + " of " +
+                          std::to_string(species_.size()) + " species",
+                      in_.path().string());
+    }
+  }
   s.position = in_.read<double>(g + "/position", {n, 3});
   s.velocity = in_.read<double>(g + "/velocity", {n, 3});
   s.angular_velocity = in_.read<double>(g + "/angular_velocity", {n, 3});

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -226,6 +227,7 @@ class Battery : public ::testing::Test {
     fs::create_directories(dir_ / "one_frame");
     write_image(dir_ / "one_frame" / "f1.png", a);
   }
+  void TearDown() override { std::printf("[ battery  ] %zu bad inputs refused\n", count_); }
   void run_all(const std::vector<BadInput>& cases) {
     for (const auto& c : cases) expect_refused(c, out_);
     count_ += cases.size();
@@ -513,6 +515,7 @@ TEST_F(Battery, PivFlagsAndImages) {
       {"--out is image A", "piv " + a + " " + b + " --out " + a, "overwrite an input"},
       {"--csv is image B", pair + " --csv " + b, "overwrite an input"},
       {"--csv is --out", pair + " --csv " + (out_ / "p.h5").string(), "another output"},
+      {"--csv is a device", pair + " --csv /dev/null", "not a regular file"},
       {"--out is a folder", "piv " + a + " " + b + " --out " + (out_ / "dir.h5").string(),
        "is a folder"},
       {"--out in a missing folder",
