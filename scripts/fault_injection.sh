@@ -113,7 +113,7 @@ echo "fault injection: $exe"
 full="$work/full"
 if try_mount "$full" size=64k; then
   # Refused up front (the run file would not fit) or when a write fails: either names the disk.
-  expect_error "dem, full disk" "disk full|MB free" "$exe" --quiet dem "$work/case.toml" --out "$full/run.h5"
+  expect_error "dem, full disk" "disk full" "$exe" --quiet dem "$work/case.toml" --out "$full/run.h5"
   no_partial_outputs "dem, full disk" "$full"
   expect_error "piv, full disk" "disk full.*$full" \
     "$exe" --quiet piv "$a" "$b" --window 16 --overlap 0.75 --out "$full/p.h5" --csv "$full/p.csv"

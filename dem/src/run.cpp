@@ -81,6 +81,19 @@ std::optional<std::int64_t> non_finite_particle(const ParticleData& p) {
   return std::nullopt;
 }
 
+// "950 kB", "3.2 MB", "12 GB": sizes in messages.
+std::string format_bytes(double bytes) {
+  const char* units[] = {"bytes", "kB", "MB", "GB", "TB"};
+  int u = 0;
+  while (bytes >= 1000.0 && u < 4) {
+    bytes /= 1000.0;
+    ++u;
+  }
+  char text[32];
+  std::snprintf(text, sizeof text, bytes < 10.0 && u > 0 ? "%.1f %s" : "%.0f %s", bytes, units[u]);
+  return text;
+}
+
 // Bytes of one snapshot in RUN.h5 (id, species, three vectors and a radius per particle).
 constexpr double kSnapshotBytesPerParticle = 8 + 4 + 3 * 24 + 4;
 
@@ -104,10 +117,8 @@ DemRunSummary run_dem(const DemRunOptions& o) {
   const double particles = static_cast<double>(dem_case.particles.size());
   const double memory = particles * kBytesPerParticle, installed = physical_memory_bytes();
   if (installed > 0.0 && memory > 0.8 * installed) {
-    fail("case_path", format_number(particles) + " particles need about " +
-                          format_number(std::round(memory / 1e9)) +
-                          " GB of memory; this machine has " +
-                          format_number(std::round(installed / 1e9)) + " GB");
+    fail("case_path", format_number(particles) + " particles need about " + format_bytes(memory) +
+                          " of memory; this machine has " + format_bytes(installed));
   }
   if (!run_context().quiet && particles >= 1e6) {
     std::fprintf(stderr, "dem: %.0f particles, about %.1f GB of memory, %.3g steps\n", particles,
