@@ -51,6 +51,7 @@ void write_trajectory_rows(AtomicTextFile& csv, const System& s,
 }
 
 void validate_options(const DemRunOptions& o) {
+  if (o.out.empty()) fail("out", "no run file given");
   if (o.duration_s && !(*o.duration_s > 0.0 && std::isfinite(*o.duration_s))) {
     fail("duration_s", format_number(*o.duration_s) + " must be finite and > 0");
   }

@@ -6,6 +6,7 @@ chutelab_add_test(core_tests
     grid_test.cpp
     hdf5_test.cpp
     image_io_test.cpp
+    outputs_test.cpp
     progress_test.cpp
   DEPS chutelab::core opencv_core opencv_imgcodecs
 )
