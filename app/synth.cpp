@@ -13,7 +13,7 @@ namespace {
 
 // Which flag sets which SynthRunOptions field.
 constexpr FieldInput kSynthFlags[] = {
-    {"case_path", "case"}, {"out_dir", "--out"}, {"from_run", "--from"}};
+    {"case_path", "case"}, {"out_dir", "--out"}, {"from_run", "--from"}, {"force", "--force"}};
 
 using Runner = synth::SynthSummary (*)(const synth::SynthRunOptions&);
 

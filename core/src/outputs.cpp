@@ -70,7 +70,8 @@ std::optional<FieldError> check_output_files(const std::vector<NamedPath>& input
   return std::nullopt;
 }
 
-std::optional<FieldError> check_output_folder(const NamedPath& folder, bool replace) {
+std::optional<FieldError> check_output_folder(const NamedPath& folder,
+                                              const ReplaceOption& replace) {
   if (folder.path.empty()) return FieldError{folder.field, "no output folder given"};
   std::error_code ec;
   fs::path p = folder.path.lexically_normal();
@@ -80,11 +81,11 @@ std::optional<FieldError> check_output_folder(const NamedPath& folder, bool repl
   if (fs::exists(p, ec)) {
     if (!fs::is_directory(p, ec))
       return FieldError{folder.field, name + " exists and is not a folder"};
-    if (!replace && !fs::is_empty(p, ec)) {
-      return FieldError{folder.field,
+    if (!replace.enabled && !fs::is_empty(p, ec)) {
+      return FieldError{replace.field,
                         name +
                             " is not empty (an earlier run's frames would mix with these); "
-                            "give a new folder, or --force to replace it"};
+                            "give a new folder, or ask for it to be replaced"};
     }
   }
   return std::nullopt;

@@ -63,8 +63,10 @@ TEST(Outputs, AFolderAppearsWhenPublishedAndReplacesOnlyWhenAskedTo) {
   const auto out = dir / "frames";
   std::filesystem::create_directories(out);
   std::ofstream(out / "old.png") << "old";
-  EXPECT_TRUE(check_output_folder({out, "out_dir"}, false).has_value());  // not empty
-  EXPECT_FALSE(check_output_folder({out, "out_dir"}, true).has_value());
+  const auto error = check_output_folder({out, "out_dir"}, {false, "force"});  // not empty
+  ASSERT_TRUE(error.has_value());
+  EXPECT_EQ(error->field, "force");  // the option that would allow it
+  EXPECT_FALSE(check_output_folder({out, "out_dir"}, {true, "force"}).has_value());
   {
     StagedFolder staged(out, /*replace=*/true);
     std::ofstream(staged.path() / "new.png") << "new";
