@@ -50,9 +50,7 @@ std::string hdf5_error_text() {
   H5Eclear2(H5E_DEFAULT);
   for (const std::string& line : lines) {
     const auto errno_at = line.find("errno = ");
-    if (errno_at != std::string::npos && std::atoi(line.c_str() + errno_at + 8) == ENOSPC) {
-      return "disk full";
-    }
+    if (errno_at != std::string::npos) return os_error_text(std::atoi(line.c_str() + errno_at + 8));
     const std::string key = "error message = '";
     const auto at = line.find(key);
     if (at != std::string::npos) {

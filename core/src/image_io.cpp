@@ -8,7 +8,6 @@
 #include <cctype>
 #include <cstring>
 #include <fstream>
-#include <iterator>
 #include <opencv2/core.hpp>
 #include <opencv2/core/utils/logger.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -115,9 +114,13 @@ void require_readable_file(const std::filesystem::path& path) {
 // libpng, under OpenCV, prints its own "libpng error: ..." on stderr before OpenCV gives up on
 // a damaged file. The chunks of a PNG are checked here first (lengths, CRCs, IEND), so that a
 // damaged file becomes our one-line error and libpng only ever sees whole files.
-void check_png_chunks(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), {});
+// The file's bytes, decoded from memory by the caller: a PNG is read once.
+std::vector<unsigned char> checked_png_bytes(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  std::vector<unsigned char> bytes(
+      static_cast<std::size_t>(std::max<std::streamoff>(0, in.tellg())));
+  in.seekg(0);
+  in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
   static constexpr unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
   if (bytes.size() < 8 || !std::equal(kSignature, kSignature + 8, bytes.begin())) {
     throw UserError("not a PNG file (no PNG signature)", path.string());
@@ -139,7 +142,7 @@ void check_png_chunks(const std::filesystem::path& path) {
                           "' at byte " + std::to_string(at) + " does not match",
                       path.string());
     }
-    if (std::equal(type, type + 4, "IEND")) return;
+    if (std::equal(type, type + 4, "IEND")) return bytes;
     at += 12 + length;
   }
 }
@@ -147,10 +150,12 @@ void check_png_chunks(const std::filesystem::path& path) {
 Image read_page(const std::filesystem::path& path, int page) {
   quiet_opencv();
   require_readable_file(path);
-  if (lower_extension(path) == ".png") check_png_chunks(path);
+  const bool png = lower_extension(path) == ".png";
   cv::Mat mat;
   try {
-    if (page == 0) {
+    if (png) {
+      mat = cv::imdecode(checked_png_bytes(path), cv::IMREAD_UNCHANGED);
+    } else if (page == 0) {
       mat = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
     } else {
       std::vector<cv::Mat> mats;

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <system_error>
@@ -70,17 +71,28 @@ std::optional<FieldError> check_output_files(const std::vector<NamedPath>& input
   return std::nullopt;
 }
 
-std::optional<FieldError> check_output_folder(const NamedPath& folder,
-                                              const ReplaceOption& replace) {
+std::optional<FieldError> check_output_folder(const NamedPath& folder, const ReplaceOption& replace,
+                                              const std::vector<NamedPath>& inputs) {
   if (folder.path.empty()) return FieldError{folder.field, "no output folder given"};
   std::error_code ec;
   fs::path p = folder.path.lexically_normal();
   if (!p.has_filename()) p = p.parent_path();
   const std::string name = "'" + folder.path.string() + "'";
   if (auto e = check_folder_writable(p.parent_path(), folder.field)) return e;
+  const fs::path r = resolved(p);
+  for (const NamedPath& in : inputs) {
+    if (in.path.empty()) continue;
+    const fs::path ri = resolved(in.path);
+    const auto end = std::mismatch(r.begin(), r.end(), ri.begin(), ri.end()).first;
+    if (end == r.end()) {
+      return FieldError{folder.field, name + " holds an input ('" + in.path.string() +
+                                          "'), which writing the folder would replace"};
+    }
+  }
   if (fs::exists(p, ec)) {
-    if (!fs::is_directory(p, ec))
+    if (!fs::is_directory(p, ec)) {
       return FieldError{folder.field, name + " exists and is not a folder"};
+    }
     if (!replace.enabled && !fs::is_empty(p, ec)) {
       return FieldError{replace.field,
                         name +
@@ -125,9 +137,10 @@ void StagedFolder::publish() {
     if (!replace_ && !fs::is_empty(final_path_, ec)) {
       throw UserError("folder appeared during the run; not replaced", final_path_.string());
     }
+    // A name no user picks, so that no folder of theirs is touched but the one replaced.
     old = final_path_;
-    old += ".old";
-    fs::remove_all(old, ec);
+    old += ".replaced-" + std::to_string(::getpid());
+    if (fs::exists(old, ec)) throw UserError("exists; not replaced", old.string());
     fs::rename(final_path_, old, ec);
     if (ec) throw UserError("cannot replace folder: " + ec.message(), final_path_.string());
   }

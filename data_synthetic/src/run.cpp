@@ -13,10 +13,8 @@ namespace {
 // or new one (or --force), written under OUT.tmp/ and renamed into place when complete, so that
 // frames of an earlier run never mix with these.
 CaseFile load_case(const SynthRunOptions& o) {
-  if (auto e = check_output_folder({o.out_dir, "out_dir"}, {o.force, "force"}))
-    throw FieldUserError(*e);
-  if (auto e = check_output_files({{o.case_path, "case_path"}, {o.from_run, "from_run"}},
-                                  {{o.out_dir, "out_dir"}})) {
+  if (auto e = check_output_folder({o.out_dir, "out_dir"}, {o.force, "force"},
+                                   {{o.case_path, "case_path"}, {o.from_run, "from_run"}})) {
     throw FieldUserError(*e);
   }
   return CaseFile::load(o.case_path);

@@ -274,7 +274,7 @@ void read_particles(const CaseSection& root, DemCase& out, const std::filesystem
     if (!(total + static_cast<double>(out.particles.size()) <=
           static_cast<double>(kMaxParticles))) {
       throw UserError("this lattice holds " + format_number(total) + " particles; at most " +
-                          std::to_string(kMaxParticles) + " in all (about 0.5 kB of memory each)",
+                          std::to_string(kMaxParticles) + " in all (about 1 kB of memory each)",
                       s.location("spacing"));
     }
     if (total < 1.0) {
@@ -344,14 +344,9 @@ std::vector<ParticleInit> read_particle_csv(const std::filesystem::path& path,
 
 namespace {
 
-// Minimum-image difference b − a along one axis.
+// Minimum-image difference b − a along one axis (positions are inside the box, checked first).
 double separation(double a, double b, const PeriodicAxis& axis) {
-  double d = b - a;
-  if (axis.enabled) {
-    const double L = axis.length();
-    d -= L * std::round(d / L);
-  }
-  return d;
+  return min_image(axis.enabled ? axis.length() : 0.0, b - a);
 }
 
 // Cells of at least the largest diameter in a dense grid (counting sort): along a periodic
@@ -407,11 +402,16 @@ OverlapGrid overlap_grid(const std::vector<ParticleInit>& particles, double dmax
   const double cap = std::max(1e6, 4.0 * static_cast<double>(particles.size()));
   while (static_cast<double>(g.n[0]) * static_cast<double>(g.n[1]) * static_cast<double>(g.n[2]) >
          cap) {
+    bool coarsened = false;
     for (int a = 0; a < 3; ++a) {
-      if (g.periodic[a] || g.n[a] == 1) continue;
+      if (g.n[a] == 1) continue;
+      // Half as many cells, each at least as wide: a period is still tiled exactly.
+      const double extent = g.size[a] * static_cast<double>(g.n[a]);
       g.n[a] = (g.n[a] + 1) / 2;
-      g.size[a] *= 2.0;
+      g.size[a] = g.periodic[a] ? extent / static_cast<double>(g.n[a]) : 2.0 * g.size[a];
+      coarsened = true;
     }
+    if (!coarsened) break;
   }
   return g;
 }

@@ -130,12 +130,15 @@ DemRunSummary run_dem(const DemRunOptions& o) {
   if (o.restart.empty()) {
     system.add_particles(dem_case.particles);
   } else {
-    Checkpoint c = read_checkpoint(o.restart, dem_case.system);
+    // Against the engine's own configuration, normalised as the checkpoint's was.
+    Checkpoint c = read_checkpoint(o.restart, system.config());
     next_snapshot = c.next_snapshot;
     system.restore(std::move(c.particles), c.time, c.steps, c.springs);
   }
   if (system.step_count() >= total) {
-    fail(o.restart.empty() ? "duration_s" : "restart",
+    fail(!o.restart.empty() ? "restart"
+         : o.duration_s     ? "duration_s"
+                            : "case_path",
          "the run would end at step " + std::to_string(total) + " but starts at step " +
              std::to_string(system.step_count()) + ": nothing to do");
   }

@@ -270,9 +270,7 @@ RunReader::RunReader(const std::filesystem::path& path) : in_(path) {
   }
   species_ = read_species(in_);
   for (const auto& name : in_.members("snapshots")) groups_.push_back("snapshots/" + name);
-  if (in_.has_attribute("/", "double_frame_dt_s")) {
-    double_frame_dt_s_ = in_.attribute_double("/", "double_frame_dt_s");
-  }
+  double_frame_dt_s_ = in_.attribute_double("/", "double_frame_dt_s");
   dt_s_ = in_.attribute_double("/", "dt_s");
 }
 

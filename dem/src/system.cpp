@@ -249,7 +249,7 @@ std::string describe_physics(const SystemConfig& c) {
 }
 
 System::System(SystemConfig config) : config_(std::move(config)) {
-  if (const auto error = config_.validate()) throw_field_error(*error, {}, "");
+  if (const auto error = config_.validate()) throw FieldUserError(*error);
   const int S = species_count(), W = wall_count();
   for (int s = 0; s < S; ++s) {
     const Species& sp = config_.species[s];

@@ -78,7 +78,7 @@ std::optional<FieldError> validate_units(const PhysicalUnits& u) {
   for (const auto& [field, value] :
        {std::pair{"units.dt_s", u.dt_s}, {"units.m_per_px", u.m_per_px}}) {
     if (!(value >= 0.0 && std::isfinite(value))) {
-      return field_error(field, value, "must be finite and > 0");
+      return field_error(field, value, "must be finite and ≥ 0 (0: no velocities)");
     }
   }
   if ((u.dt_s > 0.0) != (u.m_per_px > 0.0)) {

@@ -126,7 +126,9 @@ TEST(DemCli, DoubleFrameSnapshotsFollowThePivCameraTiming) {
 
 TEST(DemCli, RestartFromTheMidRunCheckpointIsBitwiseIdentical) {
   TempDir dir;
-  write(dir / "case.toml", kCase);
+  // The base's normal not of unit length: the checkpoint's physics is compared as the engine
+  // holds it (normalised), so the restart must still be accepted.
+  write(dir / "case.toml", replace(kCase, "normal = [0, 1, 0]", "normal = [0, 2, 0]"));
   const std::string c = (dir / "case.toml").string();
   // Unbroken: 2000 steps with a checkpoint at 1000 (checkpoint_interval 2.5 ms).
   ASSERT_EQ(run("dem " + c + " --out " + (dir / "full.h5").string()), 0);

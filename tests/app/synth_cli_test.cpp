@@ -460,3 +460,47 @@ velocity = [0, 0, 1.5]
 
 }  // namespace
 }  // namespace chutelab
+
+namespace chutelab {
+namespace {
+
+TEST(SynthCli, AnEmptyFolderIsUsedAndAFullOneReplacedOnlyWithForce) {
+  chutelab::testing::TempDir dir;
+  std::ofstream(dir / "case.toml") << R"([camera]
+height = 1.6
+z = 0.45
+focal_length = 0.028
+pixel_pitch = 12.152778e-6
+width_px = 128
+height_px = 64
+[sequence]
+pairs = 1
+)";
+  const std::string synth = "synth piv " + (dir / "case.toml").string() + " --out ";
+  const auto out = dir / "frames";
+  std::filesystem::create_directories(out);  // empty: fine
+  std::string err;
+  ASSERT_EQ(run_chutelab(synth + out.string(), &err), 0) << err;
+  ASSERT_TRUE(std::filesystem::exists(out / "frame_000001.png"));
+  std::ofstream(out / "mine.txt") << "a file of the user's";
+  EXPECT_EQ(run_chutelab(synth + out.string(), &err), 1);  // not empty
+  EXPECT_NE(err.find("(--force)"), std::string::npos) << err;
+  EXPECT_TRUE(std::filesystem::exists(out / "mine.txt"));
+  ASSERT_EQ(run_chutelab(synth + out.string() + " --force", &err), 0) << err;
+  EXPECT_FALSE(std::filesystem::exists(out / "mine.txt"));  // replaced, as asked
+  EXPECT_TRUE(std::filesystem::exists(out / "truth.h5"));
+  for (const auto& e : std::filesystem::directory_iterator(dir.path())) {
+    EXPECT_EQ(e.path().filename().string().rfind("frames.", 0), std::string::npos) << e.path();
+  }
+  // The case inside the folder it would replace: refused, the case kept.
+  std::filesystem::copy_file(dir / "case.toml", out / "case.toml");
+  EXPECT_EQ(run_chutelab(
+                "synth piv " + (out / "case.toml").string() + " --out " + out.string() + " --force",
+                &err),
+            1);
+  EXPECT_NE(err.find("holds an input"), std::string::npos) << err;
+  EXPECT_TRUE(std::filesystem::exists(out / "case.toml"));
+}
+
+}  // namespace
+}  // namespace chutelab

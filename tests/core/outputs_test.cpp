@@ -79,7 +79,14 @@ TEST(Outputs, AFolderAppearsWhenPublishedAndReplacesOnlyWhenAskedTo) {
   staged.publish();
   EXPECT_TRUE(std::filesystem::exists(out / "new.png"));
   EXPECT_FALSE(std::filesystem::exists(out / "old.png"));
-  EXPECT_FALSE(std::filesystem::exists(dir / "frames.old"));
+  for (const auto& e : std::filesystem::directory_iterator(dir.path())) {
+    EXPECT_EQ(e.path().filename().string().find("frames."), std::string::npos) << e.path();
+  }
+  // An input inside the folder would go with it.
+  std::ofstream(out / "case.toml") << "x";
+  EXPECT_TRUE(
+      check_output_folder({out, "out_dir"}, {true, "force"}, {{out / "case.toml", "case_path"}})
+          .has_value());
 }
 
 TEST(Outputs, ASetPublishesNothingWhenOneFails) {

@@ -159,6 +159,23 @@ TEST(InitialOverlap, FindsOverlapsAboveOnePercentOfTheRadius) {
   EXPECT_NEAR(o->overlap_m, 1e-4, 1e-12);
 }
 
+TEST(InitialOverlap, CountsPeriodicImagesAndCoarsensAFinePeriodicGrid) {
+  // A box periodic on all three axes, 200 bead diameters wide: 8·10^6 cells of one diameter,
+  // more than the check allows for three beads, so it must coarsen the periodic axes too.
+  const std::vector<Species> species = {{"glass", 0.001, 2550.0}};
+  std::array<PeriodicAxis, 3> box;
+  for (auto& a : box) a = {true, 0.0, 0.2};
+  std::vector<ParticleInit> p = {particle(0, {0.0002, 0.1, 0.1}), particle(1, {0.1, 0.1, 0.1}),
+                                 particle(2, {0.1995, 0.1, 0.1})};
+  const auto o = find_initial_overlap(p, species, box);
+  ASSERT_TRUE(o.has_value());  // 0 and 2 are 0.7 mm apart through the boundary at x = 0.2
+  EXPECT_EQ(o->id_a, 0);
+  EXPECT_EQ(o->id_b, 2);
+  EXPECT_NEAR(o->overlap_m, 0.001 - 0.0007, 1e-12);
+  box[0].enabled = false;  // without the period they are 0.1993 m apart
+  EXPECT_FALSE(find_initial_overlap(p, species, box).has_value());
+}
+
 }  // namespace
 }  // namespace chutelab::dem
 

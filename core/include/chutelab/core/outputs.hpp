@@ -26,13 +26,14 @@ std::optional<FieldError> check_output_files(const std::vector<NamedPath>& input
                                              const std::vector<NamedPath>& outputs);
 
 // An output folder (synth's frames): the same checks, and an existing folder that is not empty
-// is refused unless `replace` is set; that error names the replace option's field.
+// is refused unless `replace` is set (that error names the replace option's field); an input
+// inside the folder, which replacing it would delete, is refused too.
 struct ReplaceOption {
   bool enabled = false;
   std::string field;
 };
-std::optional<FieldError> check_output_folder(const NamedPath& folder,
-                                              const ReplaceOption& replace);
+std::optional<FieldError> check_output_folder(const NamedPath& folder, const ReplaceOption& replace,
+                                              const std::vector<NamedPath>& inputs = {});
 
 // Outputs finished but not yet renamed into place. Each step of a command adds its output's
 // finish (close, flush: may fail) and publish (rename); commit() finishes them all, then

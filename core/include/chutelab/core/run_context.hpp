@@ -9,7 +9,7 @@
 namespace chutelab {
 
 struct RunContext {
-  int threads = 0;  // 0: all cores
+  int threads = 0;  // 0 (no --threads): all cores
   bool quiet = false;
   std::string command_line;
 };

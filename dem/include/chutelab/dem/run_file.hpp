@@ -16,7 +16,7 @@
 
 namespace chutelab::dem {
 
-inline constexpr const char* kRunFormat = "chutelab-dem-run 1";
+inline constexpr const char* kRunFormat = "chutelab-dem-run 2";
 inline constexpr const char* kCheckpointFormat = "chutelab-dem-checkpoint 2";
 
 class RunWriter {
