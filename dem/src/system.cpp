@@ -58,6 +58,31 @@ std::optional<FieldError> check_contact_parameters(const ContactParameters& c,
   return std::nullopt;
 }
 
+// The mass of a pair's relative motion: a fixed partner has infinite mass, so the reduced mass
+// is the mobile particle's.
+double pair_mass(const Species& a, const Species& b) {
+  const double ma = a.mass(), mb = b.mass();
+  return a.fixed ? mb : b.fixed ? ma : ma * mb / (ma + mb);
+}
+
+// The shortest contact time of all pair types that can collide (eq. 3.8); inf if none can.
+double shortest_contact_time(const SystemConfig& c) {
+  const std::size_t S = c.species.size(), W = c.wall_count();
+  double tc = std::numeric_limits<double>::infinity();
+  for (std::size_t a = 0; a < S; ++a) {
+    for (std::size_t b = 0; b < S; ++b) {
+      if (c.species[a].fixed && c.species[b].fixed) continue;
+      const double m = pair_mass(c.species[a], c.species[b]);
+      tc = std::min(tc, pair_coefficients(c.pair_pp[a * S + b], m).contact_time);
+    }
+    if (c.species[a].fixed) continue;
+    for (std::size_t w = 0; w < W; ++w) {
+      tc = std::min(tc, pair_coefficients(c.pair_pw[a * W + w], c.species[a].mass()).contact_time);
+    }
+  }
+  return tc;
+}
+
 bool finite(Vec3 v) {
   return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
 }
@@ -103,16 +128,12 @@ std::optional<FieldError> SystemConfig::validate() const {
       return field_error(at + ".density_kg_m3", sp.density_kg_m3, "must be finite and > 0");
     }
   }
-  double tc = std::numeric_limits<double>::infinity(), r_max = 0.0;
+  double r_max = 0.0;
   for (std::size_t a = 0; a < S; ++a) {
     r_max = std::max(r_max, species[a].radius());
     for (std::size_t b = 0; b < S; ++b) {
       const std::string at = "contact[" + species[a].name + "," + species[b].name + "]";
       if (auto e = check_contact_parameters(pair_pp[a * S + b], at)) return e;
-      if (species[a].fixed && species[b].fixed) continue;
-      const double ma = species[a].mass(), mb = species[b].mass();
-      const double m = species[a].fixed ? mb : species[b].fixed ? ma : ma * mb / (ma + mb);
-      tc = std::min(tc, pair_coefficients(pair_pp[a * S + b], m).contact_time);
     }
   }
   std::vector<std::string> walls;
@@ -122,11 +143,9 @@ std::optional<FieldError> SystemConfig::validate() const {
     for (std::size_t w = 0; w < W; ++w) {
       const std::string at = "wall_contact[" + species[s].name + "," + walls[w] + "]";
       if (auto e = check_contact_parameters(pair_pw[s * W + w], at)) return e;
-      if (!species[s].fixed) {
-        tc = std::min(tc, pair_coefficients(pair_pw[s * W + w], species[s].mass()).contact_time);
-      }
     }
   }
+  const double tc = shortest_contact_time(*this);
   if (!(dt_s > 0.0 && std::isfinite(dt_s)))
     return field_error("dt_s", dt_s, "must be finite and > 0");
   // Resolving a collision needs about 20 steps or more (and the restitution the user asked for
@@ -259,16 +278,13 @@ System::System(SystemConfig config) : config_(std::move(config)) {
     inv_inertia_.push_back(sp.fixed ? 0.0 : 1.0 / sp.inertia());
     max_radius_ = std::max(max_radius_, sp.radius());
   }
-  min_contact_time_ = std::numeric_limits<double>::infinity();
+  min_contact_time_ = shortest_contact_time(config_);
   coeff_pp_.resize(static_cast<std::size_t>(S) * S);
   for (int a = 0; a < S; ++a) {
     for (int b = 0; b < S; ++b) {
       if (fixed_[a] && fixed_[b]) continue;  // fixed particles never interact with each other
-      const double ma = config_.species[a].mass(), mb = config_.species[b].mass();
-      // A fixed partner has infinite mass: the reduced mass is the mobile particle's.
-      const double m = fixed_[a] ? mb : fixed_[b] ? ma : ma * mb / (ma + mb);
+      const double m = pair_mass(config_.species[a], config_.species[b]);
       coeff_pp_[a * S + b] = pair_coefficients(config_.pair_pp[a * S + b], m);
-      min_contact_time_ = std::min(min_contact_time_, coeff_pp_[a * S + b].contact_time);
     }
   }
   for (const PairCoefficients& c : coeff_pp_) pp_columns_.push_back(c);
@@ -277,8 +293,6 @@ System::System(SystemConfig config) : config_(std::move(config)) {
     for (int w = 0; w < W; ++w) {
       coeff_pw_[s * W + w] =
           pair_coefficients(config_.pair_pw[s * W + w], config_.species[s].mass());
-      if (!fixed_[s])
-        min_contact_time_ = std::min(min_contact_time_, coeff_pw_[s * W + w].contact_time);
     }
   }
   for (int w = 0; w < W; ++w) {  // by wall, then species: one wall's batch reads a stretch
