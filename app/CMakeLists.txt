@@ -4,8 +4,9 @@ add_executable(chutelab
   piv.cpp
   dem.cpp
   synth.cpp
+  calib.cpp
 )
-target_link_libraries(chutelab PRIVATE chutelab::core chutelab::piv chutelab::dem chutelab::data_synthetic CLI11::CLI11)
+target_link_libraries(chutelab PRIVATE chutelab::core chutelab::piv chutelab::dem chutelab::data_synthetic chutelab::calib CLI11::CLI11)
 chutelab_target_settings(chutelab)
 # The program lands at build/chutelab, the path the README names.
 set_target_properties(chutelab PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

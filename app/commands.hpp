@@ -13,5 +13,6 @@ Action add_info_command(CLI::App& sub);
 Action add_piv_command(CLI::App& sub);
 Action add_dem_command(CLI::App& sub);
 Action add_synth_command(CLI::App& sub);
+Action add_calib_command(CLI::App& sub);
 
 }  // namespace chutelab::app

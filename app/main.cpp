@@ -24,6 +24,8 @@ constexpr CommandEntry kCommands[] = {
      chutelab::app::add_piv_command},
     {"dem", "Soft-sphere DEM in the co-rotating chute frame", chutelab::app::add_dem_command},
     {"synth", "Synthetic camera images with their truth", chutelab::app::add_synth_command},
+    {"calib", "Camera calibration from plate images: polynomial or pinhole models",
+     chutelab::app::add_calib_command},
 };
 
 std::string quoted_command_line(int argc, char** argv) {

@@ -9,13 +9,18 @@ configure_file(src/version.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/version.cpp @ONLY)
 chutelab_add_library(core
   SOURCES
     src/atomic_file.cpp
+    src/calibration_manifest.cpp
     src/camera.cpp
+    src/camera_io.cpp
+    src/camera_model.cpp
     src/case_file.cpp
     src/command.cpp
+    src/csv.cpp
     src/describe.cpp
     src/error.cpp
     src/field_error.cpp
     src/outputs.cpp
+    src/polynomial_camera.cpp
     src/grid.cpp
     src/hdf5.cpp
     src/image.cpp

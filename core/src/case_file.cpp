@@ -262,6 +262,48 @@ std::vector<double> CaseSection::numbers(std::string_view key, const std::vector
   return out;
 }
 
+namespace {
+
+std::vector<std::int64_t> integer_array(const toml::array& arr) {
+  std::vector<std::int64_t> out;
+  for (const auto& item : arr) {
+    if (!item.is_integer()) return {};
+    out.push_back(item.as_integer()->get());
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::int64_t> CaseSection::integers(std::string_view key, const Range& range) const {
+  const toml::node* n = node(key);
+  if (!n) throw UserError("missing key '" + key_path(key) + "'", state_->source_name);
+  const toml::array* arr = n->as_array();
+  if (!arr || integer_array(*arr).size() != arr->size() || arr->empty())
+    wrong_type(key, *n, "an array of integers");
+  for (const auto& item : *arr) checked_number(key, item, range);
+  return integer_array(*arr);
+}
+
+std::vector<std::vector<std::int64_t>> CaseSection::integer_tuples(std::string_view key,
+                                                                   std::size_t width,
+                                                                   const Range& range) const {
+  const toml::node* n = node(key);
+  if (!n) throw UserError("missing key '" + key_path(key) + "'", state_->source_name);
+  const std::string expected = "an array of [" + std::to_string(width) + " integers] arrays";
+  const toml::array* arr = n->as_array();
+  if (!arr || arr->empty()) wrong_type(key, *n, expected);
+  std::vector<std::vector<std::int64_t>> out;
+  for (const auto& item : *arr) {
+    const toml::array* inner = item.as_array();
+    if (!inner || inner->size() != width || integer_array(*inner).size() != width)
+      wrong_type(key, *n, expected);
+    for (const auto& v : *inner) checked_number(key, v, range);
+    out.push_back(integer_array(*inner));
+  }
+  return out;
+}
+
 double CaseSection::angle_deg(std::string_view key, double fallback_deg,
                               const Range& range_deg) const {
   return number(key, fallback_deg, range_deg) * std::numbers::pi / 180.0;

@@ -89,23 +89,4 @@ std::vector<NamedCamera> read_cameras(const CaseSection& root) {
   return out;
 }
 
-void write_camera(H5Writer& out, const std::string& group, const PinholeCamera& camera) {
-  const CameraIntrinsics& in = camera.intrinsics();
-  out.write<double>(group + "/intrinsics",
-                    std::vector<double>{in.focal_length_m, in.pixel_pitch_m, in.cx_px, in.cy_px,
-                                        in.k1, in.k2, in.k3, in.p1, in.p2},
-                    {9},
-                    {"", "focal length (m), pixel pitch (m), cx, cy (px), k1, k2, k3, p1, p2"});
-  std::vector<double> rot(9), tr(3);
-  for (int i = 0; i < 3; ++i) {
-    tr[i] = camera.pose().cam_from_world_translation[i];
-    for (int j = 0; j < 3; ++j) rot[3 * i + j] = camera.pose().cam_from_world_rotation(i, j);
-  }
-  out.write<double>(group + "/cam_from_world_rotation", rot, {3, 3},
-                    {"1", "x_cam = R x_world + t"});
-  out.write<double>(group + "/cam_from_world_translation", tr, {3}, {"m", "x_cam = R x_world + t"});
-  out.set_attribute(group, "width_px", static_cast<std::int64_t>(in.width_px));
-  out.set_attribute(group, "height_px", static_cast<std::int64_t>(in.height_px));
-}
-
 }  // namespace chutelab::synth

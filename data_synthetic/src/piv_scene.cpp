@@ -228,7 +228,7 @@ SynthSummary render_piv_frames(const std::vector<FrameScene>& frames, const PivS
   H5Writer out(dir / "truth.h5");
   out.write_provenance(parameters);
   out.set_attribute("/", "format", std::string("chutelab-synth-piv 1"));
-  write_camera(out, "camera", camera);
+  write_pinhole_camera(out, "camera", camera);
   const auto& in = o.intrinsics;
   std::vector<double> times(frames.size());
   for (std::size_t f = 0; f < frames.size(); ++f) times[f] = frames[f].time;

@@ -1,10 +1,12 @@
 #include "chutelab/data_synthetic/ptv_scene.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
 #include <random>
 
+#include "chutelab/core/atomic_file.hpp"
 #include "chutelab/core/error.hpp"
 #include "chutelab/core/hdf5.hpp"
 #include "chutelab/core/image_io.hpp"
@@ -69,22 +71,38 @@ PtvCase read_ptv_case(const CaseSection& root) {
         root.section("render").location("exposure"));
   const CaseSection p = root.section("plate");
   CalibrationPlate& plate = c.calibration.plate;
-  plate.rows = static_cast<int>(p.integer("rows", plate.rows, Range::closed(2, 1000)));
-  plate.columns = static_cast<int>(p.integer("columns", plate.columns, Range::closed(3, 1000)));
-  plate.pitch_m = p.number("pitch", plate.pitch_m, Range::positive());
-  plate.dot_diameter_m = p.number("dot_diameter", plate.dot_diameter_m, Range::positive());
-  plate.marker_diameter_m = p.number("marker_diameter", plate.marker_diameter_m, Range::positive());
+  const int rows = static_cast<int>(p.integer("rows", plate.layout.rows, Range::closed(2, 1000)));
+  const int columns =
+      static_cast<int>(p.integer("columns", plate.layout.columns, Range::closed(3, 1000)));
+  PlateLayout& layout = plate.layout;
+  layout = default_plate_layout(rows, columns);
+  layout.pitch_m = p.number("pitch", layout.pitch_m, Range::positive());
+  layout.dot_diameter_m = p.number("dot_diameter", layout.dot_diameter_m, Range::positive());
+  layout.marker_diameter_m =
+      p.number("marker_diameter", layout.marker_diameter_m, Range::positive());
   plate.length_m = p.number("length", plate.length_m, Range::positive());
   plate.width_m = p.number("width", plate.width_m, Range::positive());
-  plate.z_centre_m = p.number("z_centre", 0.5 * c.bed.chute_length_m);
-  if (plate.marker_diameter_m >= plate.pitch_m || plate.dot_diameter_m >= plate.pitch_m)
+  layout.origin_z_m = p.number("z_centre", 0.5 * c.bed.chute_length_m);
+  if (layout.marker_diameter_m >= layout.pitch_m || layout.dot_diameter_m >= layout.pitch_m)
     throw UserError(
         "keys 'plate.dot_diameter' and 'plate.marker_diameter' must be less than 'plate.pitch'",
         p.location("marker_diameter"));
+  // Calibration tells the markers from the dots by their size.
+  if (layout.marker_diameter_m <= layout.dot_diameter_m)
+    throw UserError("key 'plate.marker_diameter' must be larger than 'plate.dot_diameter'",
+                    p.location("marker_diameter"));
   c.calibration.heights_m = p.numbers("heights", c.calibration.heights_m, Range::non_negative());
   if (c.calibration.heights_m.empty())
     throw UserError("key 'plate.heights' is empty: give at least one height (m)",
                     p.location("heights"));
+  for (std::size_t a = 0; a < c.calibration.heights_m.size(); ++a) {
+    for (std::size_t b = 0; b < a; ++b) {
+      if (c.calibration.heights_m[a] == c.calibration.heights_m[b])
+        throw UserError("key 'plate.heights' lists " + format_number(c.calibration.heights_m[a]) +
+                            " twice: each placement needs a height of its own",
+                        p.location("heights"));
+    }
+  }
   c.calibration.max_offset_m = p.number("max_offset", 0.0, Range::closed(0, 0.01));
   return c;
 }
@@ -161,7 +179,7 @@ void make_folders(const std::filesystem::path& dir, const std::vector<NamedCamer
 void write_cameras(H5Writer& out, const std::vector<NamedCamera>& cameras) {
   std::string names;
   for (std::size_t c = 0; c < cameras.size(); ++c) {
-    write_camera(out, "cameras/" + cameras[c].name, cameras[c].camera);
+    write_pinhole_camera(out, "cameras/" + cameras[c].name, cameras[c].camera);
     out.set_attribute("cameras/" + cameras[c].name, "index", static_cast<std::int64_t>(c));
     names += (c ? "," : "") + cameras[c].name;
   }
@@ -281,8 +299,16 @@ SynthSummary render_calibration_views(const PtvCase& c, const std::filesystem::p
   std::uniform_real_distribution<double> error(-c.calibration.max_offset_m,
                                                c.calibration.max_offset_m);
   std::vector<Eigen::Vector3d> offsets(heights, Eigen::Vector3d::Zero());
+  // The lowest placement lies on the base (the rig's 9 mm plate at 9 mm, §4.2, §4.3) and is
+  // the reference the manifest names; the others stand on spacers and each has an error.
+  const std::size_t reference = static_cast<std::size_t>(
+      std::min_element(c.calibration.heights_m.begin(), c.calibration.heights_m.end()) -
+      c.calibration.heights_m.begin());
   if (c.calibration.max_offset_m > 0.0) {
-    for (auto& e : offsets) e = {error(rng), error(rng), error(rng)};
+    for (std::size_t h = 0; h < heights; ++h) {
+      const Eigen::Vector3d e(error(rng), error(rng), error(rng));
+      if (h != reference) offsets[h] = e;
+    }
   }
   Progress progress("synth", cams * heights, "views");
   FirstError errors;
@@ -302,6 +328,19 @@ SynthSummary render_calibration_views(const PtvCase& c, const std::filesystem::p
   }
   errors.rethrow();
   progress.finish();
+
+  // The manifest that calibrates these images unchanged: chutelab calib DIR/manifest.toml.
+  std::vector<ManifestView> views;
+  for (std::size_t cam = 0; cam < cams; ++cam) {
+    for (std::size_t h = 0; h < heights; ++h) {
+      views.push_back({c.cameras[cam].name, c.calibration.heights_m[h],
+                       std::filesystem::path(c.cameras[cam].name) / numbered("plate", h)});
+    }
+  }
+  AtomicTextFile manifest(dir / "manifest.toml");
+  manifest.stream() << manifest_text(c.calibration.plate.layout, views,
+                                     c.calibration.heights_m[reference]);
+  manifest.commit();
 
   H5Writer out(dir / "truth.h5");
   out.write_provenance(parameters);
@@ -332,7 +371,7 @@ SynthSummary render_calibration_views(const PtvCase& c, const std::filesystem::p
   out.write<std::uint8_t>("plate/marker", marker, {nd},
                           {"", "1: one of the three larger marker dots"});
   out.write<double>("plate/diameter", diameter, {nd}, {"m", "dot diameter"});
-  out.set_attribute("plate", "pitch_m", plate.pitch_m);
+  out.set_attribute("plate", "pitch_m", plate.layout.pitch_m);
   std::size_t inside = 0;
   for (std::size_t h = 0; h < heights; ++h) {
     const std::vector<PlateDot> dots = plate_dots(plate, c.calibration.heights_m[h], offsets[h]);

@@ -19,7 +19,8 @@ TEST(CalibrationPlate, HasFiveBySixtyTwoDotsAndThreeMarkers) {
   EXPECT_EQ(markers, 3);
   // 16 mm pitch, the origin dot on the centreline at z_centre.
   EXPECT_NEAR(dots[1].centre.z() - dots[0].centre.z(), 0.016, 1e-15);
-  EXPECT_NEAR(dots[62].centre.x() - dots[0].centre.x(), 0.016, 1e-15);
+  // Row 0 nearest the left wall (+x): rows count towards −x.
+  EXPECT_NEAR(dots[62].centre.x() - dots[0].centre.x(), -0.016, 1e-15);
   const auto& origin = dots[2 * 62 + 30];
   EXPECT_TRUE(origin.marker);
   EXPECT_NEAR(origin.centre.x(), 0.0, 1e-15);

@@ -78,6 +78,11 @@ class CaseSection {
                      std::initializer_list<std::string_view> allowed = {}) const;
   std::vector<double> numbers(std::string_view key, const std::vector<double>& fallback,
                               const Range& range = Range::any()) const;
+  // Integers of an array ([2, 30]), each in range; required.
+  std::vector<std::int64_t> integers(std::string_view key, const Range& range = Range::any()) const;
+  // Arrays of `width` integers each ([[2, 30], [2, 32]]), each integer in range; required.
+  std::vector<std::vector<std::int64_t>> integer_tuples(std::string_view key, std::size_t width,
+                                                        const Range& range = Range::any()) const;
   // Angles given in degrees, returned in radians; range in degrees.
   double angle_deg(std::string_view key, double fallback_deg, const Range& range_deg) const;
   // Rotation rates given in rpm, returned in rad/s; range in rpm.

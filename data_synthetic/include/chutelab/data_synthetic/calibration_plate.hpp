@@ -3,26 +3,26 @@
 // three larger ones fixing the origin and orientation, imaged parallel to the base at several
 // heights (9, 19, 34 and 54 mm on the rig) with a positioning error of up to 0.5 mm (§4.3).
 //
-// The thesis does not give the markers' size or places: here they are 6 mm, at the centre dot
-// (row 2, column 30: the origin), two pitches downstream of it (+z) and one across (+x), an
-// L that no rotation or mirror of the plate maps onto itself.
+// The thesis does not give the markers' size or places: by default they are 6 mm, at the centre
+// dot (row 2, column 30: the origin), two pitches downstream of it (+z) and one towards the left
+// wall (+x, row 1), an L that no rotation or mirror of the plate maps onto itself. The layout
+// (core/calibration_manifest.hpp) may hold any other markers.
 
 #include <Eigen/Core>
 #include <vector>
 
+#include "chutelab/core/calibration_manifest.hpp"
 #include "chutelab/data_synthetic/render.hpp"
 
 namespace chutelab::synth {
 
+// The L of markers around the origin dot of a rows × columns plate (see above).
+PlateLayout default_plate_layout(int rows = 5, int columns = 62);
+
 struct CalibrationPlate {
-  int rows = 5;      // across the chute (x)
-  int columns = 62;  // along the chute (z)
-  double pitch_m = 0.016;
-  double dot_diameter_m = 0.004;
-  double marker_diameter_m = 0.006;
+  PlateLayout layout = default_plate_layout();
   double length_m = 1.0;        // along z
   double width_m = 0.08;        // along x
-  double z_centre_m = 0.45;     // chute z of the origin dot
   double plate_rgb = 0.9;       // white plate
   double dot_rgb = 0.05;        // dark voids
   double background_rgb = 0.3;  // beyond the plate

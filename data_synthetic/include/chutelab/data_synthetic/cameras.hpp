@@ -1,15 +1,15 @@
 #pragma once
 // Cameras of a synthetic scene, read from case-file sections so that the rig's presets live in
 // case files (examples/synth_ptv_rig.toml holds the three PTV cameras of Fig. 4.1), and written
-// into the truth files in one layout (docs/formats.md "Cameras in truth files").
+// into the truth files in the one layout of core/camera_io.hpp.
 
 #include <initializer_list>
 #include <string>
 #include <vector>
 
 #include "chutelab/core/camera.hpp"
+#include "chutelab/core/camera_io.hpp"
 #include "chutelab/core/case_file.hpp"
-#include "chutelab/core/hdf5.hpp"
 
 namespace chutelab::synth {
 
@@ -30,9 +30,5 @@ void require_keys(const CaseSection& section, std::initializer_list<const char*>
 // image x runs downstream) and the intrinsics, of which the lens, pixel pitch and image size are
 // required. Names must be unique and usable as folder names.
 std::vector<NamedCamera> read_cameras(const CaseSection& root);
-
-// GROUP/intrinsics, GROUP/cam_from_world_rotation, GROUP/cam_from_world_translation and the
-// image size as attributes of GROUP.
-void write_camera(H5Writer& out, const std::string& group, const PinholeCamera& camera);
 
 }  // namespace chutelab::synth

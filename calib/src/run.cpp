@@ -1,0 +1,392 @@
+#include "chutelab/calib/run.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "chutelab/calib/plate_grid.hpp"
+#include "chutelab/calib/polynomial_fit.hpp"
+#include "chutelab/calib/residual_figure.hpp"
+#include "chutelab/core/atomic_file.hpp"
+#include "chutelab/core/calibration_manifest.hpp"
+#include "chutelab/core/case_file.hpp"
+#include "chutelab/core/csv.hpp"
+#include "chutelab/core/image_io.hpp"
+#include "chutelab/core/outputs.hpp"
+#include "chutelab/core/parallel.hpp"
+#include "chutelab/core/progress.hpp"
+
+namespace chutelab::calib {
+
+std::optional<FieldError> CalibRunOptions::validate() const {
+  if (manifest.empty() == points_csv.empty())
+    return FieldError{"input", "give either a manifest or a points table, not both or neither"};
+  if (out.empty()) return FieldError{"out", "no calibration file to write"};
+  if (height_order != 2 && height_order != 3)
+    return field_error("height_order", height_order, "must be 2 or 3");
+  for (int a = 0; a < 2; ++a) {
+    if (image_size[static_cast<std::size_t>(a)] < 0 ||
+        image_size[static_cast<std::size_t>(a)] > 100000)
+      return field_error("image_size", image_size[static_cast<std::size_t>(a)],
+                         "must be 0 (unknown) to 100000 px");
+  }
+  if (!manifest.empty() && (image_size[0] || image_size[1]))
+    return FieldError{"image_size", "the images give the size; only a points table needs it"};
+  return std::nullopt;
+}
+
+namespace {
+
+// What one calibration works on: the cameras with their dots, the views, the placements, and
+// one observation per dot (in the order of the cameras' dots).
+struct Work {
+  Calibration c;
+  std::vector<Observation> obs;
+  std::vector<std::pair<std::size_t, std::size_t>> dot_of;  // observation → (camera, dot)
+  std::vector<Image> backgrounds;                           // per camera, for its figure
+  std::string parameters;
+};
+
+std::string figure_path(const std::string& out, const std::string& camera) {
+  const std::filesystem::path p(out);
+  return (p.parent_path() / (p.stem().string() + "_" + camera + "_residuals.png")).string();
+}
+
+std::string view_label(const std::string& camera, double height_m) {
+  return "camera '" + camera + "', view at height " + format_number(height_m) + " m";
+}
+
+std::size_t camera_index(Work& w, const std::string& name, int width, int height,
+                         const std::string& label, const std::string& input) {
+  for (std::size_t k = 0; k < w.c.cameras.size(); ++k) {
+    const CalibratedCamera& cam = w.c.cameras[k];
+    if (cam.name != name) continue;
+    if (cam.model.width_px() != width || cam.model.height_px() != height) {
+      throw UserError(label + ": the image is " + std::to_string(width) + "x" +
+                          std::to_string(height) + " px, camera '" + name + "' is " +
+                          std::to_string(cam.model.width_px()) + "x" +
+                          std::to_string(cam.model.height_px()) + " px in its other views",
+                      input);
+    }
+    return k;
+  }
+  // A placeholder model of the right size until the fit replaces it.
+  CameraIntrinsics in;
+  in.width_px = width;
+  in.height_px = height;
+  w.c.cameras.push_back({name, CameraModel(PinholeCamera(in, Pose{})), std::nullopt, {}});
+  w.backgrounds.emplace_back();
+  return w.c.cameras.size() - 1;
+}
+
+void add_placements(Work& w, std::vector<double> heights, double reference_m) {
+  std::sort(heights.begin(), heights.end());
+  heights.erase(std::unique(heights.begin(), heights.end()), heights.end());
+  w.c.placement_heights_m = heights;
+  w.c.placements.resize(heights.size());
+  for (std::size_t p = 0; p < heights.size(); ++p)
+    w.c.placements[p].fixed = heights[p] == reference_m;
+}
+
+std::size_t placement_of(const Work& w, double height_m) {
+  const auto& h = w.c.placement_heights_m;
+  return static_cast<std::size_t>(std::find(h.begin(), h.end(), height_m) - h.begin());
+}
+
+struct MeasuredView {
+  Image image;
+  DotDetection detection;
+  PlateIndexing indexing;
+};
+
+MeasuredView measure_view(const ManifestView& v, const PlateLayout& plate, CentreMethod centre,
+                          const std::string& manifest) {
+  MeasuredView m;
+  m.image = read_image(v.image);
+  DotDetectionOptions o;
+  o.polarity = plate.polarity;
+  o.centre = centre;
+  m.detection = detect_dots(m.image, o);
+  IndexingResult r = index_plate(m.detection, plate);
+  const std::string label =
+      view_label(v.camera, v.height_m) + " (" + v.image.filename().string() + ")";
+  if (!r.indexing) throw UserError(label + ": " + r.problem, manifest);
+  if (r.indexing->dots.size() < kMinDotsPerView) {
+    throw UserError(label + ": " + std::to_string(r.indexing->dots.size()) +
+                        " dots indexed, too few to fit (at least " +
+                        std::to_string(kMinDotsPerView) + ")",
+                    manifest);
+  }
+  m.indexing = std::move(*r.indexing);
+  return m;
+}
+
+Work from_manifest(const CalibRunOptions& o) {
+  const Manifest m = read_manifest(o.manifest);
+  Work w;
+  w.parameters = m.text;
+  std::vector<double> heights;
+  for (const auto& v : m.views) heights.push_back(v.height_m);
+  add_placements(w, heights, m.reference_height_m);
+  std::vector<MeasuredView> measured(m.views.size());
+  Progress progress("calib", m.views.size(), "views");
+  FirstError errors;
+#pragma omp parallel for schedule(dynamic, 1)
+  for (std::size_t k = 0; k < m.views.size(); ++k) {
+    errors.run(k, [&] {
+      measured[k] = measure_view(m.views[k], m.plate, o.centre, m.path.string());
+      progress.advance();
+    });
+  }
+  errors.rethrow();
+  progress.finish();
+  for (std::size_t k = 0; k < m.views.size(); ++k) {
+    const ManifestView& v = m.views[k];
+    MeasuredView& mv = measured[k];
+    const std::size_t cam = camera_index(w, v.camera, mv.image.width(), mv.image.height(),
+                                         view_label(v.camera, v.height_m), m.path.string());
+    if (v.height_m == m.reference_height_m || w.backgrounds[cam].empty())
+      w.backgrounds[cam] = std::move(mv.image);
+    CalibratedView view;
+    view.camera = v.camera;
+    view.height_m = v.height_m;
+    view.image = std::filesystem::relative(v.image, m.path.parent_path()).generic_string();
+    view.found = mv.detection.accepted();
+    w.c.views.push_back(view);
+    const std::size_t placement = placement_of(w, v.height_m);
+    for (const IndexedDot& d : mv.indexing.dots) {
+      CalibratedDot dot;
+      dot.view = k;
+      dot.row = d.row;
+      dot.column = d.column;
+      dot.pixel = mv.detection.blobs[d.blob].centre_px;
+      dot.nominal = m.plate.dot_position(d.row, d.column, v.height_m);
+      dot.world = dot.nominal;
+      w.dot_of.push_back({cam, w.c.cameras[cam].dots.size()});
+      w.c.cameras[cam].dots.push_back(dot);
+      w.obs.push_back({cam, placement, dot.nominal, dot.pixel, true});
+    }
+  }
+  // Each placement turns about its origin dot.
+  for (std::size_t p = 0; p < w.c.placements.size(); ++p)
+    w.c.placements[p].pivot =
+        m.plate.dot_position(m.plate.origin[0], m.plate.origin[1], w.c.placement_heights_m[p]);
+  return w;
+}
+
+Work from_points(const CalibRunOptions& o) {
+  const CsvTable t = read_csv(o.points_csv, {"camera", "u", "v", "x", "y", "z"});
+  Work w;
+  w.parameters = "points = \"" + o.points_csv + "\"";
+  std::vector<double> heights;
+  for (std::size_t r = 0; r < t.rows.size(); ++r) heights.push_back(t.number(r, 4));
+  // Points of a table are where the table says: no placement is refined.
+  add_placements(w, heights, NAN);
+  for (auto& p : w.c.placements) p.fixed = true;
+  std::map<std::pair<std::string, double>, std::size_t> view_of;
+  for (std::size_t r = 0; r < t.rows.size(); ++r) {
+    const std::string& name = t.rows[r][0];
+    const std::string at = o.points_csv + ":" + std::to_string(t.lines[r]);
+    if (name.empty() || name.find_first_of("/\\") != std::string::npos)
+      throw UserError("column 'camera': '" + name + "' is not a camera name", at);
+    const std::size_t cam = camera_index(w, name, o.image_size[0], o.image_size[1], name, at);
+    const Eigen::Vector3d world(t.number(r, 3), t.number(r, 4), t.number(r, 5));
+    const auto [it, added] = view_of.try_emplace({name, world.y()}, w.c.views.size());
+    if (added) w.c.views.push_back({name, world.y(), "", 0, 0, 0, 0.0, 0.0});
+    ++w.c.views[it->second].found;
+    CalibratedDot dot;
+    dot.view = it->second;
+    dot.pixel = {t.number(r, 1), t.number(r, 2)};
+    dot.nominal = dot.world = world;
+    w.dot_of.push_back({cam, w.c.cameras[cam].dots.size()});
+    w.c.cameras[cam].dots.push_back(dot);
+    w.obs.push_back({cam, placement_of(w, world.y()), world, dot.pixel, true});
+  }
+  return w;
+}
+
+// The pinhole bundle adjustment: DLT starts, each camera alone with the plates as given, then
+// (with refinement) all cameras and the plate placements together.
+void fit_pinholes(Work& w, const CalibRunOptions& o, const std::string& input) {
+  std::vector<PinholeCamera> start;
+  for (std::size_t cam = 0; cam < w.c.cameras.size(); ++cam) {
+    std::vector<Eigen::Vector3d> world;
+    std::vector<Eigen::Vector2d> pixels;
+    std::set<double> heights;
+    for (const Observation& ob : w.obs) {
+      if (ob.camera != cam) continue;
+      world.push_back(ob.nominal);
+      pixels.push_back(ob.pixel);
+      heights.insert(ob.nominal.y());
+    }
+    const CalibratedCamera& c = w.c.cameras[cam];
+    if (heights.size() < 2) {
+      throw UserError("camera '" + c.name + "': dots at " + std::to_string(heights.size()) +
+                          " height only; the pinhole fit needs two or more",
+                      input);
+    }
+    auto dlt = dlt_camera(world, pixels, c.model.width_px(), c.model.height_px());
+    if (!dlt) throw UserError("camera '" + c.name + "': the dots do not determine a camera", input);
+    start.push_back(std::move(*dlt));
+  }
+  BundleOptions bo;
+  bo.refine_placements = false;
+  BundleResult r = bundle_adjust(w.obs, start, w.c.placements, bo);
+  if (o.refine_placements && std::any_of(w.c.placements.begin(), w.c.placements.end(),
+                                         [](const PlacementPose& p) { return !p.fixed; })) {
+    bo.refine_placements = true;
+    r = bundle_adjust(w.obs, r.cameras, r.placements, bo);
+  }
+  w.c.placements = r.placements;
+  for (std::size_t cam = 0; cam < w.c.cameras.size(); ++cam)
+    w.c.cameras[cam].pinhole = r.cameras[cam];
+}
+
+void fit(Work& w, const CalibRunOptions& o, const std::string& input) {
+  const bool pinhole = o.model == CameraModelKind::pinhole;
+  if (pinhole || o.refine_placements) fit_pinholes(w, o, input);
+  for (std::size_t k = 0; k < w.obs.size(); ++k) {
+    const auto [cam, dot] = w.dot_of[k];
+    CalibratedDot& d = w.c.cameras[cam].dots[dot];
+    d.world = w.c.placements[w.obs[k].placement].apply(d.nominal);
+    d.used = w.obs[k].used;
+  }
+  for (CalibratedCamera& cam : w.c.cameras) {
+    if (pinhole) {
+      cam.model = CameraModel(*cam.pinhole);
+      continue;
+    }
+    std::vector<Eigen::Vector3d> world;
+    std::vector<Eigen::Vector2d> pixels;
+    std::vector<std::size_t> index;
+    for (std::size_t k = 0; k < cam.dots.size(); ++k) {
+      if (!cam.dots[k].used) continue;
+      world.push_back(cam.dots[k].world);
+      pixels.push_back(cam.dots[k].pixel);
+      index.push_back(k);
+    }
+    PolynomialFitOptions po;
+    po.height_order = o.height_order;
+    const PolynomialFit f =
+        fit_polynomial(world, pixels, cam.model.width_px(), cam.model.height_px(), po);
+    if (!f.camera) throw UserError("camera '" + cam.name + "': " + f.problem, input);
+    for (std::size_t k = 0; k < index.size(); ++k) cam.dots[index[k]].used = f.used[k];
+    cam.model = CameraModel(*f.camera);
+  }
+  for (CalibratedCamera& cam : w.c.cameras) {
+    for (CalibratedDot& d : cam.dots) {
+      const auto p = cam.model.project(d.world);
+      d.residual_px = p ? Eigen::Vector2d(*p - d.pixel) : Eigen::Vector2d::Constant(NAN);
+      CalibratedView& v = w.c.views[d.view];
+      if (!d.used || !p) continue;
+      ++v.used;
+      v.rms_px += d.residual_px.squaredNorm();
+      v.max_px = std::max(v.max_px, d.residual_px.norm());
+    }
+  }
+  for (CalibratedView& v : w.c.views) {
+    v.rms_px = v.used ? std::sqrt(v.rms_px / static_cast<double>(v.used)) : 0.0;
+    v.rejected = v.found - std::min(v.found, v.used);
+  }
+}
+
+}  // namespace
+
+CalibSummary run_calib(const CalibRunOptions& o) {
+  if (auto error = o.validate()) throw FieldUserError(*error);
+  const auto start = std::chrono::steady_clock::now();
+  const std::string input = o.manifest.empty() ? o.points_csv : o.manifest;
+  // Outputs are checked before any work: the file and the figures of the cameras, once known.
+  if (auto error = check_output_files({{o.manifest, "manifest"}, {o.points_csv, "points_csv"}},
+                                      {{o.out, "out"}}))
+    throw FieldUserError(*error);
+  Work w = o.manifest.empty() ? from_points(o) : from_manifest(o);
+  CalibSummary summary;
+  std::vector<NamedPath> outputs{{o.out, "out"}};
+  if (o.figures) {
+    for (const auto& cam : w.c.cameras) {
+      summary.figures.push_back(figure_path(o.out, cam.name));
+      outputs.push_back({summary.figures.back(), "out"});
+    }
+  }
+  std::vector<NamedPath> inputs{{o.manifest, "manifest"}, {o.points_csv, "points_csv"}};
+  if (auto error = check_output_files(inputs, outputs)) throw FieldUserError(*error);
+  fit(w, o, input);
+  w.c.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  OutputSet set;
+  H5Writer h5(o.out);
+  h5.write_provenance(w.parameters);
+  write_calibration(h5, w.c);
+  set.add([&] { h5.finish(); }, [&] { h5.publish(); });
+  std::vector<std::unique_ptr<AtomicTextFile>> pngs;
+  for (std::size_t k = 0; k < summary.figures.size(); ++k) {
+    const auto bytes = residual_figure_png(w.c.cameras[k], w.c.views, w.backgrounds[k]);
+    pngs.push_back(std::make_unique<AtomicTextFile>(summary.figures[k], std::ios::binary));
+    pngs.back()->stream().write(reinterpret_cast<const char*>(bytes.data()),
+                                static_cast<std::streamsize>(bytes.size()));
+    AtomicTextFile* f = pngs.back().get();
+    set.add([f] { f->finish(); }, [f] { f->publish(); });
+  }
+  set.commit();
+  summary.calibration = std::move(w.c);
+  return summary;
+}
+
+std::string calibration_table(const Calibration& c) {
+  std::ostringstream out;
+  char line[256];
+  std::snprintf(line, sizeof line, "%-12s %-10s %9s %6s %5s %8s %8s %8s\n", "camera", "model",
+                "height_mm", "found", "used", "rejected", "rms_px", "max_px");
+  out << line;
+  for (const CalibratedView& v : c.views) {
+    std::string model = "?";
+    for (const auto& cam : c.cameras) {
+      if (cam.name == v.camera) model = std::string(enum_to_string(cam.model.kind()));
+    }
+    std::snprintf(line, sizeof line, "%-12s %-10s %9.2f %6zu %5zu %8zu %8.3f %8.3f\n",
+                  v.camera.c_str(), model.c_str(), v.height_m * 1e3, v.found, v.used, v.rejected,
+                  v.rms_px, v.max_px);
+    out << line;
+  }
+  return out.str();
+}
+
+std::size_t run_calib_project(const CalibProjectOptions& o) {
+  if (o.calibration.empty()) throw FieldUserError({"calibration", "no calibration file given"});
+  if (o.camera.empty()) throw FieldUserError({"camera", "no camera named"});
+  if (auto error = check_output_files(
+          {{o.calibration, "calibration"}, {o.points_csv, "points_csv"}}, {{o.out_csv, "out_csv"}}))
+    throw FieldUserError(*error);
+  const auto cameras = read_calibration_models(o.calibration);
+  const NamedCameraModel* camera = nullptr;
+  std::string names;
+  for (const auto& c : cameras) {
+    if (c.name == o.camera) camera = &c;
+    names += (names.empty() ? "" : ", ") + c.name;
+  }
+  if (!camera)
+    throw FieldUserError(
+        {"camera", "'" + o.camera + "' is not in the calibration (" + names + ")"});
+  const CsvTable t = read_csv(o.points_csv, {"x", "y", "z"});
+  AtomicTextFile out(o.out_csv);
+  out.stream() << "u,v\n";
+  char line[96];
+  for (std::size_t r = 0; r < t.rows.size(); ++r) {
+    const auto p = camera->model.project({t.number(r, 0), t.number(r, 1), t.number(r, 2)});
+    if (p) {
+      std::snprintf(line, sizeof line, "%.6f,%.6f\n", p->x(), p->y());
+      out.stream() << line;
+    } else {
+      out.stream() << "nan,nan\n";
+    }
+  }
+  out.commit();
+  return t.rows.size();
+}
+
+}  // namespace chutelab::calib

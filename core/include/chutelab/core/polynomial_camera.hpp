@@ -1,0 +1,59 @@
+#pragma once
+// The multi-plane polynomial camera of §4.3 (Soloff, Adrian & Liu 1997, Meas. Sci. Technol. 8
+// 1441): each image coordinate is a polynomial of the world point, cubic in the two in-plane
+// coordinates (x across, z along the chute) and of order 2 or 3 in the height y above the base,
+// every term of total degree ≤ 3. Order 2 in height gives Soloff's 19 terms; order 3 adds y³
+// (20 terms), which with four plates interpolates each plate exactly and so also their
+// placement errors: the default is 2.
+//
+// World coordinates are normalised before the powers are taken, x̃ = (x − centre) / scale per
+// axis, so that the least-squares fit is well conditioned (a 1 m × 8 cm × 45 mm volume).
+
+#include <Eigen/Core>
+#include <array>
+#include <optional>
+#include <vector>
+
+namespace chutelab {
+
+// Powers of (x, y, z) in one term.
+struct Monomial {
+  int x = 0, y = 0, z = 0;
+};
+
+// The terms, in the order their coefficients are stored (docs/formats.md): by total degree,
+// then by power of x, then of z.
+std::vector<Monomial> soloff_terms(int height_order);
+
+struct PolynomialCameraModel {
+  int width_px = 0, height_px = 0;
+  int height_order = 2;                              // 2 or 3
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // m, world
+  Eigen::Vector3d scale = Eigen::Vector3d::Ones();   // m, world; each > 0
+  // Row 0: u (image x), row 1: v (image y); one column per term of soloff_terms(height_order).
+  Eigen::Matrix<double, 2, Eigen::Dynamic> coefficients;
+};
+
+class PolynomialCamera {
+ public:
+  explicit PolynomialCamera(PolynomialCameraModel model);
+
+  const PolynomialCameraModel& model() const { return model_; }
+  const std::vector<Monomial>& terms() const { return terms_; }
+
+  // The terms evaluated at a world point (the fit's design-matrix row).
+  Eigen::VectorXd basis(const Eigen::Vector3d& world) const;
+  Eigen::Vector2d project(const Eigen::Vector3d& world) const;
+  // d(pixel)/d(world), 2×3.
+  Eigen::Matrix<double, 2, 3> project_jacobian(const Eigen::Vector3d& world) const;
+  // The world point at height y whose image is `pixel`: Newton's method on (x, z), started at
+  // the centre of the calibrated volume so the result does not depend on any earlier call.
+  // Nothing if it does not converge (a pixel the model does not map, or outside its range).
+  std::optional<Eigen::Vector3d> point_at_height(const Eigen::Vector2d& pixel, double y) const;
+
+ private:
+  PolynomialCameraModel model_;
+  std::vector<Monomial> terms_;
+};
+
+}  // namespace chutelab
