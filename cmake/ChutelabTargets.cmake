@@ -18,6 +18,11 @@ function(chutelab_target_settings target)
   if(CHUTELAB_NATIVE)
     target_compile_options(${target} PRIVATE -march=native)
   endif()
+  # Eigen's heap alignment follows the vector unit (64 bytes with AVX-512), but Debian's Ceres is
+  # built for the x86-64 baseline (16). Eigen templates instantiated by both are merged by the
+  # linker, so the two must agree, or memory allocated by one is freed by the other's rule.
+  target_compile_definitions(${target} PUBLIC EIGEN_MAX_ALIGN_BYTES=16
+                                              EIGEN_MAX_STATIC_ALIGN_BYTES=16)
   if(CHUTELAB_SANITIZE)
     target_compile_options(${target} PUBLIC -fsanitize=address,undefined -fno-omit-frame-pointer
                                             -fno-sanitize-recover=undefined)

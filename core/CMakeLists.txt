@@ -27,6 +27,7 @@ chutelab_add_library(core
     src/image_io.cpp
     src/progress.cpp
     src/run_context.cpp
+    src/triangulation.cpp
     ${CMAKE_CURRENT_BINARY_DIR}/version.cpp
   PUBLIC_DEPS
     Eigen3::Eigen

@@ -75,7 +75,10 @@ void write_calibration(H5Writer& out, const Calibration& c) {
   const std::size_t h = c.placements.size();
   std::vector<double> pivot(3 * h), rotation(3 * h), translation(3 * h);
   std::vector<std::uint8_t> fixed(h);
+  std::vector<double> height(h), height_sigma(h);
   for (std::size_t p = 0; p < h; ++p) {
+    height[p] = c.placements[p].apply(c.placements[p].pivot).y();
+    height_sigma[p] = c.placements[p].height_sigma_m();
     for (int a = 0; a < 3; ++a) {
       pivot[3 * p + a] = c.placements[p].pivot[a];
       rotation[3 * p + a] = c.placements[p].rotation[a];
@@ -91,6 +94,10 @@ void write_calibration(H5Writer& out, const Calibration& c) {
                     {"rad", "angle-axis: world = R (nominal - pivot) + pivot + translation"});
   out.write<double>("placements/translation", translation, {h, 3},
                     {"m", "world = R (nominal - pivot) + pivot + translation"});
+  out.write<double>("placements/refined_height", height, {h},
+                    {"m", "refined height of each placement's origin dot"});
+  out.write<double>("placements/refined_height_sigma", height_sigma, {h},
+                    {"m", "standard uncertainty of refined_height (0: fixed)"});
   out.write<std::uint8_t>("placements/fixed", fixed, {h},
                           {"", "1: the reference placement, or placements not refined"});
   out.set_attribute("/", "fit_seconds", c.seconds);

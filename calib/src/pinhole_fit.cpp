@@ -80,7 +80,38 @@ struct ReprojectionError {
 std::vector<int> fixed_intrinsics(const BundleOptions& o) {
   std::vector<int> fixed;
   if (!o.radial_k3) fixed.push_back(11);
+  fixed.push_back(12);
+  fixed.push_back(13);
   return fixed;
+}
+
+// The placements' covariances, (JᵀJ)⁻¹ σ² with σ² the residuals' variance per degree of freedom.
+void estimate_covariances(ceres::Problem& problem, const ceres::Solver::Summary& summary,
+                          std::vector<std::array<double, 6>>& poses,
+                          std::vector<PlacementPose>& placements, const BundleOptions& o) {
+  if (!o.refine_placements) return;
+  std::vector<std::pair<const double*, const double*>> blocks;
+  for (std::size_t p = 0; p < poses.size(); ++p) {
+    if (!placements[p].fixed && problem.HasParameterBlock(poses[p].data()))
+      blocks.push_back({poses[p].data(), poses[p].data()});
+  }
+  if (blocks.empty()) return;
+  ceres::Covariance::Options co;
+  // Sparse QR of the Jacobian: the gauge is fixed by the reference placement, so it has full
+  // rank. (Ceres' dense SVD path corrupts the heap with Debian's Eigen 3.4 here.)
+  co.algorithm_type = ceres::SPARSE_QR;
+  co.num_threads = 1;
+  ceres::Covariance covariance(co);
+  if (!covariance.Compute(blocks, &problem)) return;
+  const double dof =
+      std::max(1, summary.num_residuals_reduced - summary.num_effective_parameters_reduced);
+  const double variance = 2.0 * summary.final_cost / dof;
+  for (std::size_t p = 0; p < poses.size(); ++p) {
+    if (placements[p].fixed || !problem.HasParameterBlock(poses[p].data())) continue;
+    Eigen::Matrix<double, 6, 6, Eigen::RowMajor> c;
+    covariance.GetCovarianceBlock(poses[p].data(), poses[p].data(), c.data());
+    placements[p].covariance = variance * c;
+  }
 }
 
 }  // namespace
@@ -91,6 +122,17 @@ Eigen::Vector3d PlacementPose::apply(const Eigen::Vector3d& nominal) const {
   Eigen::Vector3d world;
   place(pose.data(), pivot, nominal, world.data());
   return world;
+}
+
+Eigen::Vector2d project_with_parameters(const PinholeCamera& camera, const Eigen::Vector3d& world) {
+  const CameraBlock b = to_block(camera);
+  Eigen::Vector2d uv;
+  project_block(b.data(), world.data(), uv.data());
+  return uv;
+}
+
+double PlacementPose::height_sigma_m() const {
+  return std::sqrt(std::max(0.0, covariance(4, 4)));
 }
 
 PinholeCamera pinhole_from_parameters(const double* b, int width_px, int height_px) {
@@ -230,7 +272,10 @@ BundleResult bundle_adjust(std::vector<Observation>& obs, const std::vector<Pinh
         components.push_back(residuals[k].x()), components.push_back(residuals[k].y());
     }
     const double sigma = robust_sigma(components);
-    if (round == 1) break;
+    if (round == 1) {
+      estimate_covariances(problem, summary, poses, placements, o);
+      break;
+    }
     for (std::size_t k = 0; k < obs.size(); ++k) {
       if (obs[k].used && residuals[k].norm() > o.outlier_sigmas * std::max(sigma, 1e-6)) {
         obs[k].used = false;

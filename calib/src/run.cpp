@@ -353,6 +353,22 @@ std::string calibration_table(const Calibration& c) {
                   v.rms_px, v.max_px);
     out << line;
   }
+  const bool refined = std::any_of(c.placements.begin(), c.placements.end(),
+                                   [](const PlacementPose& p) { return p.height_sigma_m() > 0.0; });
+  if (!refined) return out.str();
+  out << "\nplate placements (origin dot; the reference is fixed):\n";
+  std::snprintf(line, sizeof line, "%9s %11s %9s %9s %9s %9s\n", "height_mm", "refined_mm",
+                "sigma_mm", "dx_mm", "dz_mm", "tilt_mrad");
+  out << line;
+  for (std::size_t p = 0; p < c.placements.size(); ++p) {
+    const PlacementPose& pose = c.placements[p];
+    const Eigen::Vector3d at = pose.apply(pose.pivot);
+    const double tilt = std::hypot(pose.rotation.x(), pose.rotation.z());
+    std::snprintf(line, sizeof line, "%9.2f %11.3f %9.3f %9.3f %9.3f %9.3f\n",
+                  c.placement_heights_m[p] * 1e3, at.y() * 1e3, pose.height_sigma_m() * 1e3,
+                  (at.x() - pose.pivot.x()) * 1e3, (at.z() - pose.pivot.z()) * 1e3, tilt * 1e3);
+    out << line;
+  }
   return out.str();
 }
 

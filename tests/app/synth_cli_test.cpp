@@ -301,7 +301,12 @@ TEST(SynthCli, CalibrationViewsOfThePlateAtEachHeight) {
   const auto offset = truth.read<double>("plate/offset", {2, 3});
   EXPECT_EQ(height[1], 0.034);
   for (double e : offset) EXPECT_LE(std::abs(e), 0.5e-3);
-  EXPECT_GT(std::abs(offset[0]) + std::abs(offset[4]), 0.0);  // an error was applied
+  // The lowest placement lies on the base, the reference of the manifest; the other has an error.
+  EXPECT_EQ(offset[0], 0.0);
+  EXPECT_EQ(offset[1], 0.0);
+  EXPECT_EQ(offset[2], 0.0);
+  EXPECT_GT(std::abs(offset[3]) + std::abs(offset[4]), 0.0);
+  EXPECT_TRUE(std::filesystem::exists(dir / "calib" / "manifest.toml"));
   const auto marker = truth.read<std::uint8_t>("plate/marker", {310});
   EXPECT_EQ(std::count(marker.begin(), marker.end(), 1), 3);
   // Each dot sits at its nominal height plus the placement's error.

@@ -31,8 +31,13 @@ struct PlacementPose {
   Eigen::Vector3d rotation = Eigen::Vector3d::Zero();     // angle-axis, rad
   Eigen::Vector3d translation = Eigen::Vector3d::Zero();  // m
   bool fixed = false;                                     // the reference placement
+  // Covariance of (rotation, translation) from the bundle adjustment's Jacobian, scaled by the
+  // residuals' variance; zero for a fixed placement.
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
 
   Eigen::Vector3d apply(const Eigen::Vector3d& nominal) const;
+  // Standard uncertainty of the origin dot's refined height, m.
+  double height_sigma_m() const;
 };
 
 // The DLT camera of correspondences on at least two heights (points not all coplanar), of an
@@ -56,7 +61,13 @@ struct BundleResult {
 
 // Minimises the reprojection error of every used observation over the cameras' poses and
 // intrinsics (f, cx, cy, k1, k2, p1, p2, optionally k3) and, with refine_placements, the
-// placements that are not fixed. Outliers are marked unused in `observations`.
+// placements that are not fixed, whose covariances it then estimates. Outliers are marked unused
+// in `observations`.
+//
+// Parallel plates leave one direction weakly determined: stretching the world along the plate
+// normal while each camera's focal length follows changes the images only through the tilted
+// cameras' skew and aspect, so the refined heights of plates far above the reference are the
+// least certain part of the fit. Their covariance says by how much.
 BundleResult bundle_adjust(std::vector<Observation>& observations,
                            const std::vector<PinholeCamera>& start,
                            std::vector<PlacementPose> placements, const BundleOptions& options);
@@ -64,5 +75,9 @@ BundleResult bundle_adjust(std::vector<Observation>& observations,
 // A calibrated camera's intrinsics hold its focal length in pixels: the fit sees only the ratio
 // of focal length to pixel pitch, so the pitch is 1 and focal_length_m holds f in px.
 PinholeCamera pinhole_from_parameters(const double* parameters, int width_px, int height_px);
+
+// The bundle adjustment's own projection (templated for automatic differentiation) of a camera
+// at its parameters, for the test that holds it to PinholeCamera::project.
+Eigen::Vector2d project_with_parameters(const PinholeCamera& camera, const Eigen::Vector3d& world);
 
 }  // namespace chutelab::calib
