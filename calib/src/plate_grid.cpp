@@ -221,7 +221,7 @@ IndexingResult index_plate(const DotDetection& detection, const PlateLayout& pla
   if (valid.empty()) {
     return {std::nullopt, std::to_string(markers.size()) +
                               " marker-sized dots found, in no arrangement of the manifest's " +
-                              std::to_string(plate.markers.size()) + " markers"};
+                              std::to_string(plate.markers.size()) + " markers: markers not found"};
   }
   std::sort(valid.begin(), valid.end(), [](const Placement& a, const Placement& b) {
     return a.on_plate != b.on_plate ? a.on_plate > b.on_plate : a.hits > b.hits;

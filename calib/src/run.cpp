@@ -103,10 +103,8 @@ struct MeasuredView {
   PlateIndexing indexing;
 };
 
-MeasuredView measure_view(const ManifestView& v, const PlateLayout& plate, CentreMethod centre,
-                          const std::string& manifest) {
-  MeasuredView m;
-  m.image = read_image(v.image);
+void measure_view(MeasuredView& m, const ManifestView& v, const PlateLayout& plate,
+                  CentreMethod centre, const std::string& manifest) {
   DotDetectionOptions o;
   o.polarity = plate.polarity;
   o.centre = centre;
@@ -122,7 +120,6 @@ MeasuredView measure_view(const ManifestView& v, const PlateLayout& plate, Centr
                     manifest);
   }
   m.indexing = std::move(*r.indexing);
-  return m;
 }
 
 Work from_manifest(const CalibRunOptions& o) {
@@ -133,12 +130,22 @@ Work from_manifest(const CalibRunOptions& o) {
   for (const auto& v : m.views) heights.push_back(v.height_m);
   add_placements(w, heights, m.reference_height_m);
   std::vector<MeasuredView> measured(m.views.size());
+  // Every image first, so that a view of the wrong size is named as such before any detection.
+  FirstError read_errors;
+#pragma omp parallel for schedule(dynamic, 1)
+  for (std::size_t k = 0; k < m.views.size(); ++k)
+    read_errors.run(k, [&] { measured[k].image = read_image(m.views[k].image); });
+  read_errors.rethrow();
+  for (std::size_t k = 0; k < m.views.size(); ++k) {
+    camera_index(w, m.views[k].camera, measured[k].image.width(), measured[k].image.height(),
+                 view_label(m.views[k].camera, m.views[k].height_m), m.path.string());
+  }
   Progress progress("calib", m.views.size(), "views");
   FirstError errors;
 #pragma omp parallel for schedule(dynamic, 1)
   for (std::size_t k = 0; k < m.views.size(); ++k) {
     errors.run(k, [&] {
-      measured[k] = measure_view(m.views[k], m.plate, o.centre, m.path.string());
+      measure_view(measured[k], m.views[k], m.plate, o.centre, m.path.string());
       progress.advance();
     });
   }

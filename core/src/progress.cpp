@@ -1,5 +1,7 @@
 #include "chutelab/core/progress.hpp"
 
+#include <exception>
+
 #include <unistd.h>
 
 #include <cmath>
@@ -53,11 +55,14 @@ Progress::Progress(std::string label, std::uint64_t total, std::string unit, std
       unit_(std::move(unit)),
       out_(out),
       terminal_(terminal),
+      uncaught_at_start_(std::uncaught_exceptions()),
       interval_s_(interval_s),
       start_(Clock::now()),
       last_print_(start_) {}
 
 Progress::~Progress() {
+  // Unwinding from an error: the error's one line is what the user reads, not a final tally.
+  if (std::uncaught_exceptions() > uncaught_at_start_) return;
   finish();
 }
 

@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <sstream>
 #include <vector>
 
 #include "../core/test_dir.hpp"
@@ -590,6 +591,105 @@ TEST_F(Battery, SynthCasesAndFlags) {
       {"unknown scene", "synth lidar " + synth_toml + " --out " + (out_ / "f").string(), ""});
   run_all(cases);
   EXPECT_EQ(read_text(out_ / "used" / "frame_000007.png"), "old");
+}
+
+// ---------------------------------------------------------------------------------- calib
+
+TEST_F(Battery, CalibInputs) {
+  // The rig's calibration views at three heights, from the shipped case.
+  std::ifstream rig(std::string(CHUTELAB_SOURCE_DIR) + "/examples/synth_ptv_rig.toml");
+  std::stringstream text;
+  text << rig.rdbuf();
+  write(dir_ / "rig.toml", replace(text.str(), "heights = [0.009, 0.019, 0.034, 0.054]",
+                                   "heights = [0.009, 0.019, 0.034]"));
+  std::string err;
+  ASSERT_EQ(run_bounded("synth calib " + (dir_ / "rig.toml").string() + " --out " +
+                            (dir_ / "views").string(),
+                        &err),
+            0)
+      << err;
+  const fs::path views = dir_ / "views";
+  const std::string manifest = read_text(views / "manifest.toml");
+  const std::string out = " --out " + (out_ / "calib.h5").string();
+  std::vector<BadInput> cases;
+  const auto variant = [&](const std::string& name, const std::string& m,
+                           const std::string& expected) {
+    const fs::path p = views / ("manifest_" + std::to_string(counter_++) + ".toml");
+    write(p, m);
+    cases.push_back({name, "calib " + p.string() + out, expected});
+  };
+  // A blank plate: a view with too few dots.
+  {
+    const Image view = read_image(views / "middle" / "plate_000001.png");
+    Image blank = view;
+    if (blank.type() == PixelType::u8) {
+      for (auto& v : blank.samples<std::uint8_t>()) v = 200;
+    } else {
+      for (auto& v : blank.samples<std::uint16_t>()) v = 50000;
+    }
+    write_image(views / "blank.png", blank);
+    Image small(512, 64, view.channels(), view.type());
+    write_image(views / "small.png", small);
+  }
+  variant("a view with too few dots",
+          replace(manifest, "image = \"middle/plate_000001.png\"", "image = \"blank.png\""),
+          "camera 'middle', view at height 0.019 m");
+  variant("markers elsewhere on the plate",
+          replace(manifest, "markers = [[2, 30], [2, 32], [1, 30]]",
+                  "markers = [[0, 3], [0, 5], [1, 3]]"),
+          "markers not found");
+  variant("a missing image",
+          replace(manifest, "image = \"upstream/plate_000002.png\"", "image = \"nowhere.png\""),
+          "camera 'upstream' at height 0.034 m: image");
+  variant("two views of one camera at one height",
+          replace(manifest, "camera = \"downstream\"\nheight = 0.019",
+                  "camera = \"downstream\"\nheight = 0.009"),
+          "two views of camera 'downstream' at height 0.009 m");
+  variant("an image of another size",
+          replace(manifest, "image = \"middle/plate_000002.png\"", "image = \"small.png\""),
+          "512x64 px, camera 'middle' is 1024x128 px");
+  variant("an unknown key", replace(manifest, "[plate]\n", "[plate]\nthickness = 0.009\n"),
+          "unknown key 'plate.thickness'");
+  variant("a marker off the plate", replace(manifest, "markers = [[2, 30]", "markers = [[7, 30]"),
+          "outside the plate");
+  variant("markers no larger than dots",
+          replace(manifest, "marker_diameter = 0.006", "marker_diameter = 0.003"),
+          "must be larger");
+  variant("a reference height of no view",
+          replace(manifest, "reference_height = 0.009", "reference_height = 0.01"),
+          "not the height of any view");
+  variant("no views", manifest.substr(0, manifest.find("[[view]]")), "no [[view]] sections");
+  variant("bright dots on a dark plate that is not",
+          replace(manifest, "dots = \"dark\"", "dots = \"grey\""), "'grey' is not one of");
+  // Flags and tables.
+  const std::string m = (views / "manifest.toml").string();
+  cases.push_back({"no input", "calib" + out, "either a manifest or a points table"});
+  cases.push_back({"manifest and points", "calib " + m + " --points x.csv" + out, "not both"});
+  cases.push_back({"no --out", "calib " + m, "no calibration file"});
+  cases.push_back({"unknown model", "calib " + m + " --model fisheye" + out, "--model"});
+  cases.push_back({"height order 4", "calib " + m + " --height-order 4" + out, "--height-order"});
+  cases.push_back({"--out is the manifest", "calib " + m + " --out " + m, ""});
+  cases.push_back({"--out in a missing folder",
+                   "calib " + m + " --out " + (out_ / "a" / "c.h5").string(), "does not exist"});
+  write(dir_ / "bad_header.csv", "cam,u,v,x,y,z\nmiddle,1,2,0,0,0\n");
+  write(dir_ / "bad_number.csv", "camera,u,v,x,y,z\nmiddle,1,2,0,zero,0\n");
+  write(dir_ / "one_height.csv", "camera,u,v,x,y,z\nmiddle,1,2,0,0,0\nmiddle,3,4,0,0,0.1\n");
+  cases.push_back({"points: wrong header",
+                   "calib --points " + (dir_ / "bad_header.csv").string() + out,
+                   "expected 'camera,u,v,x,y,z'"});
+  cases.push_back({"points: not a number",
+                   "calib --points " + (dir_ / "bad_number.csv").string() + out,
+                   "bad_number.csv:2"});
+  cases.push_back({"points: one height",
+                   "calib --points " + (dir_ / "one_height.csv").string() + out,
+                   "camera 'middle'"});
+  cases.push_back(
+      {"points: missing", "calib --points " + (dir_ / "none.csv").string() + out, "not found"});
+  cases.push_back({"project: not a calibration",
+                   "calib project " + (dir_ / "rig.toml").string() + " --camera middle --points " +
+                       (dir_ / "bad_header.csv").string() + " --csv " + (out_ / "uv.csv").string(),
+                   ""});
+  run_all(cases);
 }
 
 TEST_F(Battery, SynthFromRunsWithoutDoubleFrames) {

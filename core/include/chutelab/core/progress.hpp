@@ -32,7 +32,8 @@ class Progress {
   void advance(std::uint64_t n = 1);
   // Extra text after the standard fields ("t = 0.12 s, 32400 particles"); thread-safe.
   void set_detail(std::string detail);
-  // Prints the final line (once); called by the destructor if not before.
+  // Prints the final line (once); called by the destructor if not before, unless an exception
+  // is unwinding the stack.
   void finish();
 
   std::uint64_t done() const { return done_.load(); }
@@ -46,6 +47,7 @@ class Progress {
   std::string unit_;
   std::ostream* out_;  // null: silent
   bool terminal_;
+  int uncaught_at_start_;  // a destructor run by an exception prints nothing
   double interval_s_;
   Clock::time_point start_;
   Clock::time_point last_print_;
