@@ -7,3 +7,8 @@ add_executable(synth_bench synth_bench.cpp)
 target_link_libraries(synth_bench PRIVATE chutelab::data_synthetic benchmark::benchmark)
 chutelab_target_settings(synth_bench)
 target_compile_definitions(synth_bench PRIVATE CHUTELAB_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+
+add_executable(calib_bench calib_bench.cpp)
+target_link_libraries(calib_bench PRIVATE chutelab::calib chutelab::data_synthetic benchmark::benchmark)
+chutelab_target_settings(calib_bench)
+target_compile_definitions(calib_bench PRIVATE CHUTELAB_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")

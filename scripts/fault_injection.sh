@@ -106,6 +106,7 @@ sed -e 's/width_px = 1080/width_px = 256/' -e 's/height_px = 170/height_px = 128
   -e 's/pairs = 4/pairs = 1/' examples/synth_piv_chute.toml >"$work/synth.toml"
 "$exe" --quiet synth piv "$work/synth.toml" --out "$work/frames"
 a="$work/frames/frame_000000.png" b="$work/frames/frame_000001.png"
+"$exe" --quiet synth calib examples/synth_ptv_rig.toml --out "$work/views"
 
 echo "fault injection: $exe"
 
@@ -120,6 +121,9 @@ if try_mount "$full" size=64k; then
   no_partial_outputs "piv, full disk" "$full"
   expect_error "synth, full disk" "disk full" "$exe" --quiet synth piv "$work/synth.toml" --out "$full/s"
   no_partial_outputs "synth, full disk" "$full"
+  expect_error "calib, full disk" "disk full" "$exe" --quiet calib "$work/views/manifest.toml" --out "$full/c.h5"
+  no_partial_outputs "calib, full disk" "$full"
+  if ls "$full"/c*.png >/dev/null 2>&1; then fail "calib, full disk: a figure appeared"; else pass "calib, full disk: no figure"; fi
   # An earlier, whole output survives a failed rewrite.
   "$exe" --quiet piv "$a" "$b" --window 64 --overlap 0 --csv "$full/small.csv"
   cp "$full/small.csv" "$work/small.csv"
@@ -163,6 +167,8 @@ else
     "$exe" --quiet piv "$a" "$b" --csv "$ro/p.csv"
   expect_error "synth, read-only folder" "cannot write in folder.*(--out)" \
     "$exe" --quiet synth piv "$work/synth.toml" --out "$ro/frames"
+  expect_error "calib, read-only folder" "cannot write in folder.*(--out)" \
+    "$exe" --quiet calib "$work/views/manifest.toml" --out "$ro/c.h5"
 fi
 
 # --- a run killed with SIGKILL, then restarted --------------------------------------------------
