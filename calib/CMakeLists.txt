@@ -13,9 +13,9 @@ chutelab_add_library(calib
   PRIVATE_DEPS
     Ceres::ceres opencv_core opencv_imgproc opencv_imgcodecs
 )
-# GCC 12 reports -Wmaybe-uninitialized inside its own AVX-512 headers when Eigen's dynamic-size
-# QR and products are inlined with -march=native (GCC bug 105593, fixed in 13); the fits here are
-# the only code of ours that uses those, so the warning is off for this target and compiler only.
+# At -O2 (the sanitizer build) GCC 12 also reports -Wuninitialized inside its AVX-512 headers for
+# Eigen's dynamic-size QR and SVD, the same false positive (GCC bug 105593); only the fits here
+# use those.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-  target_compile_options(chutelab_calib PRIVATE -Wno-maybe-uninitialized)
+  target_compile_options(chutelab_calib PRIVATE -Wno-uninitialized)
 endif()

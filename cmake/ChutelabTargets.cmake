@@ -10,8 +10,10 @@ function(chutelab_target_settings target)
   target_compile_options(${target} PRIVATE -fno-trapping-math -fno-math-errno)
   # GCC 12 reports -Wrestrict on ordinary std::string concatenation at -O2/-O3 (GCC bug 105329,
   # fixed in 13); the warning is off for that compiler only.
+  # It also reports -Wmaybe-uninitialized inside its own AVX-512 headers wherever Eigen's
+  # linear algebra is inlined with -march=native (GCC bug 105593, fixed in 13).
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-    target_compile_options(${target} PRIVATE -Wno-restrict)
+    target_compile_options(${target} PRIVATE -Wno-restrict -Wno-maybe-uninitialized)
   endif()
   # The hot loops (resampling, correlation, contact forces) are written to vectorise; AVX2/FMA
   # roughly doubles their speed over the SSE2 baseline. Off for portable binaries.

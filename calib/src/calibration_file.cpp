@@ -69,6 +69,8 @@ void write_calibration(H5Writer& out, const Calibration& c) {
     out.set_attribute(g, "found", static_cast<std::int64_t>(view.found));
     out.set_attribute(g, "used", static_cast<std::int64_t>(view.used));
     out.set_attribute(g, "rejected", static_cast<std::int64_t>(view.rejected));
+    out.set_attribute(g, "extra", static_cast<std::int64_t>(view.extra));
+    out.set_attribute(g, "missing", static_cast<std::int64_t>(view.missing));
     out.set_attribute(g, "rms_px", view.rms_px);
     out.set_attribute(g, "max_px", view.max_px);
   }

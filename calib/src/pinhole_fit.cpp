@@ -2,6 +2,7 @@
 
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
+#include <glog/logging.h>
 
 #include <Eigen/Geometry>
 #include <Eigen/QR>
@@ -80,8 +81,6 @@ struct ReprojectionError {
 std::vector<int> fixed_intrinsics(const BundleOptions& o) {
   std::vector<int> fixed;
   if (!o.radial_k3) fixed.push_back(11);
-  fixed.push_back(12);
-  fixed.push_back(13);
   return fixed;
 }
 
@@ -96,13 +95,23 @@ void estimate_covariances(ceres::Problem& problem, const ceres::Solver::Summary&
       blocks.push_back({poses[p].data(), poses[p].data()});
   }
   if (blocks.empty()) return;
+  // Ceres reports a rank-deficient Jacobian through glog on stderr; the one line a user reads
+  // is our error below.
+  FLAGS_minloglevel = google::GLOG_FATAL;
   ceres::Covariance::Options co;
   // Sparse QR of the Jacobian: the gauge is fixed by the reference placement, so it has full
   // rank. (Ceres' dense SVD path corrupts the heap with Debian's Eigen 3.4 here.)
   co.algorithm_type = ceres::SPARSE_QR;
   co.num_threads = 1;
   ceres::Covariance covariance(co);
-  if (!covariance.Compute(blocks, &problem)) return;
+  if (!covariance.Compute(blocks, &problem)) {
+    // The views leave the placements undetermined (one camera looking straight down cannot
+    // tell a plate's height from its focal length): say so rather than report them exact.
+    for (std::size_t p = 0; p < poses.size(); ++p) {
+      if (!placements[p].fixed) placements[p].covariance.setConstant(NAN);
+    }
+    return;
+  }
   const double dof =
       std::max(1, summary.num_residuals_reduced - summary.num_effective_parameters_reduced);
   const double variance = 2.0 * summary.final_cost / dof;
@@ -251,6 +260,7 @@ BundleResult bundle_adjust(std::vector<Observation>& obs, const std::vector<Pinh
         problem.SetManifold(cams[c].data(), new ceres::SubsetManifold(kCameraParameters, fixed));
     }
     ceres::Solver::Options so;
+    so.logging_type = ceres::SILENT;
     so.linear_solver_type = ceres::DENSE_QR;
     so.max_num_iterations = 200;
     so.function_tolerance = 1e-12;
@@ -277,7 +287,8 @@ BundleResult bundle_adjust(std::vector<Observation>& obs, const std::vector<Pinh
       break;
     }
     for (std::size_t k = 0; k < obs.size(); ++k) {
-      if (obs[k].used && residuals[k].norm() > o.outlier_sigmas * std::max(sigma, 1e-6)) {
+      if (obs[k].used &&
+          residuals[k].norm() > std::max(o.outlier_sigmas * sigma, kOutlierFloorPx)) {
         obs[k].used = false;
         ++result.outliers;
       }

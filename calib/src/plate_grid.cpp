@@ -74,6 +74,7 @@ std::size_t walk(Lattice& l, std::size_t seed, const std::array<Eigen::Vector2d,
                  std::size_t& conflicts) {
   std::fill(l.placed.begin(), l.placed.end(), false);
   conflicts = 0;
+  std::map<std::array<int, 2>, std::size_t> occupied{{{0, 0}, seed}};
   std::vector<std::array<Eigen::Vector2d, 2>> steps(l.point.size(), basis);
   std::deque<std::size_t> queue{seed};
   l.placed[seed] = true;
@@ -93,7 +94,10 @@ std::size_t walk(Lattice& l, std::size_t seed, const std::array<Eigen::Vector2d,
           ij[axis] += sign * length;
           if (l.placed[*m]) {
             conflicts += l.ij[*m] != ij;
+          } else if (occupied.count(ij)) {
+            ++conflicts;  // a second blob where a dot already is
           } else {
+            occupied[ij] = *m;
             l.placed[*m] = true;
             l.ij[*m] = ij;
             steps[*m] = steps[k];
@@ -223,9 +227,8 @@ IndexingResult index_plate(const DotDetection& detection, const PlateLayout& pla
                               " marker-sized dots found, in no arrangement of the manifest's " +
                               std::to_string(plate.markers.size()) + " markers: markers not found"};
   }
-  std::sort(valid.begin(), valid.end(), [](const Placement& a, const Placement& b) {
-    return a.on_plate != b.on_plate ? a.on_plate > b.on_plate : a.hits > b.hits;
-  });
+  std::sort(valid.begin(), valid.end(),
+            [](const Placement& a, const Placement& b) { return a.on_plate > b.on_plate; });
   if (valid.size() > 1 && valid[1].on_plate == valid[0].on_plate &&
       (valid[1].turns != valid[0].turns || valid[1].shift != valid[0].shift)) {
     return {std::nullopt, "the " + std::to_string(markers.size()) +
@@ -246,6 +249,7 @@ IndexingResult index_plate(const DotDetection& detection, const PlateLayout& pla
     const int column = c[0] + p.shift[0], row = c[1] + p.shift[1];
     if (row < 0 || row >= plate.rows || column < 0 || column >= plate.columns) {
       ++out.unindexed;
+      ++out.off_plate;
       continue;
     }
     out.dots.push_back({l.blob[k], row, column, plate.is_marker(row, column)});
@@ -254,7 +258,7 @@ IndexingResult index_plate(const DotDetection& detection, const PlateLayout& pla
   }
   if (!out.dots.empty()) {
     const std::size_t extent = static_cast<std::size_t>((max_c - min_c + 1) * (max_r - min_r + 1));
-    out.holes = extent - out.dots.size();
+    out.holes = extent > out.dots.size() ? extent - out.dots.size() : 0;
   }
   return {out, ""};
 }

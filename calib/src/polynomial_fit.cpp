@@ -62,8 +62,9 @@ PolynomialCameraModel normalised_model(const std::vector<Eigen::Vector3d>& world
   return m;
 }
 
-// Linear least squares of the used points, by column-pivoting QR.
-void linear_start(PolynomialCameraModel& m, const std::vector<Eigen::Vector3d>& world,
+// Linear least squares of the used points, by column-pivoting QR; false if the points do not
+// determine every term (two tilted plates give y² exactly in the in-plane terms).
+bool linear_start(PolynomialCameraModel& m, const std::vector<Eigen::Vector3d>& world,
                   const std::vector<Eigen::Vector2d>& pixels, const std::vector<bool>& used) {
   const PolynomialCamera shape(m);
   const auto n = static_cast<Eigen::Index>(std::count(used.begin(), used.end(), true));
@@ -76,7 +77,12 @@ void linear_start(PolynomialCameraModel& m, const std::vector<Eigen::Vector3d>& 
     b.row(row) = pixels[k].transpose();
     ++row;
   }
-  m.coefficients = a.colPivHouseholderQr().solve(b).transpose();
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(a);
+  // Columns of normalised powers are O(1): a relative pivot of 1e-9 is a lost direction.
+  qr.setThreshold(1e-9);
+  if (qr.rank() < a.cols()) return false;
+  m.coefficients = qr.solve(b).transpose();
+  return true;
 }
 
 std::vector<Eigen::Vector2d> residuals_of(const PolynomialCamera& c,
@@ -107,6 +113,7 @@ void huber_refinement(PolynomialCameraModel& m, const std::vector<Eigen::Vector3
                              new ceres::HuberLoss(huber_px), cu.data(), cv.data());
   }
   ceres::Solver::Options so;
+  so.logging_type = ceres::SILENT;
   so.linear_solver_type = ceres::DENSE_QR;
   so.max_num_iterations = 100;
   so.function_tolerance = 1e-14;
@@ -139,7 +146,12 @@ PolynomialFit fit_polynomial(const std::vector<Eigen::Vector3d>& world,
   }
   PolynomialCameraModel m = normalised_model(world, width_px, height_px, o.height_order);
   fit.used.assign(world.size(), true);
-  linear_start(m, world, pixels, fit.used);
+  if (!linear_start(m, world, pixels, fit.used)) {
+    fit.problem = "the dots do not determine the polynomial's " + std::to_string(terms) +
+                  " terms: their heights span too few planes for height order " +
+                  std::to_string(o.height_order);
+    return fit;
+  }
   for (int round = 0; round < 2; ++round) {
     const double sigma =
         std::max(used_sigma(residuals_of(PolynomialCamera(m), world, pixels), fit.used), 1e-6);
@@ -148,7 +160,8 @@ PolynomialFit fit_polynomial(const std::vector<Eigen::Vector3d>& world,
     const auto r = residuals_of(PolynomialCamera(m), world, pixels);
     const double s = std::max(used_sigma(r, fit.used), 1e-6);
     for (std::size_t k = 0; k < world.size(); ++k) {
-      if (fit.used[k] && r[k].norm() > o.outlier_sigmas * s) fit.used[k] = false, ++fit.outliers;
+      if (fit.used[k] && r[k].norm() > std::max(o.outlier_sigmas * s, kOutlierFloorPx))
+        fit.used[k] = false, ++fit.outliers;
     }
   }
   fit.camera.emplace(std::move(m));

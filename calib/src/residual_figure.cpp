@@ -38,13 +38,20 @@ std::vector<unsigned char> residual_figure_png(const CalibratedCamera& camera,
                                                const std::vector<CalibratedView>& views,
                                                const Image& background) {
   int width = camera.model.width_px(), height = camera.model.height_px();
+  const bool size_known = width > 0 && height > 0;
   double max_residual = 0.0, pitch = 16.0;
+  double u_max = 0.0, v_max = 0.0;
   for (const auto& d : camera.dots) {
-    if (width == 0 || height == 0) {
-      width = std::max(width, static_cast<int>(d.pixel.x()) + 20);
-      height = std::max(height, static_cast<int>(d.pixel.y()) + 20);
-    }
-    if (d.used) max_residual = std::max(max_residual, d.residual_px.norm());
+    u_max = std::max(u_max, d.pixel.x());
+    v_max = std::max(v_max, d.pixel.y());
+    if (d.used && std::isfinite(d.residual_px.norm()))
+      max_residual = std::max(max_residual, d.residual_px.norm());
+  }
+  if (!size_known) {
+    // A table without an image size: the dots' extent, within what a figure can hold.
+    constexpr double kLargestPx = 8192.0;
+    width = static_cast<int>(std::clamp(u_max + 20.0, 64.0, kLargestPx));
+    height = static_cast<int>(std::clamp(v_max + 20.0, 64.0, kLargestPx));
   }
   // Enlarged ×2 so that text and arrows are legible on the rig's 128 px high images.
   constexpr int kZoom = 2;

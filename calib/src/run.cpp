@@ -49,6 +49,7 @@ struct Work {
   std::vector<std::pair<std::size_t, std::size_t>> dot_of;  // observation → (camera, dot)
   std::vector<Image> backgrounds;                           // per camera, for its figure
   std::string parameters;
+  bool from_images = false;  // views of a manifest, not a points table
 };
 
 std::string figure_path(const std::string& out, const std::string& camera) {
@@ -112,7 +113,24 @@ void measure_view(MeasuredView& m, const ManifestView& v, const PlateLayout& pla
   IndexingResult r = index_plate(m.detection, plate);
   const std::string label =
       view_label(v.camera, v.height_m) + " (" + v.image.filename().string() + ")";
-  if (!r.indexing) throw UserError(label + ": " + r.problem, manifest);
+  if (!r.indexing) {
+    const std::string hint = m.detection.accepted() < 4
+                                 ? " (are the dots " + std::string(enum_to_string(plate.polarity)) +
+                                       "? key 'plate.dots')"
+                                 : "";
+    throw UserError(label + ": " + r.problem + hint, manifest);
+  }
+  // Grid dots beyond the plate's rows and columns: the manifest describes another plate, or
+  // its markers are not where it says.
+  const std::size_t grid = r.indexing->dots.size() + r.indexing->off_plate;
+  if (r.indexing->off_plate > std::max<std::size_t>(2, grid / 50)) {
+    throw UserError(label + ": " + std::to_string(r.indexing->off_plate) + " of " +
+                        std::to_string(grid) + " grid dots lie off the plate's " +
+                        std::to_string(plate.rows) + " x " + std::to_string(plate.columns) +
+                        " dots placed by its markers: check plate.rows, plate.columns and "
+                        "plate.markers",
+                    manifest);
+  }
   if (r.indexing->dots.size() < kMinDotsPerView) {
     throw UserError(label + ": " + std::to_string(r.indexing->dots.size()) +
                         " dots indexed, too few to fit (at least " +
@@ -125,10 +143,14 @@ void measure_view(MeasuredView& m, const ManifestView& v, const PlateLayout& pla
 Work from_manifest(const CalibRunOptions& o) {
   const Manifest m = read_manifest(o.manifest);
   Work w;
+  w.from_images = true;
   w.parameters = m.text;
   std::vector<double> heights;
   for (const auto& v : m.views) heights.push_back(v.height_m);
   add_placements(w, heights, m.reference_height_m);
+  if (!o.refine_placements) {
+    for (auto& p : w.c.placements) p.fixed = true;
+  }
   std::vector<MeasuredView> measured(m.views.size());
   // Every image first, so that a view of the wrong size is named as such before any detection.
   FirstError read_errors;
@@ -161,8 +183,12 @@ Work from_manifest(const CalibRunOptions& o) {
     CalibratedView view;
     view.camera = v.camera;
     view.height_m = v.height_m;
-    view.image = std::filesystem::relative(v.image, m.path.parent_path()).generic_string();
+    const std::filesystem::path folder =
+        m.path.parent_path().empty() ? std::filesystem::path(".") : m.path.parent_path();
+    view.image = std::filesystem::relative(v.image, folder).generic_string();
     view.found = mv.detection.accepted();
+    view.extra = mv.indexing.unindexed;
+    view.missing = mv.indexing.holes;
     w.c.views.push_back(view);
     const std::size_t placement = placement_of(w, v.height_m);
     for (const IndexedDot& d : mv.indexing.dots) {
@@ -198,22 +224,52 @@ Work from_points(const CalibRunOptions& o) {
   for (std::size_t r = 0; r < t.rows.size(); ++r) {
     const std::string& name = t.rows[r][0];
     const std::string at = o.points_csv + ":" + std::to_string(t.lines[r]);
-    if (name.empty() || name.find_first_of("/\\") != std::string::npos)
-      throw UserError("column 'camera': '" + name + "' is not a camera name", at);
+    if (!is_camera_name(name))
+      throw UserError("column 'camera': '" + name + "' is not a camera name (" +
+                          std::string(kCameraNameRule) + ")",
+                      at);
     const std::size_t cam = camera_index(w, name, o.image_size[0], o.image_size[1], name, at);
     const Eigen::Vector3d world(t.number(r, 3), t.number(r, 4), t.number(r, 5));
     const auto [it, added] = view_of.try_emplace({name, world.y()}, w.c.views.size());
-    if (added) w.c.views.push_back({name, world.y(), "", 0, 0, 0, 0.0, 0.0});
+    if (added) {
+      CalibratedView view;
+      view.camera = name;
+      view.height_m = world.y();
+      w.c.views.push_back(view);
+    }
     ++w.c.views[it->second].found;
     CalibratedDot dot;
     dot.view = it->second;
     dot.pixel = {t.number(r, 1), t.number(r, 2)};
+    // No camera has pixels a million away from its image.
+    if (dot.pixel.cwiseAbs().maxCoeff() > 1e6)
+      throw UserError("u, v = " + format_number(dot.pixel.x()) + ", " +
+                          format_number(dot.pixel.y()) + " px is no pixel of a camera",
+                      at);
     dot.nominal = dot.world = world;
     w.dot_of.push_back({cam, w.c.cameras[cam].dots.size()});
     w.c.cameras[cam].dots.push_back(dot);
     w.obs.push_back({cam, placement_of(w, world.y()), world, dot.pixel, true});
   }
   return w;
+}
+
+// A view whose dots the fit rejects is not what the manifest says it is: another camera's
+// image, or one taken at another height.
+void check_views_agree(const Work& w, const std::string& input) {
+  std::vector<std::size_t> used(w.c.views.size(), 0);
+  for (const CalibratedCamera& cam : w.c.cameras) {
+    for (const CalibratedDot& d : cam.dots) used[d.view] += d.used;
+  }
+  for (std::size_t k = 0; k < w.c.views.size(); ++k) {
+    const CalibratedView& v = w.c.views[k];
+    if (!w.from_images || used[k] >= std::max<std::size_t>(kMinDotsPerView, v.found / 2)) continue;
+    throw UserError(view_label(v.camera, v.height_m) + " (" + v.image + "): only " +
+                        std::to_string(used[k]) + " of its " + std::to_string(v.found) +
+                        " dots agree with the camera's other views: is it this camera's "
+                        "image, at this height?",
+                    input);
+  }
 }
 
 // The pinhole bundle adjustment: DLT starts, each camera alone with the plates as given, then
@@ -232,8 +288,11 @@ void fit_pinholes(Work& w, const CalibRunOptions& o, const std::string& input) {
     }
     const CalibratedCamera& c = w.c.cameras[cam];
     if (heights.size() < 2) {
+      const std::string need = o.model == CameraModelKind::pinhole
+                                   ? "the pinhole fit needs two or more"
+                                   : "refining the plates needs two or more (or --fixed-plates)";
       throw UserError("camera '" + c.name + "': dots at " + std::to_string(heights.size()) +
-                          " height only; the pinhole fit needs two or more",
+                          " height only; " + need,
                       input);
     }
     auto dlt = dlt_camera(world, pixels, c.model.width_px(), c.model.height_px());
@@ -255,13 +314,16 @@ void fit_pinholes(Work& w, const CalibRunOptions& o, const std::string& input) {
 
 void fit(Work& w, const CalibRunOptions& o, const std::string& input) {
   const bool pinhole = o.model == CameraModelKind::pinhole;
-  if (pinhole || o.refine_placements) fit_pinholes(w, o, input);
+  const bool refine = std::any_of(w.c.placements.begin(), w.c.placements.end(),
+                                  [](const PlacementPose& p) { return !p.fixed; });
+  if (pinhole || refine) fit_pinholes(w, o, input);
   for (std::size_t k = 0; k < w.obs.size(); ++k) {
     const auto [cam, dot] = w.dot_of[k];
     CalibratedDot& d = w.c.cameras[cam].dots[dot];
     d.world = w.c.placements[w.obs[k].placement].apply(d.nominal);
     d.used = w.obs[k].used;
   }
+  check_views_agree(w, input);
   for (CalibratedCamera& cam : w.c.cameras) {
     if (pinhole) {
       cam.model = CameraModel(*cam.pinhole);
@@ -275,6 +337,17 @@ void fit(Work& w, const CalibRunOptions& o, const std::string& input) {
       world.push_back(cam.dots[k].world);
       pixels.push_back(cam.dots[k].pixel);
       index.push_back(k);
+    }
+    // The plates a camera saw, by nominal height: refined (tilted) plates give every dot a
+    // height of its own, but they are still only so many planes.
+    std::set<double> planes;
+    for (std::size_t k : index) planes.insert(cam.dots[k].nominal.y());
+    if (w.from_images && planes.size() < static_cast<std::size_t>(o.height_order + 1)) {
+      throw UserError("camera '" + cam.name + "': views at " + std::to_string(planes.size()) +
+                          " heights; a polynomial of height order " +
+                          std::to_string(o.height_order) + " needs " +
+                          std::to_string(o.height_order + 1),
+                      input);
     }
     PolynomialFitOptions po;
     po.height_order = o.height_order;
@@ -299,6 +372,15 @@ void fit(Work& w, const CalibRunOptions& o, const std::string& input) {
     v.rms_px = v.used ? std::sqrt(v.rms_px / static_cast<double>(v.used)) : 0.0;
     v.rejected = v.found - std::min(v.found, v.used);
   }
+  check_views_agree(w, input);
+  for (const PlacementPose& p : w.c.placements) {
+    if (!p.fixed && std::isnan(p.height_sigma_m())) {
+      throw UserError(
+          "these views leave the plate placements undetermined (a plate's height "
+          "cannot be told from a camera's focal length): use --fixed-plates",
+          input);
+    }
+  }
 }
 
 }  // namespace
@@ -311,6 +393,11 @@ CalibSummary run_calib(const CalibRunOptions& o) {
   if (auto error = check_output_files({{o.manifest, "manifest"}, {o.points_csv, "points_csv"}},
                                       {{o.out, "out"}}))
     throw FieldUserError(*error);
+  std::vector<NamedPath> inputs{{o.manifest, "manifest"}, {o.points_csv, "points_csv"}};
+  if (!o.manifest.empty()) {
+    for (const auto& v : read_manifest(o.manifest).views) inputs.push_back({v.image, "manifest"});
+    if (auto error = check_output_files(inputs, {{o.out, "out"}})) throw FieldUserError(*error);
+  }
   Work w = o.manifest.empty() ? from_points(o) : from_manifest(o);
   CalibSummary summary;
   std::vector<NamedPath> outputs{{o.out, "out"}};
@@ -320,7 +407,6 @@ CalibSummary run_calib(const CalibRunOptions& o) {
       outputs.push_back({summary.figures.back(), "out"});
     }
   }
-  std::vector<NamedPath> inputs{{o.manifest, "manifest"}, {o.points_csv, "points_csv"}};
   if (auto error = check_output_files(inputs, outputs)) throw FieldUserError(*error);
   fit(w, o, input);
   w.c.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -347,17 +433,18 @@ CalibSummary run_calib(const CalibRunOptions& o) {
 std::string calibration_table(const Calibration& c) {
   std::ostringstream out;
   char line[256];
-  std::snprintf(line, sizeof line, "%-12s %-10s %9s %6s %5s %8s %8s %8s\n", "camera", "model",
-                "height_mm", "found", "used", "rejected", "rms_px", "max_px");
+  std::snprintf(line, sizeof line, "%-12s %-10s %9s %6s %5s %8s %6s %7s %8s %8s\n", "camera",
+                "model", "height_mm", "found", "used", "rejected", "extra", "missing", "rms_px",
+                "max_px");
   out << line;
   for (const CalibratedView& v : c.views) {
     std::string model = "?";
     for (const auto& cam : c.cameras) {
       if (cam.name == v.camera) model = std::string(enum_to_string(cam.model.kind()));
     }
-    std::snprintf(line, sizeof line, "%-12s %-10s %9.2f %6zu %5zu %8zu %8.3f %8.3f\n",
+    std::snprintf(line, sizeof line, "%-12s %-10s %9.2f %6zu %5zu %8zu %6zu %7zu %8.3f %8.3f\n",
                   v.camera.c_str(), model.c_str(), v.height_m * 1e3, v.found, v.used, v.rejected,
-                  v.rms_px, v.max_px);
+                  v.extra, v.missing, v.rms_px, v.max_px);
     out << line;
   }
   const bool refined = std::any_of(c.placements.begin(), c.placements.end(),

@@ -1,6 +1,7 @@
 #include "chutelab/core/calibration_manifest.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <set>
 #include <sstream>
@@ -18,6 +19,13 @@ bool PlateLayout::is_marker(int row, int column) const {
 Eigen::Vector3d PlateLayout::dot_position(int row, int column, double height_m) const {
   // Row 0 nearest the left wall (+x), column 0 upstream (DESIGN.md chute frame).
   return {-(row - origin[0]) * pitch_m, height_m, origin_z_m + (column - origin[1]) * pitch_m};
+}
+
+bool is_camera_name(std::string_view name) {
+  if (name.empty() || name == "." || name == ".." || name.size() > 64) return false;
+  return std::all_of(name.begin(), name.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.';
+  });
 }
 
 namespace {
@@ -92,8 +100,9 @@ Manifest read_manifest(const std::filesystem::path& path) {
   for (const CaseSection& s : views) {
     ManifestView v;
     v.camera = s.string("camera");
-    if (v.camera.empty() || v.camera.find_first_of("/\\") != std::string::npos) {
-      throw UserError("key '" + s.key_path("camera") + "' must be a name without '/'",
+    if (!is_camera_name(v.camera)) {
+      throw UserError("key '" + s.key_path("camera") + "' = '" + v.camera.substr(0, 40) +
+                          "' is not a camera name (" + std::string(kCameraNameRule) + ")",
                       s.location("camera"));
     }
     v.height_m = s.number("height", Range::closed(-1.0, 1.0));

@@ -62,7 +62,13 @@ std::optional<Eigen::Vector2d> PinholeCamera::undistort(const Eigen::Vector2d& d
 std::optional<Eigen::Vector2d> PinholeCamera::project(const Eigen::Vector3d& world) const {
   const Eigen::Vector3d c = pose_.to_camera(world);
   if (!(c.z() > 0.0)) return std::nullopt;
-  const Eigen::Vector2d d = distort({c.x() / c.z(), c.y() / c.z()});
+  const Eigen::Vector2d n{c.x() / c.z(), c.y() / c.z()};
+  // Beyond the radius where r·(1 + k1 r² + k2 r⁴ + k3 r⁶) turns back, the lens model folds far
+  // points into the image: they are not imaged.
+  const auto& k = intrinsics_;
+  const double r2 = n.squaredNorm();
+  if (1.0 + r2 * (3.0 * k.k1 + r2 * (5.0 * k.k2 + r2 * 7.0 * k.k3)) <= 0.0) return std::nullopt;
+  const Eigen::Vector2d d = distort(n);
   return Eigen::Vector2d{intrinsics_.focal_px() * d.x() + intrinsics_.cx_px,
                          intrinsics_.focal_px() * d.y() + intrinsics_.cy_px};
 }

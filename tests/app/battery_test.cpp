@@ -659,6 +659,21 @@ TEST_F(Battery, CalibInputs) {
           replace(manifest, "reference_height = 0.009", "reference_height = 0.01"),
           "not the height of any view");
   variant("no views", manifest.substr(0, manifest.find("[[view]]")), "no [[view]] sections");
+  variant("markers ten columns off",
+          replace(manifest, "markers = [[2, 30], [2, 32], [1, 30]]",
+                  "markers = [[2, 20], [2, 22], [1, 20]]"),
+          "lie off the plate");
+  variant("another camera's image",
+          replace(manifest, "image = \"middle/plate_000001.png\"",
+                  "image = \"upstream/plate_000001.png\""),
+          "agree with the camera's other views");
+  variant("views at two heights for the polynomial",
+          replace(replace(replace(manifest, "height = 0.034", "height = 0.019 #"), "height = 0.034",
+                          "height = 0.019 #"),
+                  "height = 0.034", "height = 0.019 #"),
+          "");
+  variant("a camera named ..", replace(manifest, "camera = \"middle\"", "camera = \"..\""),
+          "is not a camera name");
   variant("bright dots on a dark plate that is not",
           replace(manifest, "dots = \"dark\"", "dots = \"grey\""), "'grey' is not one of");
   // Flags and tables.
@@ -669,6 +684,9 @@ TEST_F(Battery, CalibInputs) {
   cases.push_back({"unknown model", "calib " + m + " --model fisheye" + out, "--model"});
   cases.push_back({"height order 4", "calib " + m + " --height-order 4" + out, "--height-order"});
   cases.push_back({"--out is the manifest", "calib " + m + " --out " + m, ""});
+  cases.push_back({"--out is one of the images",
+                   "calib " + m + " --out " + (views / "middle" / "plate_000000.png").string(),
+                   "(--out)"});
   cases.push_back({"--out in a missing folder",
                    "calib " + m + " --out " + (out_ / "a" / "c.h5").string(), "does not exist"});
   write(dir_ / "bad_header.csv", "cam,u,v,x,y,z\nmiddle,1,2,0,0,0\n");

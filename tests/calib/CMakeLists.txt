@@ -8,6 +8,3 @@ chutelab_add_test(calib_tests
 # The shipped rig case is the acceptance set-up: its three cameras and four plate heights.
 target_compile_definitions(calib_tests PRIVATE
   CHUTELAB_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
-if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-  target_compile_options(calib_tests PRIVATE -Wno-maybe-uninitialized)  # GCC bug 105593
-endif()

@@ -234,6 +234,19 @@ TEST(PolynomialFit, ReportsAndDropsOutliers) {
   EXPECT_LT(worst, 0.1);  // the outliers did not pull the fit
 }
 
+TEST(PolynomialFit, TwoTiltedPlatesDoNotDetermineIt) {
+  // Tilted plates give every dot a height of its own, yet y² is exactly a polynomial of the
+  // in-plane coordinates on two planes: the fit must refuse, not return a wild polynomial.
+  std::vector<Eigen::Vector3d> world = volume_points({0.009, 0.054});
+  for (auto& w : world) w.y() += 1e-3 * (w.z() - 0.5);
+  const PinholeCamera truth = rig_camera(0.5, 0.5, -0.02);
+  std::vector<Eigen::Vector2d> pixels;
+  for (const auto& w : world) pixels.push_back(*truth.project(w));
+  const PolynomialFit f = fit_polynomial(world, pixels, 1024, 128, {});
+  EXPECT_FALSE(f.camera);
+  EXPECT_NE(f.problem.find("too few planes"), std::string::npos) << f.problem;
+}
+
 TEST(PolynomialFit, TooFewHeightsSayWhy) {
   const auto world = volume_points({0.009, 0.019});
   std::vector<Eigen::Vector2d> pixels(world.size(), Eigen::Vector2d::Zero());

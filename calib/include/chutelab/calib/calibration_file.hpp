@@ -39,6 +39,8 @@ struct CalibratedView {
   std::size_t found = 0;              // dots detected
   std::size_t used = 0;               // in the final fit
   std::size_t rejected = 0;           // found but not used: off the plate, unindexed or outliers
+  std::size_t extra = 0;              // blobs kept by detection that are no dot of the plate
+  std::size_t missing = 0;            // plate dots inside the indexed extent with no blob
   double rms_px = 0.0, max_px = 0.0;  // reprojection residual of the used dots
 };
 

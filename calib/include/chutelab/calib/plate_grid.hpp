@@ -27,6 +27,7 @@ struct PlateIndexing {
   std::vector<IndexedDot> dots;
   std::size_t markers_found = 0;  // marker-sized blobs on the lattice
   std::size_t unindexed = 0;      // accepted blobs off the lattice or off the plate
+  std::size_t off_plate = 0;      // of those, lattice dots beyond the plate's rows and columns
   std::size_t holes = 0;          // plate dots inside the lattice's extent with no blob
   double pitch_px = 0.0;          // median neighbour distance
 };

@@ -4,6 +4,10 @@
 
 namespace chutelab::calib {
 
+// A residual below this is measurement noise or model error, never a dot taken for another (a
+// pitch, ~16 px) or two blobs run together (~1 px): outlier rejection never goes beneath it.
+inline constexpr double kOutlierFloorPx = 0.1;
+
 // σ of a zero-centred sample from its median absolute value (1.4826 · MAD for a Gaussian).
 double robust_sigma(std::vector<double> values);
 

@@ -7,6 +7,7 @@
 #include <array>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "chutelab/core/enum_names.hpp"
@@ -31,6 +32,10 @@ struct PlateLayout {
   // The nominal chute-frame centre of dot (row, column) with the plate's surface at height y.
   Eigen::Vector3d dot_position(int row, int column, double height_m) const;
 };
+
+// A camera's name is also a folder and an HDF5 group name.
+inline constexpr std::string_view kCameraNameRule = "letters, digits, '_', '-' and '.'";
+bool is_camera_name(std::string_view name);
 
 struct ManifestView {
   std::string camera;
