@@ -1,5 +1,6 @@
 // chutelab calib: camera calibration from plate images or a table of dots, and `calib project`
 // to check one (issue #11; docs/calibration.md).
+#include <array>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -14,9 +15,13 @@ namespace {
 
 // Which flag sets which option field (the library names only fields).
 constexpr FieldInput kCalibFlags[] = {
-    {"input", "MANIFEST or --points"},  {"manifest", "manifest"},
-    {"points_csv", "--points"},         {"out", "--out"},
-    {"height_order", "--height-order"}, {"image_size", "--image-size"},
+    {"input", "MANIFEST or --points"},
+    {"manifest", "manifest"},
+    {"points_csv", "--points"},
+    {"out", "--out"},
+    {"height_order", "--height-order"},
+    {"image_size", "--image-size"},
+    {"centre", "--centre"},
 };
 constexpr FieldInput kProjectFlags[] = {
     {"calibration", "calibration"},
@@ -29,9 +34,18 @@ struct CalibFlags {
   calib::CalibRunOptions o;
   calib::CalibProjectOptions project;
   std::string model = "polynomial", centre = "centroid";
-  std::vector<int> image_size;
+  std::string image_size;
   bool fixed_plates = false, no_figures = false;
 };
+
+// "1024x128" → {1024, 128}.
+std::array<int, 2> parse_image_size(const std::string& text) {
+  int w = 0, h = 0;
+  char x = 0, rest = 0;
+  if (std::sscanf(text.c_str(), "%d%c%d%c", &w, &x, &h, &rest) != 3 || x != 'x' || w <= 0 || h <= 0)
+    throw UserError("'" + text + "' is not WIDTHxHEIGHT in px, such as 1024x128", "--image-size");
+  return {w, h};
+}
 
 }  // namespace
 
@@ -52,9 +66,8 @@ Action add_calib_command(CLI::App& sub) {
                "Take the manifest's plate heights and positions as exact (no refinement)");
   sub.add_option("--centre", f->centre, "Dot centres: centroid (contrast-weighted) or ellipse")
       ->capture_default_str();
-  sub.add_option("--image-size", f->image_size, "With --points: the image size, WIDTHxHEIGHT px")
-      ->delimiter('x')
-      ->expected(2);
+  sub.add_option("--image-size", f->image_size,
+                 "With --points: the image size, WIDTHxHEIGHT px (default: unknown)");
   sub.add_flag("--no-figures", f->no_figures, "Do not write the residual figures");
 
   CLI::App* project =
@@ -78,7 +91,7 @@ Action add_calib_command(CLI::App& sub) {
     o.centre = parse_enum<calib::CentreMethod>(f->centre, "--centre");
     o.refine_placements = !f->fixed_plates;
     o.figures = !f->no_figures;
-    if (f->image_size.size() == 2) o.image_size = {f->image_size[0], f->image_size[1]};
+    if (!f->image_size.empty()) o.image_size = parse_image_size(f->image_size);
     calib::CalibSummary s;
     with_field_inputs(kCalibFlags, [&] { s = calib::run_calib(o); });
     std::cout << calib::calibration_table(s.calibration) << std::flush;

@@ -36,6 +36,8 @@ std::optional<FieldError> CalibRunOptions::validate() const {
   }
   if (!manifest.empty() && (image_size[0] || image_size[1]))
     return FieldError{"image_size", "the images give the size; only a points table needs it"};
+  if (!points_csv.empty() && centre != CentreMethod::centroid)
+    return FieldError{"centre", "a points table gives its centres; the method is for images"};
   return std::nullopt;
 }
 
