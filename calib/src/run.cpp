@@ -142,8 +142,7 @@ void measure_view(MeasuredView& m, const ManifestView& v, const PlateLayout& pla
   m.indexing = std::move(*r.indexing);
 }
 
-Work from_manifest(const CalibRunOptions& o) {
-  const Manifest m = read_manifest(o.manifest);
+Work from_manifest(const CalibRunOptions& o, const Manifest& m) {
   Work w;
   w.from_images = true;
   w.parameters = m.text;
@@ -396,11 +395,13 @@ CalibSummary run_calib(const CalibRunOptions& o) {
                                       {{o.out, "out"}}))
     throw FieldUserError(*error);
   std::vector<NamedPath> inputs{{o.manifest, "manifest"}, {o.points_csv, "points_csv"}};
+  std::optional<Manifest> manifest;
   if (!o.manifest.empty()) {
-    for (const auto& v : read_manifest(o.manifest).views) inputs.push_back({v.image, "manifest"});
+    manifest = read_manifest(o.manifest);
+    for (const auto& v : manifest->views) inputs.push_back({v.image, "manifest"});
     if (auto error = check_output_files(inputs, {{o.out, "out"}})) throw FieldUserError(*error);
   }
-  Work w = o.manifest.empty() ? from_points(o) : from_manifest(o);
+  Work w = manifest ? from_manifest(o, *manifest) : from_points(o);
   CalibSummary summary;
   std::vector<NamedPath> outputs{{o.out, "out"}};
   if (o.figures) {

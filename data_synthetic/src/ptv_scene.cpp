@@ -344,7 +344,7 @@ SynthSummary render_calibration_views(const PtvCase& c, const std::filesystem::p
 
   H5Writer out(dir / "truth.h5");
   out.write_provenance(parameters);
-  out.set_attribute("/", "format", std::string("chutelab-synth-calib 1"));
+  out.set_attribute("/", "format", std::string("chutelab-synth-calib 2"));
   write_cameras(out, c.cameras);
   const CalibrationPlate& plate = c.calibration.plate;
   std::vector<double> off(3 * heights);

@@ -667,11 +667,17 @@ TEST_F(Battery, CalibInputs) {
           replace(manifest, "image = \"middle/plate_000001.png\"",
                   "image = \"upstream/plate_000001.png\""),
           "agree with the camera's other views");
-  variant("views at two heights for the polynomial",
-          replace(replace(replace(manifest, "height = 0.034", "height = 0.019 #"), "height = 0.034",
-                          "height = 0.019 #"),
-                  "height = 0.034", "height = 0.019 #"),
-          "");
+  {
+    // Only the 9 and 19 mm views: two plates cannot determine a polynomial of height order 2.
+    std::string two = manifest.substr(0, manifest.find("\n[[view]]"));
+    for (std::size_t at = manifest.find("\n[[view]]"); at != std::string::npos;) {
+      const std::size_t next = manifest.find("\n[[view]]", at + 1);
+      const std::string block = manifest.substr(at, next - at);
+      if (block.find("height = 0.034") == std::string::npos) two += block;
+      at = next;
+    }
+    variant("views at two heights for the polynomial", two, "needs 3");
+  }
   variant("a camera named ..", replace(manifest, "camera = \"middle\"", "camera = \"..\""),
           "is not a camera name");
   variant("bright dots on a dark plate that is not",
