@@ -124,7 +124,7 @@ std::array<int, 2> rotate(const std::array<int, 2>& ij, int quarter_turns) {
 struct Placement {
   int turns = 0;
   std::array<int, 2> shift{};  // (column, row) of lattice point (0, 0)
-  std::size_t hits = 0, on_plate = 0;
+  std::size_t on_plate = 0;  // lattice dots that land on the plate
 };
 
 }  // namespace
@@ -197,13 +197,12 @@ IndexingResult index_plate(const DotDetection& detection, const PlateLayout& pla
   for (int turns = 0; turns < 4; ++turns) {
     for (const auto& pm : plate.markers) {
       const auto r0 = rotate(l.ij[markers.front()], turns);
-      Placement p{turns, {pm[1] - r0[0], pm[0] - r0[1]}, 0, 0};
+      Placement p{turns, {pm[1] - r0[0], pm[0] - r0[1]}, 0};
       bool consistent = true;
       for (std::size_t m : markers) {
         const auto c = rotate(l.ij[m], turns);
         const int column = c[0] + p.shift[0], row = c[1] + p.shift[1];
         if (!plate.is_marker(row, column)) consistent = false;
-        ++p.hits;
       }
       // No marker of the plate may fall on a dot seen as plain.
       for (const auto& other : plate.markers) {
