@@ -124,7 +124,7 @@ std::array<int, 2> rotate(const std::array<int, 2>& ij, int quarter_turns) {
 struct Placement {
   int turns = 0;
   std::array<int, 2> shift{};  // (column, row) of lattice point (0, 0)
-  std::size_t on_plate = 0;  // lattice dots that land on the plate
+  std::size_t on_plate = 0;    // lattice dots that land on the plate
 };
 
 }  // namespace
