@@ -11,12 +11,6 @@ namespace {
 
 constexpr const char* kFormat = "chutelab-calibration 1";
 
-std::string six_digits(std::size_t k) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%06zu", k);
-  return buf;
-}
-
 void write_dots(H5Writer& out, const std::string& g, const std::vector<CalibratedDot>& dots) {
   const std::size_t n = dots.size();
   std::vector<double> pixel(2 * n), residual(2 * n), nominal(3 * n), world(3 * n);

@@ -5,6 +5,8 @@
 #include <numbers>
 #include <opencv2/imgproc.hpp>
 
+#include "chutelab/calib/robust.hpp"
+
 namespace chutelab::calib {
 
 std::optional<FieldError> DotDetectionOptions::validate() const {
@@ -26,13 +28,6 @@ std::size_t DotDetection::accepted() const {
 }
 
 namespace {
-
-double median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
-}
 
 // Otsu's threshold of a float image, through an 8-bit rescaling of its range.
 double otsu_threshold(const cv::Mat& f) {
@@ -77,8 +72,8 @@ double noise_sigma(const cv::Mat& signal) {
     for (int x = 0; x < signal.cols; x += 2) v.push_back(row[x]);
   }
   const double m = median(v);
-  for (double& x : v) x = std::abs(x - m);
-  return 1.4826 * median(v);
+  for (double& x : v) x -= m;
+  return robust_sigma(std::move(v));
 }
 
 struct Moments {

@@ -6,6 +6,8 @@
 #include <deque>
 #include <map>
 
+#include "chutelab/calib/robust.hpp"
+
 namespace chutelab::calib {
 
 namespace {
@@ -41,8 +43,7 @@ double median_neighbour_distance(const Lattice& l) {
     }
     d.push_back(best);
   }
-  std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
-  return d[d.size() / 2];
+  return median(std::move(d));
 }
 
 // The two lattice steps at a dot: to its nearest neighbour, and to the neighbour most nearly
@@ -146,10 +147,7 @@ IndexingResult index_plate(const DotDetection& detection, const PlateLayout& pla
 
   // Markers by size: their area over a dot's is (D_marker / D_dot)²; the cut is the geometric
   // mean of that and 1, against the median (a plain dot: markers are few).
-  std::vector<double> sorted = areas;
-  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(n / 2),
-                   sorted.end());
-  const double dot_area = sorted[n / 2];
+  const double dot_area = median(areas);
   const double cut = dot_area * plate.marker_diameter_m / plate.dot_diameter_m;
   std::vector<bool> is_marker(n);
   for (std::size_t k = 0; k < n; ++k) is_marker[k] = areas[k] > cut;

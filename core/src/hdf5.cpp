@@ -4,6 +4,8 @@
 // where there is one) inside it. HDF5's automatic error printing is off.
 #include "chutelab/core/hdf5.hpp"
 
+#include <cstdio>
+
 #include <hdf5.h>
 
 #include <algorithm>
@@ -642,6 +644,12 @@ std::string H5Reader::describe() const {
   list_attributes("/", "  ");
   walk(walk, "/", "  ", 0);
   return os.str();
+}
+
+std::string six_digits(std::size_t k) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%06zu", k);
+  return text;
 }
 
 }  // namespace chutelab

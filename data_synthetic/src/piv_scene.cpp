@@ -244,16 +244,12 @@ SynthSummary render_piv_frames(const std::vector<FrameScene>& frames, const PivS
       visible_total += results[f].visible[b];
     }
     beads_total += n;
-    char g[32];
-    std::snprintf(g, sizeof g, "frames/%06zu", f);
-    out.write<std::int64_t>(std::string(g) + "/id", frames[f].id, {n}, {"", "bead ids"});
-    out.write<std::uint8_t>(std::string(g) + "/tracer", frames[f].spheres.tracer, {n},
-                            {"", "1: blue tracer"});
-    out.write<double>(std::string(g) + "/position", pos, {n, 3},
-                      {"m", "bead centres, chute frame"});
-    out.write<double>(std::string(g) + "/projected", proj, {n, 2}, {"px", "image of each centre"});
-    out.write<std::uint8_t>(std::string(g) + "/visible", results[f].visible, {n},
-                            {"", "1: seen by the camera"});
+    const std::string g = "frames/" + six_digits(f);
+    out.write<std::int64_t>(g + "/id", frames[f].id, {n}, {"", "bead ids"});
+    out.write<std::uint8_t>(g + "/tracer", frames[f].spheres.tracer, {n}, {"", "1: blue tracer"});
+    out.write<double>(g + "/position", pos, {n, 3}, {"m", "bead centres, chute frame"});
+    out.write<double>(g + "/projected", proj, {n, 2}, {"px", "image of each centre"});
+    out.write<std::uint8_t>(g + "/visible", results[f].visible, {n}, {"", "1: seen by the camera"});
   }
   // The truth grid of `chutelab piv --window W` at 50 % overlap, final pass.
   const int win = o.piv_window, step = std::max(1, win / 2);

@@ -192,13 +192,6 @@ std::vector<RayTable> ray_tables(const PtvCase& c) {
   return rays;
 }
 
-// "000042": the six-digit number of image files and of truth groups.
-std::string six_digits(std::size_t k) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%06zu", k);
-  return text;
-}
-
 std::string numbered(const char* stem, std::size_t k) {
   return std::string(stem) + "_" + six_digits(k) + ".png";
 }

@@ -10,9 +10,7 @@ namespace chutelab::dem {
 namespace {
 
 std::string snapshot_group(std::size_t index) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "snapshots/%06zu", index);
-  return buf;
+  return "snapshots/" + six_digits(index);
 }
 
 std::vector<double> interleave(const std::vector<double>& a, const std::vector<double>& b,

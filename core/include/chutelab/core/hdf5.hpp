@@ -71,6 +71,10 @@ class H5Writer {
   bool committed_ = false;
 };
 
+// "000042": the six-digit number of numbered groups (snapshots/NNNNNN, views/NNNNNN) and of
+// numbered image files (docs/formats.md).
+std::string six_digits(std::size_t k);
+
 // Whether the file starts with an HDF5 signature.
 bool is_hdf5_file(const std::filesystem::path& path);
 
