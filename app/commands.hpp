@@ -14,5 +14,6 @@ Action add_piv_command(CLI::App& sub);
 Action add_dem_command(CLI::App& sub);
 Action add_synth_command(CLI::App& sub);
 Action add_calib_command(CLI::App& sub);
+Action add_ptv_command(CLI::App& sub);
 
 }  // namespace chutelab::app

@@ -26,6 +26,8 @@ constexpr CommandEntry kCommands[] = {
     {"synth", "Synthetic camera images with their truth", chutelab::app::add_synth_command},
     {"calib", "Camera calibration from plate images: polynomial or pinhole models",
      chutelab::app::add_calib_command},
+    {"ptv", "3D particle tracking with three calibrated cameras, and its surface fields",
+     chutelab::app::add_ptv_command},
 };
 
 std::string quoted_command_line(int argc, char** argv) {

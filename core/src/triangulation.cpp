@@ -43,8 +43,16 @@ std::optional<Triangulated> triangulate(std::span<const CameraModel* const> came
   if (rays < 2) return std::nullopt;
   const Eigen::FullPivLU<Eigen::Matrix3d> lu(a);
   if (lu.rank() < 3) return std::nullopt;
-  Eigen::Vector3d x = lu.solve(b);
+  return refine_triangulation(cameras, pixels, lu.solve(b));
+}
+
+std::optional<Triangulated> refine_triangulation(std::span<const CameraModel* const> cameras,
+                                                 std::span<const Eigen::Vector2d> pixels,
+                                                 const Eigen::Vector3d& start) {
+  CHUTELAB_ASSERT(cameras.size() == pixels.size());
+  Eigen::Vector3d x = start;
   double rms = reprojection_rms(cameras, pixels, x);
+  if (!std::isfinite(rms)) return std::nullopt;
   // Gauss–Newton on the pixel residuals, kept only while it lowers them.
   for (int iteration = 0; iteration < 10; ++iteration) {
     Eigen::Matrix3d jtj = Eigen::Matrix3d::Zero();

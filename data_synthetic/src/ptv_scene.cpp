@@ -240,6 +240,7 @@ SynthSummary render_ptv_sequence(const PtvCase& c, std::size_t frames, const Fra
       const std::size_t m = s.id.size();
       std::vector<double> pos(3 * m), vel(3 * m, 0.0), proj(cams * m * 2);
       std::vector<std::uint8_t> visible(cams * m);
+      std::vector<float> seen(cams * m);
       for (std::size_t b = 0; b < m; ++b) {
         for (int a = 0; a < 3; ++a) {
           pos[3 * b + a] = s.spheres.centre[b][a];
@@ -250,6 +251,9 @@ SynthSummary render_ptv_sequence(const PtvCase& c, std::size_t frames, const Fra
         const RenderResult& r = results[f * cams + cam];
         for (std::size_t b = 0; b < m; ++b) {
           visible[cam * m + b] = r.visible[b];
+          seen[cam * m + b] = r.disc_rays[b] > 0.0f
+                                  ? std::min(1.0f, static_cast<float>(r.rays[b]) / r.disc_rays[b])
+                                  : 0.0f;
           visible_total += r.visible[b];
           proj[(cam * m + b) * 2] = r.projected[b].x();
           proj[(cam * m + b) * 2 + 1] = r.projected[b].y();
@@ -267,6 +271,8 @@ SynthSummary render_ptv_sequence(const PtvCase& c, std::size_t frames, const Fra
       out.write<double>(g + "/velocity", vel, {m, 3}, {"m/s", "bead velocities, chute frame"});
       out.write<std::uint8_t>(g + "/visible", visible, {cams, m},
                               {"", "1: seen by camera (row: camera index)"});
+      out.write<float>(g + "/visible_fraction", seen, {cams, m},
+                       {"1", "fraction of the bead's disc the camera sees (occlusion)"});
       out.write<double>(g + "/projected", proj, {cams, m, 2},
                         {"px", "image of each centre per camera (NaN: behind)"});
     }

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <random>
 
 #include "chutelab/core/error.hpp"
@@ -170,8 +171,19 @@ RenderResult render_spheres(const RayTable& rays, const SphereScene& scene,
   result.visible.assign(n, 0);
   result.rays.assign(n, 0);
   result.projected.assign(n, Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN()));
+  result.disc_rays.assign(n, 0.0f);
   for (std::size_t i = 0; i < n; ++i) {
-    if (const auto p = cam.project(scene.centre[i])) result.projected[i] = *p;
+    const auto p = cam.project(scene.centre[i]);
+    if (!p) continue;
+    result.projected[i] = *p;
+    // The disc's image: radius from two points one radius off the centre, across the view.
+    const Eigen::Vector3d view = (scene.centre[i] - eye).normalized();
+    const Eigen::Vector3d u = view.cross(Eigen::Vector3d::UnitX()).normalized(), v = view.cross(u);
+    const auto pu = cam.project(scene.centre[i] + scene.radius[i] * u);
+    const auto pv = cam.project(scene.centre[i] + scene.radius[i] * v);
+    if (pu && pv)
+      result.disc_rays[i] =
+          static_cast<float>(std::numbers::pi * (*pu - *p).norm() * (*pv - *p).norm() * ss * ss);
   }
   const int times = o.exposure_s > 0.0 && !scene.velocity.empty() ? std::max(1, o.blur_samples) : 1;
   // Where bead i is at time tau from the middle of the exposure.

@@ -22,4 +22,10 @@ std::optional<Triangulated> triangulate(std::span<const CameraModel* const> came
                                         std::span<const Eigen::Vector2d> pixels,
                                         const HeightRange& range);
 
+// The Gauss–Newton refinement alone, from a point already near the intersection (PTV's pair
+// match gives one): nothing if a camera cannot image it.
+std::optional<Triangulated> refine_triangulation(std::span<const CameraModel* const> cameras,
+                                                 std::span<const Eigen::Vector2d> pixels,
+                                                 const Eigen::Vector3d& start);
+
 }  // namespace chutelab

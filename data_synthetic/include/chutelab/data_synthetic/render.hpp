@@ -50,6 +50,7 @@ struct RenderResult {
   Image image;
   std::vector<std::uint8_t> visible;       // per sphere: owns at least one sub-pixel ray
   std::vector<std::uint32_t> rays;         // per sphere: sub-pixel rays it owns (mid-exposure)
+  std::vector<float> disc_rays;            // per sphere: rays its whole disc would cover
   std::vector<Eigen::Vector2d> projected;  // per sphere: image of its centre (NaN behind)
 };
 

@@ -1,0 +1,33 @@
+#pragma once
+// Images to tracer signal (§4.3): a float image per frame in which tracer images are positive
+// peaks on a flat, near-zero background. First the channel combination that makes a tracer
+// bright (gray as it is, inverted for dark tracers, blue minus red and green for the rig's blue
+// beads among clear glass on a white base, §4.2); then the static background, the temporal
+// minimum or median over frames sampled through the sequence (bed, base, walls and their
+// lighting do not move); then a high-pass, the frame minus its Gaussian blur, which removes what
+// is left of slow illumination (the side lights) without touching 3 px particle images.
+
+#include <span>
+
+#include "chutelab/core/image.hpp"
+#include "chutelab/ptv/options.hpp"
+
+namespace chutelab::ptv {
+
+// `automatic` made concrete for images with this many channels; blue needs colour images
+// (a FieldUserError naming detection.tracers otherwise).
+TracerKind resolve_tracers(TracerKind kind, int channels);
+
+// Single-channel float, tracers positive; kind must be concrete.
+Image tracer_signal(const Image& frame, TracerKind kind);
+
+// Per-pixel minimum or median over the given signals (all of one size). Empty for `off`.
+Image temporal_background(std::span<const Image> signals, BackgroundKind kind);
+
+// signal − background (if any), then minus its Gaussian blur of sigma_px (if > 0); in place.
+void flatten_signal(Image& signal, const Image& background, double highpass_sigma_px);
+
+// Which frames of a sequence of n sample the background: at most `count`, evenly spaced.
+std::vector<std::size_t> background_sample(std::size_t n, int count);
+
+}  // namespace chutelab::ptv

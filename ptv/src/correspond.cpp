@@ -1,0 +1,322 @@
+#include "chutelab/ptv/correspond.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "chutelab/core/triangulation.hpp"
+
+namespace chutelab::ptv {
+
+void Particles3D::clear() {
+  position.clear();
+  residual_px.clear();
+  image.clear();
+}
+
+void Particles3D::push_back(const Eigen::Vector3d& p, double residual,
+                            std::span<const std::int32_t> images) {
+  CHUTELAB_ASSERT(static_cast<int>(images.size()) == cameras);
+  position.push_back(p);
+  residual_px.push_back(static_cast<float>(residual));
+  image.insert(image.end(), images.begin(), images.end());
+}
+
+ImageGrid::ImageGrid(const Particles2D& particles, int width, int height, double cell_px)
+    : cell_(cell_px),
+      nx_(std::max(1, static_cast<int>(std::ceil(width / cell_px)))),
+      ny_(std::max(1, static_cast<int>(std::ceil(height / cell_px)))),
+      particles_(&particles) {
+  // Counting sort of the particles by cell.
+  const std::size_t n = particles.size();
+  std::vector<std::int32_t> cell(n);
+  start_.assign(static_cast<std::size_t>(nx_) * ny_ + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const int cx = std::clamp(static_cast<int>(particles.x[i] / cell_), 0, nx_ - 1);
+    const int cy = std::clamp(static_cast<int>(particles.y[i] / cell_), 0, ny_ - 1);
+    cell[i] = cy * nx_ + cx;
+    ++start_[cell[i] + 1];
+  }
+  for (std::size_t c = 1; c < start_.size(); ++c) start_[c] += start_[c - 1];
+  index_.resize(n);
+  std::vector<std::int32_t> fill(start_.begin(), start_.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) index_[fill[cell[i]]++] = static_cast<std::int32_t>(i);
+}
+
+Correspondence::Correspondence(std::vector<const CameraModel*> cameras,
+                               CorrespondenceOptions options)
+    : cameras_(std::move(cameras)), options_(options) {
+  CHUTELAB_ASSERT(cameras_.size() >= 2);
+}
+
+namespace {
+
+constexpr int kCurveSamples = 5;  // the epipolar curve over 20 mm bends by far less than a band
+
+struct Candidate {
+  std::vector<std::int32_t> images;  // one per camera, −1: not seen
+  Eigen::Vector3d position;
+  double rms = 0.0;
+};
+
+// The epipolar curve in camera `to` of image p of camera `from`: the images of points along its
+// line of sight (the chord between the volume's lowest and highest heights).
+struct Curve {
+  Eigen::Vector3d low, high;
+  Eigen::Vector2d px[kCurveSamples];
+  Eigen::Vector2d box_min, box_max;
+};
+
+bool epipolar_polyline(const CameraModel& from, const Eigen::Vector2d& p, const CameraModel& to,
+                       const HeightRange& range, double band, Curve& c) {
+  const auto low = from.point_at_height(p, range.low_m);
+  const auto high = from.point_at_height(p, range.high_m);
+  if (!low || !high) return false;
+  c.low = *low;
+  c.high = *high;
+  c.box_min.setConstant(INFINITY);
+  c.box_max.setConstant(-INFINITY);
+  for (int k = 0; k < kCurveSamples; ++k) {
+    const double t = static_cast<double>(k) / (kCurveSamples - 1);
+    const auto q = to.project(c.low + t * (c.high - c.low));
+    if (!q) return false;
+    c.px[k] = *q;
+    c.box_min = c.box_min.cwiseMin(*q);
+    c.box_max = c.box_max.cwiseMax(*q);
+  }
+  c.box_min.array() -= band;
+  c.box_max.array() += band;
+  return true;
+}
+
+// Distance from q to the polyline and the chord parameter t ∈ [0, 1] of the closest point.
+double distance_to_curve(const Curve& c, const Eigen::Vector2d& q, double& t_best) {
+  double best = INFINITY;
+  for (int k = 0; k + 1 < kCurveSamples; ++k) {
+    const Eigen::Vector2d a = c.px[k], d = c.px[k + 1] - a;
+    const double len2 = d.squaredNorm();
+    const double s = len2 > 0.0 ? std::clamp((q - a).dot(d) / len2, 0.0, 1.0) : 0.0;
+    const double dist = (a + s * d - q).norm();
+    if (dist < best) {
+      best = dist;
+      t_best = (k + s) / (kCurveSamples - 1);
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+Particles3D Correspondence::match(std::span<const Particles2D> images,
+                                  CorrespondenceStats* stats) const {
+  const int nc = static_cast<int>(cameras_.size());
+  CHUTELAB_ASSERT(static_cast<int>(images.size()) == nc);
+  const CorrespondenceOptions& o = options_;
+  const double band = o.epipolar_band_px;
+  std::vector<ImageGrid> grids;
+  for (int c = 0; c < nc; ++c)
+    grids.emplace_back(images[c], cameras_[c]->width_px(), cameras_[c]->height_px(),
+                       std::max(2.0, 4.0 * band));
+  std::vector<std::vector<std::uint8_t>> used(static_cast<std::size_t>(nc));
+  for (int c = 0; c < nc; ++c) used[c].assign(images[c].size(), 0);
+
+  CorrespondenceStats st;
+  Particles3D out;
+  out.cameras = nc;
+  // A point of the volume: a little outside the heights is allowed for the pair's own error.
+  const double margin = 0.25 * (o.volume.high_m - o.volume.low_m) + 1e-3;
+  const auto in_volume = [&](const Eigen::Vector3d& x) {
+    return x.y() >= o.volume.low_m - margin && x.y() <= o.volume.high_m + margin;
+  };
+
+  // Candidate sets seen by the cameras in `members` (at least two), built from the pairs of
+  // images of members.front() and members.back() that lie on each other's epipolar curves,
+  // then completed with the nearest images around the pair's point in the other members.
+  const auto collect = [&](const std::vector<int>& members, std::vector<Candidate>& found) {
+    const int a = members.front(), b = members.back();
+    Curve curve;
+    std::vector<const CameraModel*> cams;
+    for (int c : members) cams.push_back(cameras_[c]);
+    std::vector<Eigen::Vector2d> pixels(members.size());
+    std::vector<std::int32_t> set(nc, -1);
+    for (std::size_t p = 0; p < images[a].size(); ++p) {
+      if (used[a][p]) continue;
+      const Eigen::Vector2d pa = images[a].at(p);
+      if (!epipolar_polyline(*cameras_[a], pa, *cameras_[b], o.volume, band, curve)) continue;
+      grids[b].for_each_in(
+          curve.box_min.x(), curve.box_min.y(), curve.box_max.x(), curve.box_max.y(),
+          [&](std::int32_t q) {
+            if (used[b][q]) return;
+            double t = 0.0;
+            if (distance_to_curve(curve, images[b].at(q), t) > band) return;
+            const Eigen::Vector3d guess = curve.low + t * (curve.high - curve.low);
+            // Every other member must hold an image near the guess's projection; all such
+            // images are tried (there is rarely more than one).
+            std::fill(set.begin(), set.end(), -1);
+            set[a] = static_cast<std::int32_t>(p);
+            set[b] = q;
+            const auto complete = [&](auto&& self, std::size_t m) -> void {
+              if (m + 1 == members.size()) {
+                for (std::size_t k = 0; k < members.size(); ++k)
+                  pixels[k] = images[members[k]].at(set[members[k]]);
+                const auto tri = refine_triangulation(cams, pixels, guess);
+                if (!tri || !(tri->rms_px <= o.max_residual_px) || !in_volume(tri->world)) return;
+                found.push_back({set, tri->world, tri->rms_px});
+                return;
+              }
+              const int c = members[m];
+              const auto at = cameras_[c]->project(guess);
+              if (!at) return;
+              const double r = 2.0 * band;
+              grids[c].for_each_in(at->x() - r, at->y() - r, at->x() + r, at->y() + r,
+                                   [&](std::int32_t k) {
+                                     if (used[c][k]) return;
+                                     if ((images[c].at(k) - *at).norm() > r) return;
+                                     set[c] = k;
+                                     self(self, m + 1);
+                                     set[c] = -1;
+                                   });
+            };
+            complete(complete, 1);
+          });
+    }
+  };
+
+  // The sets in order of residual; each image once; ambiguous ones refused.
+  const auto select = [&](std::vector<Candidate>& found) {
+    std::sort(found.begin(), found.end(),
+              [](const Candidate& x, const Candidate& y) { return x.rms < y.rms; });
+    st.candidates += found.size();
+    std::vector<std::vector<std::vector<std::int32_t>>> by_image(static_cast<std::size_t>(nc));
+    for (int c = 0; c < nc; ++c) by_image[c].resize(images[c].size());
+    for (std::size_t k = 0; k < found.size(); ++k) {
+      for (int c = 0; c < nc; ++c) {
+        if (found[k].images[c] >= 0)
+          by_image[c][found[k].images[c]].push_back(static_cast<std::int32_t>(k));
+      }
+    }
+    const auto alive = [&](const Candidate& x) {
+      for (int c = 0; c < nc; ++c) {
+        if (x.images[c] >= 0 && used[c][x.images[c]]) return false;
+      }
+      return true;
+    };
+    for (std::size_t k = 0; k < found.size(); ++k) {
+      const Candidate& x = found[k];
+      if (!alive(x)) continue;
+      bool ambiguous = false;
+      for (int c = 0; c < nc && !ambiguous; ++c) {
+        if (x.images[c] < 0) continue;
+        for (std::int32_t j : by_image[c][x.images[c]]) {
+          if (static_cast<std::size_t>(j) != k && alive(found[j]) &&
+              found[j].rms < o.ambiguity_ratio * x.rms + 1e-9) {
+            ambiguous = true;
+            break;
+          }
+        }
+      }
+      if (ambiguous) {
+        ++st.ambiguous;
+        continue;
+      }
+      for (int c = 0; c < nc; ++c) {
+        if (x.images[c] >= 0) used[c][x.images[c]] = 1;
+      }
+      out.push_back(x.position, x.rms, x.images);
+    }
+  };
+
+  std::vector<int> all(static_cast<std::size_t>(nc));
+  for (int c = 0; c < nc; ++c) all[c] = c;
+  std::vector<Candidate> found;
+  collect(all, found);
+  select(found);
+  st.triplets = out.size();
+  if (o.pairs && nc > 2) {
+    found.clear();
+    for (int a = 0; a < nc; ++a) {
+      for (int b = a + 1; b < nc; ++b) collect({a, b}, found);
+    }
+    select(found);
+    st.pairs = out.size() - st.triplets;
+  }
+  if (stats) *stats = st;
+  return out;
+}
+
+}  // namespace chutelab::ptv
+
+namespace chutelab::ptv {
+
+void recover_at_predictions(const Correspondence& corr, std::span<const Particles2D> images,
+                            std::span<const Eigen::Vector3d> predicted, double radius_m,
+                            double image_radius_px, Particles3D& frame,
+                            std::vector<std::uint8_t>& recovered) {
+  const std::span<const CameraModel* const> cams = corr.cameras();
+  const int nc = static_cast<int>(cams.size());
+  std::vector<ImageGrid> grids;
+  std::vector<std::vector<std::uint8_t>> shared(static_cast<std::size_t>(nc));
+  for (int c = 0; c < nc; ++c) {
+    grids.emplace_back(images[c], cams[c]->width_px(), cams[c]->height_px(), 4.0);
+    shared[c].assign(images[c].size(), 0);
+  }
+  for (std::size_t i = 0; i < frame.size(); ++i) {
+    for (int c = 0; c < nc; ++c) {
+      const std::int32_t k = frame.image[i * nc + c];
+      if (k >= 0) shared[c][k] = 1;
+    }
+  }
+  const std::size_t existing = frame.size();
+  std::vector<std::int32_t> set(static_cast<std::size_t>(nc));
+  std::vector<Eigen::Vector2d> px;
+  std::vector<const CameraModel*> used_cams;
+  for (const Eigen::Vector3d& pred : predicted) {
+    bool covered = false;
+    for (std::size_t i = 0; i < frame.size() && !covered; ++i)
+      covered = (frame.position[i] - pred).norm() <= radius_m;
+    if (covered) continue;
+    bool all = true;
+    for (int c = 0; c < nc && all; ++c) {
+      const auto at = cams[c]->project(pred);
+      set[c] = -1;
+      if (!at) {
+        all = false;
+        break;
+      }
+      double best = image_radius_px;
+      const double r = image_radius_px;
+      grids[c].for_each_in(at->x() - r, at->y() - r, at->x() + r, at->y() + r, [&](std::int32_t k) {
+        const double d = (images[c].at(k) - *at).norm();
+        if (d <= best) {
+          best = d;
+          set[c] = k;
+        }
+      });
+      all = set[c] >= 0;
+    }
+    if (!all) continue;
+    const auto attempt = [&](bool own_only) -> std::optional<Triangulated> {
+      px.clear();
+      used_cams.clear();
+      for (int c = 0; c < nc; ++c) {
+        if (own_only && shared[c][set[c]]) continue;
+        px.push_back(images[c].at(set[c]));
+        used_cams.push_back(cams[c]);
+      }
+      if (used_cams.size() < 2) return std::nullopt;
+      auto t = refine_triangulation(used_cams, px, pred);
+      if (!t || !(t->rms_px <= corr.options().max_residual_px) ||
+          (t->world - pred).norm() > radius_m)
+        return std::nullopt;
+      return t;
+    };
+    auto t = attempt(false);
+    if (!t) t = attempt(true);
+    if (!t) continue;
+    frame.push_back(t->world, t->rms_px, set);
+    for (int c = 0; c < nc; ++c) shared[c][set[c]] = 1;
+  }
+  recovered.resize(existing, 0);
+  recovered.resize(frame.size(), 1);
+}
+
+}  // namespace chutelab::ptv

@@ -1,0 +1,299 @@
+#include "chutelab/ptv/detect.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+namespace chutelab::ptv {
+
+void Particles2D::clear() {
+  x.clear();
+  y.clear();
+  peak.clear();
+  blob.clear();
+}
+
+void Particles2D::push_back(double px, double py, float peak_value, std::int32_t blob_index) {
+  x.push_back(static_cast<float>(px));
+  y.push_back(static_cast<float>(py));
+  peak.push_back(peak_value);
+  blob.push_back(blob_index);
+}
+
+float robust_noise_sigma(const Image& signal) {
+  const std::span<const float> s = signal.samples<float>();
+  // Every 7th pixel: coprime with usual widths, so the sample is not one column.
+  std::vector<float> a;
+  a.reserve(s.size() / 7 + 1);
+  for (std::size_t i = 0; i < s.size(); i += 7) a.push_back(std::abs(s[i]));
+  if (a.empty()) return 0.0f;
+  const auto mid = a.begin() + static_cast<std::ptrdiff_t>(a.size() / 2);
+  std::nth_element(a.begin(), mid, a.end());
+  return 1.4826f * *mid;
+}
+
+Eigen::Vector2d gaussian3_centre(const Image& signal, int px, int py) {
+  const int w = signal.width(), h = signal.height();
+  const auto v = [&](int x, int y) {
+    return static_cast<double>(signal.at<float>(std::clamp(x, 0, w - 1), std::clamp(y, 0, h - 1)));
+  };
+  const auto offset = [](double l, double c, double r, bool& ok) {
+    if (l <= 0.0 || c <= 0.0 || r <= 0.0) {
+      ok = false;
+      return 0.0;
+    }
+    const double ll = std::log(l), lc = std::log(c), lr = std::log(r);
+    const double den = 2.0 * (ll - 2.0 * lc + lr);
+    if (!(den < 0.0)) {
+      ok = false;
+      return 0.0;
+    }
+    return std::clamp((ll - lr) / den, -0.5, 0.5);
+  };
+  bool ok = px > 0 && py > 0 && px < w - 1 && py < h - 1;
+  const double c = v(px, py);
+  const double dx = offset(v(px - 1, py), c, v(px + 1, py), ok);
+  const double dy = offset(v(px, py - 1), c, v(px, py + 1), ok);
+  if (ok) return {px + dx, py + dy};
+  double sum = 0.0, sx = 0.0, sy = 0.0;
+  for (int y = py - 1; y <= py + 1; ++y) {
+    for (int x = px - 1; x <= px + 1; ++x) {
+      const double q = std::max(0.0, v(x, y));
+      sum += q;
+      sx += q * x;
+      sy += q * y;
+    }
+  }
+  return sum > 0.0 ? Eigen::Vector2d(sx / sum, sy / sum) : Eigen::Vector2d(px, py);
+}
+
+bool fit_gaussian_mixture(const Image& signal, int x0, int y0, int x1, int y1, MixtureFit& fit) {
+  const int k = static_cast<int>(fit.centres.size());
+  const int np = 3 * k + 1;
+  const int bw = x1 - x0 + 1, bh = y1 - y0 + 1;
+  const int m = bw * bh;
+  if (k == 0 || m < np) return false;
+  Eigen::VectorXd p(np);
+  for (int j = 0; j < k; ++j)
+    p.segment<3>(3 * j) << fit.centres[j].x(), fit.centres[j].y(), fit.amplitudes[j];
+  p[np - 1] = fit.sigma_px;
+  const auto residuals = [&](const Eigen::VectorXd& q, Eigen::VectorXd& r, Eigen::MatrixXd* J) {
+    const double s = q[np - 1], inv = 1.0 / (s * s);
+    if (J) J->setZero(m, np);
+    r.resize(m);
+    int i = 0;
+    for (int y = y0; y <= y1; ++y) {
+      for (int x = x0; x <= x1; ++x, ++i) {
+        double model = 0.0;
+        for (int j = 0; j < k; ++j) {
+          const double dx = x - q[3 * j], dy = y - q[3 * j + 1], a = q[3 * j + 2];
+          const double g = std::exp(-0.5 * (dx * dx + dy * dy) * inv);
+          model += a * g;
+          if (J) {
+            (*J)(i, 3 * j) = a * g * dx * inv;
+            (*J)(i, 3 * j + 1) = a * g * dy * inv;
+            (*J)(i, 3 * j + 2) = g;
+            (*J)(i, np - 1) += a * g * (dx * dx + dy * dy) * inv / s;
+          }
+        }
+        r[i] = model - signal.at<float>(x, y);
+      }
+    }
+  };
+  Eigen::VectorXd r, r_try;
+  Eigen::MatrixXd J;
+  residuals(p, r, &J);
+  double cost = r.squaredNorm(), lambda = 1e-3;
+  for (int it = 0; it < 30; ++it) {
+    const Eigen::MatrixXd A = J.transpose() * J;
+    const Eigen::VectorXd g = J.transpose() * r;
+    Eigen::MatrixXd D = A;
+    D.diagonal() += lambda * (A.diagonal().array() + 1e-9).matrix();
+    const Eigen::VectorXd step = D.ldlt().solve(-g);
+    Eigen::VectorXd q = p + step;
+    if (!(q[np - 1] > 0.3 && q[np - 1] < 5.0)) {
+      lambda *= 10.0;
+      continue;
+    }
+    residuals(q, r_try, nullptr);
+    const double c = r_try.squaredNorm();
+    if (c < cost) {
+      const bool small = cost - c < 1e-10 * cost;
+      p = q;
+      cost = c;
+      residuals(p, r, &J);
+      lambda = std::max(1e-7, lambda * 0.3);
+      if (small) break;
+    } else {
+      lambda *= 10.0;
+      if (lambda > 1e8) break;
+    }
+  }
+  for (int j = 0; j < k; ++j) {
+    const double cx = p[3 * j], cy = p[3 * j + 1];
+    if (!(cx >= x0 - 0.5 && cx <= x1 + 0.5 && cy >= y0 - 0.5 && cy <= y1 + 0.5) ||
+        !(p[3 * j + 2] > 0.0))
+      return false;
+  }
+  for (int j = 0; j < k; ++j) {
+    fit.centres[j] = {p[3 * j], p[3 * j + 1]};
+    fit.amplitudes[j] = p[3 * j + 2];
+  }
+  fit.sigma_px = p[np - 1];
+  return true;
+}
+
+namespace {
+
+// A secondary maximum is a particle of its own only if the signal dips between it and the
+// other: along the segment joining them the minimum is clearly below both (noise on the flank
+// of one image makes maxima without a dip).
+bool separated(const Image& s, const Eigen::Vector2i& a, const Eigen::Vector2i& b, float dip) {
+  const float va = s.at<float>(a.x(), a.y()), vb = s.at<float>(b.x(), b.y());
+  const int steps = 2 * std::max(std::abs(a.x() - b.x()), std::abs(a.y() - b.y()));
+  float low = std::min(va, vb);
+  for (int t = 1; t < steps; ++t) {
+    const double f = static_cast<double>(t) / steps;
+    const int x = static_cast<int>(std::lround(a.x() + f * (b.x() - a.x())));
+    const int y = static_cast<int>(std::lround(a.y() + f * (b.y() - a.y())));
+    low = std::min(low, s.at<float>(x, y));
+  }
+  return low < std::min(va, vb) - dip;
+}
+
+}  // namespace
+
+Particles2D detect_particles(const Image& signal, const DetectionOptions& o,
+                             DetectionStats* stats) {
+  CHUTELAB_ASSERT(signal.channels() == 1 && signal.type() == PixelType::f32);
+  const int w = signal.width(), h = signal.height();
+  const float sigma = robust_noise_sigma(signal);
+  float threshold = static_cast<float>(o.threshold_sigma) * sigma;
+  cv::Mat s(h, w, CV_32F, const_cast<float*>(signal.samples<float>().data()));
+  if (o.min_peak_fraction > 0.0) {
+    double max_value = 0.0;
+    cv::minMaxLoc(s, nullptr, &max_value);
+    threshold = std::max(threshold, static_cast<float>(o.min_peak_fraction * max_value));
+  }
+  // A frame with no signal at all (σ = 0) still needs a positive threshold.
+  threshold = std::max(threshold, 1e-6f);
+  cv::Mat mask = s > threshold;
+  cv::Mat labels, box, centroids;
+  const int n = cv::connectedComponentsWithStats(mask, labels, box, centroids, 8, CV_32S);
+  DetectionStats st;
+  st.noise_sigma = sigma;
+  st.threshold = threshold;
+  Particles2D out;
+  std::vector<Eigen::Vector2i> maxima;
+  for (int label = 1; label < n; ++label) {
+    const int bx = box.at<int>(label, cv::CC_STAT_LEFT), by = box.at<int>(label, cv::CC_STAT_TOP);
+    const int bw = box.at<int>(label, cv::CC_STAT_WIDTH),
+              bh = box.at<int>(label, cv::CC_STAT_HEIGHT);
+    const int area = box.at<int>(label, cv::CC_STAT_AREA);
+    ++st.blobs;
+    if (area < o.min_area_px) {
+      ++st.rejected_small;
+      continue;
+    }
+    if (area > o.max_area_px) {
+      ++st.rejected_large;
+      continue;
+    }
+    maxima.clear();
+    for (int y = by; y < by + bh; ++y) {
+      for (int x = bx; x < bx + bw; ++x) {
+        if (labels.at<int>(y, x) != label) continue;
+        const float v = signal.at<float>(x, y);
+        bool is_max = true;
+        for (int dy = -1; dy <= 1 && is_max; ++dy) {
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int xx = x + dx, yy = y + dy;
+            if ((dx || dy) && xx >= 0 && yy >= 0 && xx < w && yy < h) {
+              const float q = signal.at<float>(xx, yy);
+              // Ties go to the first pixel in scan order, so a flat top is one maximum.
+              if (q > v || (q == v && (dy < 0 || (dy == 0 && dx < 0)))) {
+                is_max = false;
+                break;
+              }
+            }
+          }
+        }
+        if (is_max) maxima.push_back({x, y});
+      }
+    }
+    std::sort(maxima.begin(), maxima.end(), [&](const auto& a, const auto& b) {
+      return signal.at<float>(a.x(), a.y()) > signal.at<float>(b.x(), b.y());
+    });
+    // Keep the brightest maximum, and each other one that is separated from all kept ones.
+    std::vector<Eigen::Vector2i> kept;
+    for (const auto& m : maxima) {
+      bool own = true;
+      for (const auto& k : kept) own = own && separated(signal, k, m, 2.0f * sigma);
+      if (own && (o.split_overlaps || kept.empty())) kept.push_back(m);
+    }
+    const auto blob_index = static_cast<std::int32_t>(label - 1);
+    if (kept.size() == 1) {
+      const Eigen::Vector2i& m = kept.front();
+      Eigen::Vector2d c;
+      if (o.centre == CentreKind::gaussian3) {
+        c = gaussian3_centre(signal, m.x(), m.y());
+      } else if (o.centre == CentreKind::fit) {
+        MixtureFit fit;
+        fit.centres.push_back(gaussian3_centre(signal, m.x(), m.y()));
+        fit.amplitudes.push_back(signal.at<float>(m.x(), m.y()));
+        fit_gaussian_mixture(signal, std::max(0, bx - 1), std::max(0, by - 1),
+                             std::min(w - 1, bx + bw), std::min(h - 1, by + bh), fit);
+        c = fit.centres.front();
+      } else if (o.centre == CentreKind::silhouette) {
+        const float clip = static_cast<float>(o.silhouette_clip) * signal.at<float>(m.x(), m.y());
+        double sum = 0.0, sx = 0.0, sy = 0.0;
+        for (int y = std::max(0, by - 1); y <= std::min(h - 1, by + bh); ++y) {
+          for (int x = std::max(0, bx - 1); x <= std::min(w - 1, bx + bw); ++x) {
+            const int l = labels.at<int>(y, x);
+            if (l != 0 && l != label) continue;
+            const double q = std::clamp(signal.at<float>(x, y), 0.0f, clip);
+            sum += q;
+            sx += q * x;
+            sy += q * y;
+          }
+        }
+        c = sum > 0.0
+                ? Eigen::Vector2d(sx / sum, sy / sum)
+                : Eigen::Vector2d(centroids.at<double>(label, 0), centroids.at<double>(label, 1));
+      } else {
+        c = {centroids.at<double>(label, 0), centroids.at<double>(label, 1)};
+        double sum = 0.0, sx = 0.0, sy = 0.0;
+        for (int y = by; y < by + bh; ++y) {
+          for (int x = bx; x < bx + bw; ++x) {
+            if (labels.at<int>(y, x) != label) continue;
+            const double q = signal.at<float>(x, y);
+            sum += q;
+            sx += q * x;
+            sy += q * y;
+          }
+        }
+        if (sum > 0.0) c = {sx / sum, sy / sum};
+      }
+      out.push_back(c.x(), c.y(), signal.at<float>(m.x(), m.y()), blob_index);
+      continue;
+    }
+    ++st.split_blobs;
+    MixtureFit fit;
+    for (const auto& m : kept) {
+      fit.centres.push_back(gaussian3_centre(signal, m.x(), m.y()));
+      fit.amplitudes.push_back(signal.at<float>(m.x(), m.y()));
+    }
+    const int x0 = std::max(0, bx - 1), y0 = std::max(0, by - 1);
+    const int x1 = std::min(w - 1, bx + bw), y1 = std::min(h - 1, by + bh);
+    fit_gaussian_mixture(signal, x0, y0, x1, y1, fit);
+    for (std::size_t j = 0; j < kept.size(); ++j) {
+      out.push_back(fit.centres[j].x(), fit.centres[j].y(),
+                    signal.at<float>(kept[j].x(), kept[j].y()), blob_index);
+    }
+  }
+  if (stats) *stats = st;
+  return out;
+}
+
+}  // namespace chutelab::ptv

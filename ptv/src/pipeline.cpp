@@ -1,0 +1,149 @@
+#include "chutelab/ptv/pipeline.hpp"
+
+#include <algorithm>
+
+#include "chutelab/core/parallel.hpp"
+#include "chutelab/core/progress.hpp"
+#include "chutelab/ptv/preprocess.hpp"
+
+namespace chutelab::ptv {
+
+namespace {
+
+constexpr std::size_t kBlock = 64;  // frames read and matched together
+
+std::vector<Image> backgrounds(std::size_t cams, std::size_t frames, const FrameReader& read,
+                               const DetectionOptions& o) {
+  std::vector<Image> bg(cams);
+  if (o.background == BackgroundKind::off) return bg;
+  const std::vector<std::size_t> sample = background_sample(frames, o.background_frames);
+  std::vector<std::vector<Image>> signals(cams, std::vector<Image>(sample.size()));
+  FirstError errors;
+  const int jobs = static_cast<int>(cams * sample.size());
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int j = 0; j < jobs; ++j) {
+    const std::size_t c = static_cast<std::size_t>(j) / sample.size(),
+                      k = static_cast<std::size_t>(j) % sample.size();
+    errors.run(static_cast<std::size_t>(j),
+               [&] { signals[c][k] = tracer_signal(read(c, sample[k]), o.tracers); });
+  }
+  errors.rethrow();
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int c = 0; c < static_cast<int>(cams); ++c)
+    bg[c] = temporal_background(signals[c], o.background);
+  return bg;
+}
+
+}  // namespace
+
+TrackSet track_sequence(std::span<const Camera> cameras, std::size_t frames,
+                        const FrameReader& read, const PtvOptions& o, const DetectionSink& sink,
+                        PipelineStats* stats) {
+  const std::size_t nc = cameras.size();
+  std::vector<const CameraModel*> models;
+  TrackSet out;
+  for (const Camera& c : cameras) {
+    models.push_back(c.model);
+    out.cameras.push_back(c.name);
+  }
+  out.fps = o.fps;
+  out.frames = static_cast<std::int64_t>(frames);
+  out.images_per_frame.assign(frames * nc, 0);
+  out.particles_per_frame.assign(frames, 0);
+  out.recovered_per_frame.assign(frames, 0);
+  out.particle_offset.assign(1, 0);
+  const Correspondence correspondence(models, o.correspondence);
+  Tracker tracker(o.tracking, o.fps);
+  PipelineStats st;
+  const std::vector<Image> bg = backgrounds(nc, frames, read, o.detection);
+
+  Progress progress("ptv", frames, "frames");
+  std::vector<Particles2D> detections(kBlock * nc);
+  std::vector<Particles3D> particles(kBlock);
+  std::vector<CorrespondenceStats> cstats(kBlock);
+  std::vector<DetectionStats> dstats(kBlock * nc);
+  const double recover_radius =
+      std::max(o.tracking.min_search_m, o.tracking.max_acceleration_m_s2 / (o.fps * o.fps));
+  for (std::size_t first = 0; first < frames; first += kBlock) {
+    const std::size_t n = std::min(kBlock, frames - first);
+    FirstError errors;
+    const int jobs = static_cast<int>(n * nc);
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int j = 0; j < jobs; ++j) {
+      const std::size_t f = static_cast<std::size_t>(j) / nc, c = static_cast<std::size_t>(j) % nc;
+      errors.run(static_cast<std::size_t>(j), [&] {
+        Image s = tracer_signal(read(c, first + f), o.detection.tracers);
+        flatten_signal(s, bg[c], o.detection.highpass_sigma_px);
+        detections[f * nc + c] = detect_particles(s, o.detection, &dstats[f * nc + c]);
+      });
+    }
+    errors.rethrow();
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int f = 0; f < static_cast<int>(n); ++f) {
+      particles[f] = correspondence.match(
+          std::span<const Particles2D>(detections).subspan(static_cast<std::size_t>(f) * nc, nc),
+          &cstats[f]);
+    }
+    for (std::size_t f = 0; f < n; ++f) {
+      const std::span<const Particles2D> images =
+          std::span<const Particles2D>(detections).subspan(f * nc, nc);
+      if (sink) sink(first + f, images);
+      for (std::size_t c = 0; c < nc; ++c) {
+        out.images_per_frame[(first + f) * nc + c] = static_cast<std::int32_t>(images[c].size());
+        st.images += images[c].size();
+        st.split_blobs += dstats[f * nc + c].split_blobs;
+      }
+      st.ambiguous += cstats[f].ambiguous;
+      std::size_t recovered = 0;
+      const Recovery hook = [&](std::span<const Eigen::Vector3d> predicted, Particles3D& frame,
+                                std::vector<std::uint8_t>& flags) {
+        if (o.tracking.recover_merged)
+          recover_at_predictions(correspondence, images, predicted, recover_radius,
+                                 2.0 * o.correspondence.epipolar_band_px, frame, flags);
+        recovered = static_cast<std::size_t>(std::count(flags.begin(), flags.end(), 1));
+        out.particle_position.insert(out.particle_position.end(), frame.position.begin(),
+                                     frame.position.end());
+        out.particle_residual.insert(out.particle_residual.end(), frame.residual_px.begin(),
+                                     frame.residual_px.end());
+        out.particle_recovered.insert(out.particle_recovered.end(), flags.begin(), flags.end());
+        out.particle_offset.push_back(static_cast<std::int64_t>(out.particle_position.size()));
+      };
+      const std::size_t found = particles[f].size();
+      tracker.add_frame(std::move(particles[f]), hook);
+      out.particles_per_frame[first + f] = static_cast<std::int32_t>(found + recovered);
+      out.recovered_per_frame[first + f] = static_cast<std::int32_t>(recovered);
+      st.particles += found + recovered;
+      st.recovered += recovered;
+      for (Track& t : tracker.take_finished()) out.tracks.push_back(std::move(t));
+      progress.advance();
+    }
+  }
+  tracker.finish();
+  for (Track& t : tracker.take_finished()) out.tracks.push_back(std::move(t));
+  std::sort(out.tracks.begin(), out.tracks.end(), [](const Track& a, const Track& b) {
+    return a.first_frame < b.first_frame ||
+           (a.first_frame == b.first_frame && a.position.front().z() < b.position.front().z());
+  });
+  // Apparent centres to bead centres: a constant shift in height, which tracking never sees.
+  const Eigen::Vector3d shift(0.0, o.apparent_height_offset_m, 0.0);
+  for (Eigen::Vector3d& p : out.particle_position) p -= shift;
+  for (Track& t : out.tracks) {
+    for (Eigen::Vector3d& p : t.position) p -= shift;
+  }
+  out.particle_track.assign(out.particle_position.size(), -1);
+  for (std::size_t t = 0; t < out.tracks.size(); ++t) {
+    const Track& tr = out.tracks[t];
+    for (std::size_t i = 0; i < tr.size(); ++i) {
+      if (tr.particle[i] < 0) continue;
+      const auto frame = static_cast<std::size_t>(tr.first_frame) + i;
+      out.particle_track[static_cast<std::size_t>(out.particle_offset[frame]) +
+                         static_cast<std::size_t>(tr.particle[i])] = static_cast<std::int32_t>(t);
+    }
+  }
+  st.dropped_short = tracker.dropped_short();
+  progress.finish();
+  if (stats) *stats = st;
+  return out;
+}
+
+}  // namespace chutelab::ptv

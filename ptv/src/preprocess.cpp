@@ -1,0 +1,106 @@
+#include "chutelab/ptv/preprocess.hpp"
+
+#include <algorithm>
+#include <opencv2/imgproc.hpp>
+
+namespace chutelab::ptv {
+
+TracerKind resolve_tracers(TracerKind kind, int channels) {
+  if (kind == TracerKind::automatic) return channels == 3 ? TracerKind::blue : TracerKind::bright;
+  if (kind == TracerKind::blue && channels != 3)
+    throw FieldUserError({"detection.tracers",
+                          "is blue but the images are gray: blue tracers are found by colour, so "
+                          "give colour images or choose bright or dark tracers"});
+  return kind;
+}
+
+namespace {
+
+template <class T>
+void combine(const Image& frame, TracerKind kind, std::span<float> out) {
+  const std::span<const T> in = frame.samples<T>();
+  const std::size_t n = out.size();
+  if (frame.channels() == 3) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const float r = static_cast<float>(in[3 * i]), g = static_cast<float>(in[3 * i + 1]),
+                  b = static_cast<float>(in[3 * i + 2]);
+      // Blue beads: blue minus the mean of red and green is zero for anything gray (glass,
+      // base, walls), whatever its brightness. Gray and dark use Rec. 601 luma, as to_gray does.
+      const float luma = 0.299f * r + 0.587f * g + 0.114f * b;
+      out[i] =
+          kind == TracerKind::blue ? b - 0.5f * (r + g) : (kind == TracerKind::dark ? -luma : luma);
+    }
+  } else {
+    for (std::size_t i = 0; i < n; ++i) {
+      const float v = static_cast<float>(in[i]);
+      out[i] = kind == TracerKind::dark ? -v : v;
+    }
+  }
+}
+
+}  // namespace
+
+Image tracer_signal(const Image& frame, TracerKind kind) {
+  CHUTELAB_ASSERT(kind != TracerKind::automatic);
+  CHUTELAB_ASSERT(kind != TracerKind::blue || frame.channels() == 3);
+  Image out(frame.width(), frame.height(), 1, PixelType::f32);
+  switch (frame.type()) {
+    case PixelType::u8:
+      combine<std::uint8_t>(frame, kind, out.samples<float>());
+      break;
+    case PixelType::u16:
+      combine<std::uint16_t>(frame, kind, out.samples<float>());
+      break;
+    case PixelType::f32:
+      combine<float>(frame, kind, out.samples<float>());
+      break;
+  }
+  return out;
+}
+
+Image temporal_background(std::span<const Image> signals, BackgroundKind kind) {
+  if (kind == BackgroundKind::off || signals.empty()) return {};
+  const Image& first = signals.front();
+  Image bg(first.width(), first.height(), 1, PixelType::f32);
+  std::span<float> out = bg.samples<float>();
+  const std::size_t n = out.size(), m = signals.size();
+  if (kind == BackgroundKind::minimum) {
+    std::copy_n(first.samples<float>().begin(), n, out.begin());
+    for (std::size_t k = 1; k < m; ++k) {
+      const std::span<const float> s = signals[k].samples<float>();
+      for (std::size_t i = 0; i < n; ++i) out[i] = std::min(out[i], s[i]);
+    }
+    return bg;
+  }
+  std::vector<float> column(m);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t k = 0; k < m; ++k) column[k] = signals[k].samples<float>()[i];
+    const auto mid = column.begin() + static_cast<std::ptrdiff_t>(m / 2);
+    std::nth_element(column.begin(), mid, column.end());
+    out[i] = *mid;
+  }
+  return bg;
+}
+
+void flatten_signal(Image& signal, const Image& background, double highpass_sigma_px) {
+  std::span<float> s = signal.samples<float>();
+  if (!background.empty()) {
+    const std::span<const float> b = background.samples<float>();
+    for (std::size_t i = 0; i < s.size(); ++i) s[i] -= b[i];
+  }
+  if (highpass_sigma_px <= 0.0) return;
+  cv::Mat m(signal.height(), signal.width(), CV_32F, s.data());
+  cv::Mat blur;
+  cv::GaussianBlur(m, blur, cv::Size(0, 0), highpass_sigma_px, highpass_sigma_px,
+                   cv::BORDER_REFLECT);
+  m -= blur;
+}
+
+std::vector<std::size_t> background_sample(std::size_t n, int count) {
+  std::vector<std::size_t> frames;
+  const std::size_t k = std::min(n, static_cast<std::size_t>(std::max(count, 1)));
+  for (std::size_t i = 0; i < k; ++i) frames.push_back(i * n / k);
+  return frames;
+}
+
+}  // namespace chutelab::ptv

@@ -1,0 +1,41 @@
+// ptv_score TRUTH.h5 TRACKS.h5 [--tolerance M]: how well `chutelab ptv` found the tracers of a
+// `chutelab synth ptv` sequence (ptv/score.hpp, docs/ptv.md "Scoring"). The tests and
+// bench/ptv_bench.sh use the same scorer.
+#include <cstdio>
+#include <exception>
+#include <string>
+
+#include "chutelab/core/error.hpp"
+#include "chutelab/ptv/score.hpp"
+
+int main(int argc, char** argv) {
+  if (argc < 3 || argc % 2 == 0) {
+    std::fprintf(stderr,
+                 "usage: ptv_score TRUTH.h5 TRACKS.h5 [--tolerance METRES] [--visible FRACTION]\n");
+    return 1;
+  }
+  try {
+    chutelab::ptv::ScoreOptions o;
+    for (int k = 3; k + 1 < argc; k += 2) {
+      const std::string flag = argv[k];
+      const double v = std::stod(argv[k + 1]);
+      if (flag == "--tolerance" && v > 0.0) {
+        o.tolerance_m = v;
+      } else if (flag == "--visible" && v >= 0.0 && v <= 1.0) {
+        o.min_visible_fraction = v;
+      } else {
+        throw chutelab::UserError("unknown flag or value out of range: " + std::string(argv[k + 1]),
+                                  flag);
+      }
+    }
+    const chutelab::ptv::TrackSet tracks = chutelab::ptv::read_tracks(argv[2]);
+    const chutelab::ptv::PtvScore s = chutelab::ptv::score_tracks(argv[1], tracks, o);
+    std::fputs(chutelab::ptv::score_text(s).c_str(), stdout);
+    return 0;
+  } catch (const chutelab::UserError& e) {
+    std::fprintf(stderr, "ptv_score: error: %s (%s)\n", e.problem().c_str(), e.input().c_str());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ptv_score: error: %s\n", e.what());
+  }
+  return 1;
+}
