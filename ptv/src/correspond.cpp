@@ -204,11 +204,11 @@ Particles3D Correspondence::match(std::span<const Particles2D> images,
       const Candidate& x = found[k];
       if (!alive(x)) continue;
       bool ambiguous = false;
+      const double bound = o.ambiguity_ratio * std::max(x.rms, o.ambiguity_floor_px);
       for (int c = 0; c < nc && !ambiguous; ++c) {
         if (x.images[c] < 0) continue;
         for (std::int32_t j : by_image[c][x.images[c]]) {
-          if (static_cast<std::size_t>(j) != k && alive(found[j]) &&
-              found[j].rms < o.ambiguity_ratio * x.rms + 1e-9) {
+          if (static_cast<std::size_t>(j) != k && alive(found[j]) && found[j].rms < bound) {
             ambiguous = true;
             break;
           }
@@ -309,9 +309,34 @@ void recover_at_predictions(const Correspondence& corr, std::span<const Particle
         return std::nullopt;
       return t;
     };
-    auto t = attempt(false);
-    if (!t) t = attempt(true);
+    // A shared image is a merged one, its centre between two tracers: leave it out where two
+    // cameras of the tracer's own remain.
+    int own = 0, shared_here = 0;
+    for (int c = 0; c < nc; ++c) (shared[c][set[c]] ? shared_here : own) += 1;
+    auto t = shared_here > 0 && own >= 2 ? attempt(true) : attempt(false);
     if (!t) continue;
+    // The particle that already held a shared image had its centre from a merged image too:
+    // it is triangulated again without it.
+    for (int c = 0; c < nc; ++c) {
+      if (!shared[c][set[c]]) continue;
+      for (std::size_t i = 0; i < frame.size(); ++i) {
+        if (frame.image[i * nc + c] != set[c]) continue;
+        px.clear();
+        used_cams.clear();
+        for (int k = 0; k < nc; ++k) {
+          const std::int32_t im = frame.image[i * nc + k];
+          if (k == c || im < 0) continue;
+          px.push_back(images[k].at(im));
+          used_cams.push_back(cams[k]);
+        }
+        if (used_cams.size() < 2) continue;
+        const auto again = refine_triangulation(used_cams, px, frame.position[i]);
+        if (again && again->rms_px <= corr.options().max_residual_px) {
+          frame.position[i] = again->world;
+          frame.residual_px[i] = static_cast<float>(again->rms_px);
+        }
+      }
+    }
     frame.push_back(t->world, t->rms_px, set);
     for (int c = 0; c < nc; ++c) shared[c][set[c]] = 1;
   }

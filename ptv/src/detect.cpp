@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <opencv2/imgproc.hpp>
 
 namespace chutelab::ptv {
@@ -245,8 +246,14 @@ Particles2D detect_particles(const Image& signal, const DetectionOptions& o,
         fit_gaussian_mixture(signal, std::max(0, bx - 1), std::max(0, by - 1),
                              std::min(w - 1, bx + bw), std::min(h - 1, by + bh), fit);
         c = fit.centres.front();
-      } else if (o.centre == CentreKind::silhouette) {
-        const float clip = static_cast<float>(o.silhouette_clip) * signal.at<float>(m.x(), m.y());
+      } else {
+        // Intensity-weighted centroid over the blob and the ring of pixels around it (which the
+        // threshold cut off: without them the centre locks towards the brightest pixel); the
+        // silhouette variant clips the weights, flattening the shading of a lit bead.
+        const float clip =
+            o.centre == CentreKind::silhouette
+                ? static_cast<float>(o.silhouette_clip) * signal.at<float>(m.x(), m.y())
+                : std::numeric_limits<float>::infinity();
         double sum = 0.0, sx = 0.0, sy = 0.0;
         for (int y = std::max(0, by - 1); y <= std::min(h - 1, by + bh); ++y) {
           for (int x = std::max(0, bx - 1); x <= std::min(w - 1, bx + bw); ++x) {
@@ -261,19 +268,6 @@ Particles2D detect_particles(const Image& signal, const DetectionOptions& o,
         c = sum > 0.0
                 ? Eigen::Vector2d(sx / sum, sy / sum)
                 : Eigen::Vector2d(centroids.at<double>(label, 0), centroids.at<double>(label, 1));
-      } else {
-        c = {centroids.at<double>(label, 0), centroids.at<double>(label, 1)};
-        double sum = 0.0, sx = 0.0, sy = 0.0;
-        for (int y = by; y < by + bh; ++y) {
-          for (int x = bx; x < bx + bw; ++x) {
-            if (labels.at<int>(y, x) != label) continue;
-            const double q = signal.at<float>(x, y);
-            sum += q;
-            sx += q * x;
-            sy += q * y;
-          }
-        }
-        if (sum > 0.0) c = {sx / sum, sy / sum};
       }
       out.push_back(c.x(), c.y(), signal.at<float>(m.x(), m.y()), blob_index);
       continue;

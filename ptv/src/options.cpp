@@ -44,6 +44,9 @@ std::optional<FieldError> PtvOptions::validate() const {
   if (!(c.ambiguity_ratio >= 1.0 && std::isfinite(c.ambiguity_ratio)))
     return field_error("correspondence.ambiguity_ratio", c.ambiguity_ratio,
                        "must be ≥ 1 (1: only exact ties are ambiguous)");
+  if (!(c.ambiguity_floor_px >= 0.0 && c.ambiguity_floor_px <= c.max_residual_px))
+    return field_error("correspondence.ambiguity_floor_px", c.ambiguity_floor_px,
+                       "must be in [0, max_residual_px]");
   const TrackingOptions& t = tracking;
   if (!positive(t.max_speed_m_s))
     return field_error("tracking.max_speed_m_s", t.max_speed_m_s, "must be > 0 m/s");

@@ -27,11 +27,12 @@ namespace {
 struct TruthFrame {
   std::vector<std::int64_t> id;
   std::vector<Eigen::Vector3d> position;
-  std::vector<std::uint8_t> seen;  // by every camera
+  std::vector<std::uint8_t> seen;     // by every camera
+  std::vector<std::uint8_t> overlap;  // closer than a diameter to another tracer
 };
 
 TruthFrame read_truth_frame(const H5Reader& in, std::size_t f, std::size_t cams,
-                            double min_fraction) {
+                            double min_fraction, double diameter) {
   const std::string g = "frames/" + six_digits(f) + "/";
   const auto id = in.read<std::int64_t>(g + "id", {kAnyExtent});
   const auto n = static_cast<std::int64_t>(id.size());
@@ -49,6 +50,21 @@ TruthFrame read_truth_frame(const H5Reader& in, std::size_t f, std::size_t cams,
     t.id.push_back(id[b]);
     t.position.emplace_back(pos[3 * b], pos[3 * b + 1], pos[3 * b + 2]);
     t.seen.push_back(all ? 1 : 0);
+  }
+  // The analytic scene lets beads of different layers pass through each other; two tracers
+  // that overlap are one image in every camera and have no identity to keep.
+  t.overlap.assign(t.id.size(), 0);
+  std::vector<std::size_t> order(t.id.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return t.position[a].z() < t.position[b].z(); });
+  for (std::size_t a = 0; a < order.size(); ++a) {
+    for (std::size_t b = a + 1; b < order.size(); ++b) {
+      const Eigen::Vector3d& pa = t.position[order[a]];
+      const Eigen::Vector3d& pb = t.position[order[b]];
+      if (pb.z() - pa.z() >= diameter) break;
+      if ((pa - pb).norm() < diameter) t.overlap[order[a]] = t.overlap[order[b]] = 1;
+    }
   }
   return t;
 }
@@ -107,10 +123,11 @@ PtvScore score_tracks(const std::filesystem::path& truth_path, const TrackSet& s
   double sum2 = 0.0, sum2_axis[3] = {0.0, 0.0, 0.0}, sum_axis[3] = {0.0, 0.0, 0.0};
   // Per true id: frames seen; per (kept track, id): frames matched.
   std::vector<double> errors;
-  std::unordered_map<std::int64_t, int> seen_frames;
-  std::map<std::pair<std::int32_t, std::int64_t>, int> track_id_frames;
+  // Per true id: the frames it is seen in; per (kept track, id): the frames it is matched in.
+  std::unordered_map<std::int64_t, std::vector<int>> seen_frames;
+  std::map<std::pair<std::int32_t, std::int64_t>, std::vector<int>> track_id_frames;
   for (std::size_t f = 0; f < s.frames; ++f) {
-    const TruthFrame t = read_truth_frame(in, f, cams, o.min_visible_fraction);
+    const TruthFrame t = read_truth_frame(in, f, cams, o.min_visible_fraction, o.bead_diameter_m);
     const auto q0 = static_cast<std::size_t>(set.particle_offset[f]),
                q1 = static_cast<std::size_t>(set.particle_offset[f + 1]);
     const std::vector<Eigen::Vector3d> rec(set.particle_position.begin() + q0,
@@ -120,7 +137,7 @@ PtvScore score_tracks(const std::filesystem::path& truth_path, const TrackSet& s
     for (std::size_t i = 0; i < t.id.size(); ++i) {
       if (t.seen[i]) {
         ++s.true_particles;
-        ++seen_frames[t.id[i]];
+        if (!t.overlap[i]) seen_frames[t.id[i]].push_back(static_cast<int>(f));
       }
     }
     s.reconstructions += rec.size();
@@ -147,9 +164,10 @@ PtvScore score_tracks(const std::filesystem::path& truth_path, const TrackSet& s
       const std::int32_t track = set.particle_track[q0 + r];
       if (track < 0) continue;
       ++s.track_points;
-      if (identity[r] < 0) continue;
+      if (identity[r] < 0 || t.overlap[static_cast<std::size_t>(identity[r])]) continue;
       ++s.track_points_on_truth;
-      ++track_id_frames[{track, t.id[static_cast<std::size_t>(identity[r])]}];
+      track_id_frames[{track, t.id[static_cast<std::size_t>(identity[r])]}].push_back(
+          static_cast<int>(f));
     }
   }
   if (s.found) {
@@ -167,8 +185,8 @@ PtvScore score_tracks(const std::filesystem::path& truth_path, const TrackSet& s
   // points, which a duplicate or a neighbour within tolerance can give).
   s.kept_tracks = set.tracks.size();
   std::map<std::int32_t, int> ids_per_track;
-  for (const auto& [key, n] : track_id_frames) {
-    if (n >= 2) ++ids_per_track[key.first];
+  for (const auto& [key, frames] : track_id_frames) {
+    if (frames.size() >= 2) ++ids_per_track[key.first];
   }
   std::vector<std::uint8_t> swapped(set.tracks.size(), 0);
   for (const auto& [track, n] : ids_per_track) {
@@ -177,19 +195,31 @@ PtvScore score_tracks(const std::filesystem::path& truth_path, const TrackSet& s
       ++s.swapped_tracks;
     }
   }
-  std::unordered_map<std::int64_t, int> best;  // id → most frames in one unswapped track
-  for (const auto& [key, n] : track_id_frames) {
-    if (swapped[static_cast<std::size_t>(key.first)]) continue;
-    int& b = best[key.second];
-    b = std::max(b, n);
+  std::unordered_map<std::int64_t, std::vector<const std::vector<int>*>> held;  // by clean tracks
+  for (const auto& [key, frames] : track_id_frames) {
+    if (!swapped[static_cast<std::size_t>(key.first)]) held[key.second].push_back(&frames);
   }
-  for (const auto& [id, n] : seen_frames) {
-    if (n < o.min_track_frames) continue;
-    ++s.true_tracks;
-    const auto it = best.find(id);
-    const int need =
-        std::max(o.min_track_frames, static_cast<int>(std::ceil(o.track_coverage * n - 1e-9)));
-    if (it != best.end() && it->second >= need) ++s.tracks_recovered;
+  // A true track is a run of consecutive frames in which its tracer is seen: occlusion (a bead
+  // passing over it) ends one.
+  for (const auto& [id, frames] : seen_frames) {
+    for (std::size_t a = 0; a < frames.size();) {
+      std::size_t b = a + 1;
+      while (b < frames.size() && frames[b] == frames[b - 1] + 1) ++b;
+      const int n = static_cast<int>(b - a);
+      const int first = frames[a], last = frames[b - 1];
+      a = b;
+      if (n < o.min_track_frames) continue;
+      ++s.true_tracks;
+      const int need =
+          std::max(o.min_track_frames, static_cast<int>(std::ceil(o.track_coverage * n - 1e-9)));
+      int most = 0;
+      for (const std::vector<int>* m : held[id]) {
+        most = std::max(most, static_cast<int>(std::count_if(m->begin(), m->end(), [&](int f) {
+                          return f >= first && f <= last;
+                        })));
+      }
+      if (most >= need) ++s.tracks_recovered;
+    }
   }
   return s;
 }

@@ -100,9 +100,11 @@ namespace chutelab::ptv {
 // or a set refused as ambiguous, leaves a track without its next position although every
 // camera holds an image near the prediction. For each prediction with no particle within
 // `radius_m`, the nearest image within `image_radius_px` of its projection is taken in each
-// camera, shared or not; the point is triangulated from all of them, or, if that misses the
-// residual bound, from the cameras whose images no other particle uses (at least two), and kept
-// if it lies within radius_m of the prediction. Added particles are marked in `recovered`.
+// camera, shared or not; the point is triangulated from the cameras whose images no other
+// particle uses if there are two or more (a shared image is a merged one, its centre off both
+// tracers), else from all of them, and kept if it lies within radius_m of the prediction; the
+// particle that held the shared image is then triangulated again without it. Added particles are
+// marked in `recovered`.
 void recover_at_predictions(const Correspondence& correspondence,
                             std::span<const Particles2D> images,
                             std::span<const Eigen::Vector3d> predicted, double radius_m,

@@ -46,6 +46,8 @@ struct CorrespondenceOptions {
   // A 2D particle with two candidate triplets whose residuals differ by less than this factor is
   // ambiguous: neither is taken (a ghost is worse than a miss).
   double ambiguity_ratio = 1.5;
+  // Residuals below the centres' own noise tell nothing apart: the ratio applies to at least this.
+  double ambiguity_floor_px = 0.05;
   bool pairs = false;  // also particles seen by only two cameras
 };
 

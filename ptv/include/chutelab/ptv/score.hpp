@@ -9,10 +9,13 @@
 // (each true particle matched once, nearest first); a reconstruction within `track_tolerance_m`
 // (half a diameter: inside no tracer) of no tracer at all, seen or hidden, is a ghost: it invents a
 // particle. Tracks are scored by identity: their points matched to tracers within
-// track_tolerance_m. A true track is a tracer id seen by every camera in at least
-// `min_track_frames` frames; it is recovered if one kept track, without an identity swap, holds it
-// in at least `track_coverage` of those frames (and in min_track_frames at least). A kept track
-// swaps if its points match two different tracer ids.
+// track_tolerance_m. A true track is a run of at least `min_track_frames` consecutive frames in
+// which every camera sees a tracer (occlusion by a passing bead ends a run); it is recovered if
+// one kept track, without an identity swap, holds the tracer in at least `track_coverage` of
+// those frames (and in min_track_frames at least). A kept track swaps if its points match two
+// different tracer ids (in two frames or more each). The analytic scene lets beads of different
+// layers pass through each other: tracers closer than a diameter to another are left out of the
+// track scores in those frames (they end a run and match no track point).
 
 #include <filesystem>
 
@@ -23,6 +26,7 @@ namespace chutelab::ptv {
 struct ScoreOptions {
   double tolerance_m = 0.3e-3;        // accuracy: 0.1 d (issue #12)
   double track_tolerance_m = 1.5e-3;  // identity and ghosts: d/2, no two tracer centres closer
+  double bead_diameter_m = 0.003;
   int min_track_frames = 10;
   double track_coverage = 0.8;
   // A tracer is seen by a camera if that camera sees at least this fraction of its disc (the

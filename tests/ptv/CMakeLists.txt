@@ -1,0 +1,10 @@
+chutelab_add_test(ptv_tests
+  SOURCES
+    correspond_test.cpp
+    detect_test.cpp
+    fields_test.cpp
+    track_test.cpp
+  DEPS chutelab::ptv chutelab::data_synthetic
+)
+target_compile_definitions(ptv_tests PRIVATE
+  CHUTELAB_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")

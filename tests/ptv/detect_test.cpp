@@ -1,0 +1,146 @@
+// Particle detection (ptv/detect.hpp): sub-pixel centres of isolated images, overlapping images
+// split, the tracer signal of colour images, the temporal background.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "../support/particle_images.hpp"
+#include "chutelab/ptv/detect.hpp"
+#include "chutelab/ptv/preprocess.hpp"
+
+namespace chutelab::ptv {
+namespace {
+
+Image float_image(const std::vector<float>& v, int w, int h) {
+  Image im(w, h, 1, PixelType::f32);
+  std::copy(v.begin(), v.end(), im.samples<float>().begin());
+  return im;
+}
+
+DetectionOptions plain_detection(CentreKind centre) {
+  DetectionOptions o;
+  o.tracers = TracerKind::bright;
+  o.background = BackgroundKind::off;
+  o.highpass_sigma_px = 0.0;
+  o.centre = centre;
+  return o;
+}
+
+// 3 px particle images (e⁻² diameter) at random sub-pixel positions on a grid, far apart, with
+// 1 % noise: each estimator's centre within 0.05 px RMS (issue #12).
+TEST(Detect, IsolatedCentresWithinFiveHundredthsOfAPixel) {
+  const int w = 256, h = 128;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> frac(-0.5, 0.5);
+  std::normal_distribution<double> noise(0.0, 2.0);
+  std::vector<float> img(static_cast<std::size_t>(w) * h, 0.0f);
+  std::vector<Eigen::Vector2d> truth;
+  for (int gy = 12; gy < h - 8; gy += 16) {
+    for (int gx = 12; gx < w - 8; gx += 16) {
+      truth.emplace_back(gx + frac(rng), gy + frac(rng));
+      testing::add_particle(img, w, h, truth.back().x(), truth.back().y(), 0.75, 200.0);
+    }
+  }
+  for (float& v : img) v += static_cast<float>(noise(rng));
+  const Image signal = float_image(img, w, h);
+  for (CentreKind centre : {CentreKind::gaussian3, CentreKind::centroid, CentreKind::fit}) {
+    const Particles2D found = detect_particles(signal, plain_detection(centre));
+    ASSERT_EQ(found.size(), truth.size()) << enum_to_string(centre);
+    double worst = 0.0, sum2 = 0.0;
+    for (const auto& t : truth) {
+      double best = INFINITY;
+      for (std::size_t i = 0; i < found.size(); ++i)
+        best = std::min(best, (found.at(i) - t).norm());
+      worst = std::max(worst, best);
+      sum2 += best * best;
+    }
+    const double rms = std::sqrt(sum2 / truth.size());
+    EXPECT_LE(rms, 0.05) << enum_to_string(centre);
+    // The fits also bound the worst case; the centroid (the default, for lit beads whose
+    // shading is no Gaussian) sums noise over its window: 0.035 px RMS here.
+    if (centre != CentreKind::centroid) {
+      EXPECT_LE(worst, 0.05) << enum_to_string(centre);
+    }
+  }
+}
+
+// Two images 2.4–3.2 px apart make one blob above threshold; its two maxima are split by the
+// Gaussian mixture, each centre within 0.1 px, where the blob's centroid would be a pixel off.
+TEST(Detect, OverlappingImagesAreSplit) {
+  const int w = 64, h = 64;
+  for (double sep : {2.4, 2.8, 3.2}) {
+    std::vector<float> img(static_cast<std::size_t>(w) * h, 0.0f);
+    const Eigen::Vector2d a(30.3, 31.6), b = a + Eigen::Vector2d(sep * 0.8, sep * 0.6);
+    testing::add_particle(img, w, h, a.x(), a.y(), 0.75, 200.0);
+    testing::add_particle(img, w, h, b.x(), b.y(), 0.75, 150.0);
+    DetectionStats st;
+    const Particles2D found =
+        detect_particles(float_image(img, w, h), plain_detection(CentreKind::centroid), &st);
+    ASSERT_EQ(found.size(), 2u) << sep;
+    EXPECT_EQ(st.blobs, 1u) << sep;
+    EXPECT_EQ(st.split_blobs, 1u) << sep;
+    EXPECT_EQ(found.blob[0], found.blob[1]);
+    for (const Eigen::Vector2d& t : {a, b}) {
+      const double d = std::min((found.at(0) - t).norm(), (found.at(1) - t).norm());
+      EXPECT_LE(d, 0.1) << sep;
+    }
+  }
+}
+
+// A noise ripple on one image's flank is no second particle: maxima without a dip are merged.
+TEST(Detect, NoiseOnAFlankIsNotSplit) {
+  const int w = 32, h = 32;
+  std::vector<float> img(static_cast<std::size_t>(w) * h, 0.0f);
+  testing::add_particle(img, w, h, 15.2, 15.7, 1.2, 200.0);
+  img[16 * w + 18] += 6.0f;  // a bump beside the peak, smaller than 2σ of the dip test
+  const Particles2D found =
+      detect_particles(float_image(img, w, h), plain_detection(CentreKind::centroid));
+  EXPECT_EQ(found.size(), 1u);
+}
+
+// Blue minus the mean of red and green: zero for any gray, whatever its brightness.
+TEST(Preprocess, BlueSignalIgnoresGray) {
+  Image rgb(4, 1, 3, PixelType::u8);
+  const std::uint8_t px[4][3] = {{230, 230, 230}, {160, 160, 160}, {25, 60, 230}, {0, 0, 0}};
+  for (int x = 0; x < 4; ++x)
+    for (int c = 0; c < 3; ++c) rgb.at<std::uint8_t>(x, 0, c) = px[x][c];
+  const Image s = tracer_signal(rgb, TracerKind::blue);
+  EXPECT_FLOAT_EQ(s.at<float>(0, 0), 0.0f);
+  EXPECT_FLOAT_EQ(s.at<float>(1, 0), 0.0f);
+  EXPECT_FLOAT_EQ(s.at<float>(2, 0), 230.0f - 42.5f);
+  EXPECT_FLOAT_EQ(s.at<float>(3, 0), 0.0f);
+  EXPECT_EQ(resolve_tracers(TracerKind::automatic, 3), TracerKind::blue);
+  EXPECT_EQ(resolve_tracers(TracerKind::automatic, 1), TracerKind::bright);
+  EXPECT_THROW(resolve_tracers(TracerKind::blue, 1), UserError);
+}
+
+// A static pattern under moving particles: the temporal median is the pattern, and removing it
+// leaves the particles on zero.
+TEST(Preprocess, MedianBackgroundRemovesWhatDoesNotMove) {
+  const int w = 16, h = 8, n = 9;
+  std::vector<Image> frames;
+  for (int k = 0; k < n; ++k) {
+    Image f(w, h, 1, PixelType::f32);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) f.at<float>(x, y) = 10.0f + x + 3.0f * y;
+    f.at<float>(k, 4) += 100.0f;  // a particle passing
+    frames.push_back(std::move(f));
+  }
+  const Image bg = temporal_background(frames, BackgroundKind::median);
+  const Image low = temporal_background(frames, BackgroundKind::minimum);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      EXPECT_FLOAT_EQ(bg.at<float>(x, y), 10.0f + x + 3.0f * y);
+      EXPECT_FLOAT_EQ(low.at<float>(x, y), 10.0f + x + 3.0f * y);
+    }
+  }
+  flatten_signal(frames[3], bg, 0.0);
+  EXPECT_FLOAT_EQ(frames[3].at<float>(3, 4), 100.0f);
+  EXPECT_FLOAT_EQ(frames[3].at<float>(5, 4), 0.0f);
+  EXPECT_EQ(background_sample(100, 4), (std::vector<std::size_t>{0, 25, 50, 75}));
+  EXPECT_EQ(background_sample(3, 64), (std::vector<std::size_t>{0, 1, 2}));
+}
+
+}  // namespace
+}  // namespace chutelab::ptv
