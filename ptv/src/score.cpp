@@ -40,7 +40,10 @@ TruthFrame read_truth_frame(const H5Reader& in, std::size_t f, std::size_t cams,
   const auto pos = in.read<double>(g + "position", {n, 3});
   const auto nc = static_cast<std::int64_t>(cams);
   const auto visible = in.read<std::uint8_t>(g + "visible", {nc, n});
-  const auto fraction = in.read<float>(g + "visible_fraction", {nc, n});
+  // Truth written before visible_fraction existed: every owned ray counts.
+  const auto fraction = in.exists(g + "visible_fraction")
+                            ? in.read<float>(g + "visible_fraction", {nc, n})
+                            : std::vector<float>(static_cast<std::size_t>(nc * n), 1.0f);
   TruthFrame t;
   for (std::int64_t b = 0; b < n; ++b) {
     if (!tracer[b]) continue;

@@ -1,10 +1,11 @@
 chutelab_add_test(ptv_tests
   SOURCES
+    acceptance_test.cpp
     correspond_test.cpp
     detect_test.cpp
     fields_test.cpp
     track_test.cpp
-  DEPS chutelab::ptv chutelab::data_synthetic
+  DEPS chutelab::ptv chutelab::data_synthetic chutelab::calib chutelab::dem
 )
 target_compile_definitions(ptv_tests PRIVATE
   CHUTELAB_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
