@@ -16,8 +16,11 @@
 namespace chutelab::ptv {
 
 std::optional<FieldError> PtvRunOptions::validate() const {
-  if (calibration.empty()) return FieldError{"calibration", "is required: the CALIB.h5 to use"};
-  if (out_h5.empty()) return FieldError{"out_h5", "is required: the tracks file to write"};
+  if (calibration.empty())
+    return FieldError{"calibration", "no calibration given: the CALIB.h5 of chutelab calib"};
+  if (out_h5.empty()) return FieldError{"out_h5", "no tracks file given to write"};
+  if (ptv.fps == 0.0)
+    return FieldError{"fps", "no frame rate given: the sequences' frames/s (the rig's: 2000)"};
   if (cameras.size() < 2)
     return FieldError{"cameras", "gives " + std::to_string(cameras.size()) +
                                      " camera(s): PTV needs at least two, NAME=IMAGES each"};
@@ -185,8 +188,8 @@ PtvSummary run_ptv(const PtvRunOptions& o) {
 }
 
 std::optional<FieldError> FieldsRunOptions::validate() const {
-  if (tracks.empty()) return FieldError{"tracks", "is required: a TRACKS.h5 of chutelab ptv"};
-  if (out_h5.empty()) return FieldError{"out_h5", "is required: the fields file to write"};
+  if (tracks.empty()) return FieldError{"tracks", "no tracks given: a TRACKS.h5 of chutelab ptv"};
+  if (out_h5.empty()) return FieldError{"out_h5", "no fields file given to write"};
   if (auto e = fields.validate()) return FieldError{"fields." + e->field, e->problem};
   return std::nullopt;
 }

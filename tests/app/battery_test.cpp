@@ -716,6 +716,141 @@ TEST_F(Battery, CalibInputs) {
   run_all(cases);
 }
 
+// ------------------------------------------------------------------------------------ ptv
+
+TEST_F(Battery, PtvInputs) {
+  // A short rig sequence, its calibration, and sequences that are wrong in one way each.
+  std::ifstream rig(std::string(CHUTELAB_SOURCE_DIR) + "/examples/synth_ptv_rig.toml");
+  std::stringstream text;
+  text << rig.rdbuf();
+  write(dir_ / "rig.toml", replace(text.str(), "frames = 40", "frames = 6"));
+  std::string err;
+  ASSERT_EQ(run_bounded("synth calib " + (dir_ / "rig.toml").string() + " --out " +
+                            (dir_ / "views").string(),
+                        &err),
+            0)
+      << err;
+  ASSERT_EQ(run_bounded("calib " + (dir_ / "views" / "manifest.toml").string() + " --out " +
+                            (dir_ / "calib.h5").string() + " --no-figures",
+                        &err),
+            0)
+      << err;
+  ASSERT_EQ(
+      run_bounded("synth ptv " + (dir_ / "rig.toml").string() + " --out " + (dir_ / "seq").string(),
+                  &err),
+      0)
+      << err;
+  const fs::path seq = dir_ / "seq";
+  // Five frames of the middle camera; frames of another size; blank frames; gray frames.
+  fs::create_directories(dir_ / "short");
+  for (int f = 0; f < 5; ++f) {
+    const std::string name = "frame_00000" + std::to_string(f) + ".png";
+    fs::copy_file(seq / "middle" / name, dir_ / "short" / name);
+  }
+  for (const char* d : {"small", "blank", "gray"}) fs::create_directories(dir_ / d);
+  for (int f = 0; f < 6; ++f) {
+    const std::string name = "f" + std::to_string(f) + ".png";
+    write_image(dir_ / "small" / name, Image(512, 128, 3, PixelType::u8));
+    write_image(dir_ / "blank" / name, Image(1024, 128, 3, PixelType::u8));
+    Image g(1024, 128, 1, PixelType::u8);
+    for (std::uint8_t& v : g.samples<std::uint8_t>()) v = 200;
+    write_image(dir_ / "gray" / name, g);
+  }
+  const auto cam = [&](const std::string& name, const fs::path& images) {
+    return " --cam " + name + "='" + images.string() + "/*.png'";
+  };
+  const std::string calib = " --calib " + (dir_ / "calib.h5").string();
+  const std::string good = cam("upstream", seq / "upstream") + cam("middle", seq / "middle") +
+                           cam("downstream", seq / "downstream");
+  const std::string out = " --out " + (out_ / "tracks.h5").string();
+  const std::string ok = "ptv" + calib + good + " --fps 2000" + out;
+  std::vector<BadInput> cases = {
+      {"sequences of different lengths",
+       "ptv" + calib + cam("upstream", seq / "upstream") + cam("middle", dir_ / "short") +
+           cam("downstream", seq / "downstream") + " --fps 2000" + out,
+       "has 5 frames but 'upstream' has 6"},
+      {"camera not calibrated",
+       "ptv" + calib + cam("upstream", seq / "upstream") + cam("cam9", seq / "middle") +
+           " --fps 2000" + out,
+       "camera 'cam9' is not in the calibration"},
+      {"image size differs",
+       "ptv" + calib + cam("upstream", seq / "upstream") + cam("middle", dir_ / "small") +
+           cam("downstream", seq / "downstream") + " --fps 2000" + out,
+       "512 x 128 px but it was calibrated at 1024 x 128"},
+      {"no particles found",
+       "ptv" + calib + cam("upstream", dir_ / "blank") + cam("middle", dir_ / "blank") +
+           cam("downstream", dir_ / "blank") + " --fps 2000" + out,
+       "no particles found"},
+      {"blue tracers in gray images",
+       "ptv" + calib + cam("upstream", dir_ / "gray") + cam("middle", dir_ / "gray") +
+           cam("downstream", dir_ / "gray") + " --fps 2000 --tracers blue" + out,
+       "--tracers"},
+      {"one camera", "ptv" + calib + cam("middle", seq / "middle") + " --fps 2000" + out, "--cam"},
+      {"camera twice", "ptv" + calib + good + cam("middle", seq / "middle") + " --fps 2000" + out,
+       "twice"},
+      {"--cam without =", "ptv" + calib + " --cam middle" + good + " --fps 2000" + out,
+       "NAME=IMAGES"},
+      {"images missing",
+       "ptv" + calib + cam("upstream", dir_ / "none") + cam("middle", seq / "middle") +
+           " --fps 2000" + out,
+       ""},
+      {"no --fps", "ptv" + calib + good + out, "--fps"},
+      {"--fps 0", ok + " --fps 0", "--fps"},
+      {"--fps nan", ok + " --fps nan", "--fps"},
+      {"--fps -2000", ok + " --fps -2000", "--fps"},
+      {"no --calib", "ptv" + good + " --fps 2000" + out, "--calib"},
+      {"calibration missing",
+       "ptv --calib " + (dir_ / "none.h5").string() + good + " --fps 2000" + out, ""},
+      {"calibration is a case file",
+       "ptv --calib " + (dir_ / "rig.toml").string() + good + " --fps 2000" + out, ""},
+      {"no --out", "ptv" + calib + good + " --fps 2000", "--out"},
+      {"--out is the calibration",
+       "ptv" + calib + good + " --fps 2000 --out " + (dir_ / "calib.h5").string(), "--out"},
+      {"--out in a missing folder",
+       "ptv" + calib + good + " --fps 2000 --out " + (out_ / "a" / "t.h5").string(),
+       "does not exist"},
+      {"--tracers red", ok + " --tracers red", "--tracers"},
+      {"--background mean", ok + " --background mean", "--background"},
+      {"--centre peak", ok + " --centre peak", "--centre"},
+      {"--volume reversed", ok + " --volume 0.02,0", "--volume"},
+      {"--volume one number", ok + " --volume 0.02", "--volume"},
+      {"--band 0", ok + " --band 0", "--band"},
+      {"--max-residual inf", ok + " --max-residual inf", "--max-residual"},
+      {"--ambiguity 0.5", ok + " --ambiguity 0.5", "--ambiguity"},
+      {"--threshold nan", ok + " --threshold nan", "--threshold"},
+      {"--highpass -1", ok + " --highpass -1", "--highpass"},
+      {"--min-length 1", ok + " --min-length 1", "--min-length"},
+      {"--max-gap 11", ok + " --max-gap 11", "--max-gap"},
+      {"--max-speed 0", ok + " --max-speed 0", "--max-speed"},
+      {"--height-offset 1", ok + " --height-offset 1", "--height-offset"},
+      {"--background-frames 0", ok + " --background-frames 0", "--background-frames"},
+  };
+  // ptv fields
+  ASSERT_EQ(run_bounded(ok + " --min-length 3", &err), 0) << err;
+  const fs::path tracks = out_ / "tracks.h5";
+  fs::rename(tracks, dir_ / "tracks.h5");
+  const std::string t = (dir_ / "tracks.h5").string();
+  const std::string fout = " --out " + (out_ / "fields.h5").string();
+  for (const BadInput& c : std::vector<BadInput>{
+           {"fields: tracks missing", "ptv fields " + (dir_ / "none.h5").string() + fout, ""},
+           {"fields: not a tracks file", "ptv fields " + (dir_ / "calib.h5").string() + fout,
+            "not a PTV tracks file"},
+           {"fields: no --out", "ptv fields " + t, "--out"},
+           {"fields: --columns 0x9", "ptv fields " + t + fout + " --columns 0x9", "--columns"},
+           {"fields: --columns 250", "ptv fields " + t + fout + " --columns 250", "--columns"},
+           {"fields: --cells 250x16", "ptv fields " + t + fout + " --cells 250x16", "--cells"},
+           {"fields: --cells axbxc", "ptv fields " + t + fout + " --cells axbxc", "--cells"},
+           {"fields: --filter-width -1", "ptv fields " + t + fout + " --filter-width -1",
+            "--filter-width"},
+           {"fields: --smoothing 4", "ptv fields " + t + fout + " --smoothing 4", "--smoothing"},
+           {"fields: --chute-width 0", "ptv fields " + t + fout + " --chute-width 0",
+            "--chute-width"},
+           {"fields: --out is the tracks", "ptv fields " + t + " --out " + t, "--out"},
+       })
+    cases.push_back(c);
+  run_all(cases);
+}
+
 TEST_F(Battery, SynthFromRunsWithoutDoubleFrames) {
   // A run written at even spacing has no PIV pairs: refused, not paired 10 ms apart.
   const std::string even = replace(kDemCase, "double_frame_dt = 0.00005", "double_frame_dt = 0");
