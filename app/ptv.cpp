@@ -23,7 +23,7 @@ constexpr FieldInput kPtvFlags[] = {
     {"apparent_height_offset_m", "--height-offset"},
     {"detection.tracers", "--tracers"},
     {"detection.background_frames", "--background-frames"},
-    {"detection.highpass_sigma_px", "--highpass"},
+    {"detection.highpass_block_px", "--highpass"},
     {"detection.threshold_sigma", "--threshold"},
     {"correspondence.volume", "--volume"},
     {"correspondence.epipolar_band_px", "--band"},
@@ -114,8 +114,8 @@ Action add_ptv_command(CLI::App& sub) {
   sub.add_option("--background-frames", p.detection.background_frames,
                  "Frames sampled for the background")
       ->capture_default_str();
-  sub.add_option("--highpass", p.detection.highpass_sigma_px,
-                 "High-pass: σ (px) of the Gaussian subtracted; 0: none")
+  sub.add_option("--highpass", p.detection.highpass_block_px,
+                 "High-pass: the local mean over blocks of this size (px) is subtracted; 0: none")
       ->capture_default_str();
   sub.add_option("--threshold", p.detection.threshold_sigma,
                  "Detection threshold in robust noise σ")

@@ -12,3 +12,9 @@ add_executable(calib_bench calib_bench.cpp)
 target_link_libraries(calib_bench PRIVATE chutelab::calib chutelab::data_synthetic benchmark::benchmark)
 chutelab_target_settings(calib_bench)
 target_compile_definitions(calib_bench PRIVATE CHUTELAB_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+
+add_executable(ptv_bench ptv_bench.cpp)
+target_link_libraries(ptv_bench PRIVATE chutelab::ptv chutelab::calib chutelab::data_synthetic
+                                        benchmark::benchmark OpenMP::OpenMP_CXX opencv_core)
+chutelab_target_settings(ptv_bench)
+target_compile_definitions(ptv_bench PRIVATE CHUTELAB_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")

@@ -69,7 +69,8 @@ std::optional<Triangulated> refine_triangulation(std::span<const CameraModel* co
     const double trial_rms = reprojection_rms(cameras, pixels, trial);
     if (!(trial_rms < rms)) break;
     x = trial;
-    const bool converged = rms - trial_rms < 1e-12;
+    // A nanometre step, or no gain left: the rest is rounding.
+    const bool converged = rms - trial_rms < 1e-12 || step.norm() < 1e-9;
     rms = trial_rms;
     if (converged) break;
   }

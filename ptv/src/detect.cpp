@@ -24,10 +24,10 @@ void Particles2D::push_back(double px, double py, float peak_value, std::int32_t
 
 float robust_noise_sigma(const Image& signal) {
   const std::span<const float> s = signal.samples<float>();
-  // Every 7th pixel: coprime with usual widths, so the sample is not one column.
+  // Every 29th pixel (4500 of the rig's 131 072): a prime, so the sample is not a few columns.
   std::vector<float> a;
-  a.reserve(s.size() / 7 + 1);
-  for (std::size_t i = 0; i < s.size(); i += 7) a.push_back(std::abs(s[i]));
+  a.reserve(s.size() / 29 + 1);
+  for (std::size_t i = 0; i < s.size(); i += 29) a.push_back(std::abs(s[i]));
   if (a.empty()) return 0.0f;
   const auto mid = a.begin() + static_cast<std::ptrdiff_t>(a.size() / 2);
   std::nth_element(a.begin(), mid, a.end());
@@ -72,60 +72,78 @@ Eigen::Vector2d gaussian3_centre(const Image& signal, int px, int py) {
 bool fit_gaussian_mixture(const Image& signal, int x0, int y0, int x1, int y1, MixtureFit& fit) {
   const int k = static_cast<int>(fit.centres.size());
   const int np = 3 * k + 1;
-  const int bw = x1 - x0 + 1, bh = y1 - y0 + 1;
-  const int m = bw * bh;
-  if (k == 0 || m < np) return false;
-  Eigen::VectorXd p(np);
+  const int m = (x1 - x0 + 1) * (y1 - y0 + 1);
+  if (k == 0 || m < np || k > kMaxMixture) return false;
+  using Vec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3 * kMaxMixture + 1, 1>;
+  using Mat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 3 * kMaxMixture + 1,
+                            3 * kMaxMixture + 1>;
+  Vec p(np);
   for (int j = 0; j < k; ++j)
     p.segment<3>(3 * j) << fit.centres[j].x(), fit.centres[j].y(), fit.amplitudes[j];
   p[np - 1] = fit.sigma_px;
-  const auto residuals = [&](const Eigen::VectorXd& q, Eigen::VectorXd& r, Eigen::MatrixXd* J) {
+  // Cost, and (if asked) the normal equations JᵀJ, Jᵀr accumulated pixel by pixel: no m × np
+  // Jacobian is stored.
+  Vec g(np), grad(np);
+  Mat jtj(np, np);
+  const auto evaluate = [&](const Vec& q, bool normal) {
     const double s = q[np - 1], inv = 1.0 / (s * s);
-    if (J) J->setZero(m, np);
-    r.resize(m);
-    int i = 0;
+    if (normal) {
+      jtj.setZero();
+      grad.setZero();
+    }
+    double cost = 0.0;
     for (int y = y0; y <= y1; ++y) {
-      for (int x = x0; x <= x1; ++x, ++i) {
+      for (int x = x0; x <= x1; ++x) {
         double model = 0.0;
+        if (normal) g.setZero();
         for (int j = 0; j < k; ++j) {
           const double dx = x - q[3 * j], dy = y - q[3 * j + 1], a = q[3 * j + 2];
-          const double g = std::exp(-0.5 * (dx * dx + dy * dy) * inv);
-          model += a * g;
-          if (J) {
-            (*J)(i, 3 * j) = a * g * dx * inv;
-            (*J)(i, 3 * j + 1) = a * g * dy * inv;
-            (*J)(i, 3 * j + 2) = g;
-            (*J)(i, np - 1) += a * g * (dx * dx + dy * dy) * inv / s;
+          const double r2 = dx * dx + dy * dy;
+          const double e = std::exp(-0.5 * r2 * inv);
+          model += a * e;
+          if (normal) {
+            g[3 * j] = a * e * dx * inv;
+            g[3 * j + 1] = a * e * dy * inv;
+            g[3 * j + 2] = e;
+            g[np - 1] += a * e * r2 * inv / s;
           }
         }
-        r[i] = model - signal.at<float>(x, y);
+        const double r = model - signal.at<float>(x, y);
+        cost += r * r;
+        if (normal) {
+          for (int u = 0; u < np; ++u) {
+            grad[u] += r * g[u];
+            for (int v = 0; v <= u; ++v) jtj(u, v) += g[u] * g[v];
+          }
+        }
       }
     }
+    if (normal) {
+      for (int u = 0; u < np; ++u)
+        for (int v = 0; v < u; ++v) jtj(v, u) = jtj(u, v);
+    }
+    return cost;
   };
-  Eigen::VectorXd r, r_try;
-  Eigen::MatrixXd J;
-  residuals(p, r, &J);
-  double cost = r.squaredNorm(), lambda = 1e-3;
-  for (int it = 0; it < 30; ++it) {
-    const Eigen::MatrixXd A = J.transpose() * J;
-    const Eigen::VectorXd g = J.transpose() * r;
-    Eigen::MatrixXd D = A;
-    D.diagonal() += lambda * (A.diagonal().array() + 1e-9).matrix();
-    const Eigen::VectorXd step = D.ldlt().solve(-g);
-    Eigen::VectorXd q = p + step;
+  double cost = evaluate(p, true), lambda = 1e-3;
+  for (int it = 0; it < 20; ++it) {
+    Mat d = jtj;
+    d.diagonal() += lambda * (jtj.diagonal().array() + 1e-9).matrix();
+    const Vec step = d.ldlt().solve(-grad);
+    const Vec q = p + step;
     if (!(q[np - 1] > 0.3 && q[np - 1] < 5.0)) {
       lambda *= 10.0;
       continue;
     }
-    residuals(q, r_try, nullptr);
-    const double c = r_try.squaredNorm();
+    const double c = evaluate(q, false);
     if (c < cost) {
-      const bool small = cost - c < 1e-10 * cost;
       p = q;
       cost = c;
-      residuals(p, r, &J);
+      // Converged once no centre moves by a thousandth of a pixel.
+      double moved = 0.0;
+      for (int j = 0; j < k; ++j) moved = std::max(moved, step.segment<2>(3 * j).norm());
+      if (moved < 1e-3) break;
+      evaluate(p, true);
       lambda = std::max(1e-7, lambda * 0.3);
-      if (small) break;
     } else {
       lambda *= 10.0;
       if (lambda > 1e8) break;

@@ -20,9 +20,9 @@ std::optional<FieldError> PtvOptions::validate() const {
   const DetectionOptions& d = detection;
   if (d.background_frames < 1 || d.background_frames > 10000)
     return field_error("detection.background_frames", d.background_frames, "must be in [1, 10000]");
-  if (!(d.highpass_sigma_px >= 0.0 && d.highpass_sigma_px <= 100.0))
-    return field_error("detection.highpass_sigma_px", d.highpass_sigma_px,
-                       "must be in [0, 100] px (0: no high-pass)");
+  if (d.highpass_block_px < 0 || d.highpass_block_px > 1024)
+    return field_error("detection.highpass_block_px", d.highpass_block_px,
+                       "must be in [0, 1024] px (0: no high-pass)");
   if (!positive(d.threshold_sigma))
     return field_error("detection.threshold_sigma", d.threshold_sigma, "must be > 0");
   if (!(d.min_peak_fraction >= 0.0 && d.min_peak_fraction < 1.0))

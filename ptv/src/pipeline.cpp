@@ -72,8 +72,9 @@ TrackSet track_sequence(std::span<const Camera> cameras, std::size_t frames,
     for (int j = 0; j < jobs; ++j) {
       const std::size_t f = static_cast<std::size_t>(j) / nc, c = static_cast<std::size_t>(j) % nc;
       errors.run(static_cast<std::size_t>(j), [&] {
-        Image s = tracer_signal(read(c, first + f), o.detection.tracers);
-        flatten_signal(s, bg[c], o.detection.highpass_sigma_px);
+        thread_local Image s;  // one signal buffer per thread, kept between frames
+        tracer_signal(read(c, first + f), o.detection.tracers, s);
+        flatten_signal(s, bg[c], o.detection.highpass_block_px);
         detections[f * nc + c] = detect_particles(s, o.detection, &dstats[f * nc + c]);
       });
     }

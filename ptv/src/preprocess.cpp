@@ -1,6 +1,7 @@
 #include "chutelab/ptv/preprocess.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <opencv2/imgproc.hpp>
 
 namespace chutelab::ptv {
@@ -41,9 +42,17 @@ void combine(const Image& frame, TracerKind kind, std::span<float> out) {
 }  // namespace
 
 Image tracer_signal(const Image& frame, TracerKind kind) {
+  Image out;
+  tracer_signal(frame, kind, out);
+  return out;
+}
+
+void tracer_signal(const Image& frame, TracerKind kind, Image& out) {
   CHUTELAB_ASSERT(kind != TracerKind::automatic);
   CHUTELAB_ASSERT(kind != TracerKind::blue || frame.channels() == 3);
-  Image out(frame.width(), frame.height(), 1, PixelType::f32);
+  if (out.width() != frame.width() || out.height() != frame.height() || out.channels() != 1 ||
+      out.type() != PixelType::f32)
+    out = Image(frame.width(), frame.height(), 1, PixelType::f32);
   switch (frame.type()) {
     case PixelType::u8:
       combine<std::uint8_t>(frame, kind, out.samples<float>());
@@ -55,7 +64,6 @@ Image tracer_signal(const Image& frame, TracerKind kind) {
       combine<float>(frame, kind, out.samples<float>());
       break;
   }
-  return out;
 }
 
 Image temporal_background(std::span<const Image> signals, BackgroundKind kind) {
@@ -72,28 +80,44 @@ Image temporal_background(std::span<const Image> signals, BackgroundKind kind) {
     }
     return bg;
   }
-  std::vector<float> column(m);
-  for (std::size_t i = 0; i < n; ++i) {
-    for (std::size_t k = 0; k < m; ++k) column[k] = signals[k].samples<float>()[i];
-    const auto mid = column.begin() + static_cast<std::ptrdiff_t>(m / 2);
-    std::nth_element(column.begin(), mid, column.end());
-    out[i] = *mid;
+  // Tiles of pixels: each signal's stretch of a tile is copied in one run (the frames are far
+  // apart in memory), then each pixel's column of values is in the buffer.
+  constexpr std::size_t kTile = 256;
+  std::vector<float> tile(kTile * m), column(m);
+  for (std::size_t t0 = 0; t0 < n; t0 += kTile) {
+    const std::size_t len = std::min(kTile, n - t0);
+    for (std::size_t k = 0; k < m; ++k) {
+      const float* src = signals[k].samples<float>().data() + t0;
+      std::copy(src, src + len, tile.begin() + static_cast<std::ptrdiff_t>(k * kTile));
+    }
+    for (std::size_t i = 0; i < len; ++i) {
+      for (std::size_t k = 0; k < m; ++k) column[k] = tile[k * kTile + i];
+      const auto mid = column.begin() + static_cast<std::ptrdiff_t>(m / 2);
+      std::nth_element(column.begin(), mid, column.end());
+      out[t0 + i] = *mid;
+    }
   }
   return bg;
 }
 
-void flatten_signal(Image& signal, const Image& background, double highpass_sigma_px) {
+void flatten_signal(Image& signal, const Image& background, int highpass_block_px) {
   std::span<float> s = signal.samples<float>();
   if (!background.empty()) {
     const std::span<const float> b = background.samples<float>();
     for (std::size_t i = 0; i < s.size(); ++i) s[i] -= b[i];
   }
-  if (highpass_sigma_px <= 0.0) return;
+  if (highpass_block_px <= 0) return;
+  // The local mean: means over blocks of the given size (area resampling), interpolated back
+  // bilinearly. It follows illumination that varies over tens of pixels and costs a fraction of
+  // a Gaussian blur of that width (a 33-tap σ = 4 px Gaussian takes 1 ms per rig frame, this
+  // 0.08 ms).
   cv::Mat m(signal.height(), signal.width(), CV_32F, s.data());
-  cv::Mat blur;
-  cv::GaussianBlur(m, blur, cv::Size(0, 0), highpass_sigma_px, highpass_sigma_px,
-                   cv::BORDER_REFLECT);
-  m -= blur;
+  const int bw = std::max(1, (signal.width() + highpass_block_px / 2) / highpass_block_px);
+  const int bh = std::max(1, (signal.height() + highpass_block_px / 2) / highpass_block_px);
+  cv::Mat coarse, mean;
+  cv::resize(m, coarse, cv::Size(bw, bh), 0, 0, cv::INTER_AREA);
+  cv::resize(coarse, mean, m.size(), 0, 0, cv::INTER_LINEAR);
+  m -= mean;
 }
 
 std::vector<std::size_t> background_sample(std::size_t n, int count) {

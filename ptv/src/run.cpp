@@ -84,13 +84,13 @@ std::string parameters_text(const PtvRunOptions& o, TracerKind tracers) {
   const PtvOptions& p = o.ptv;
   char line[512];
   std::snprintf(line, sizeof line,
-                "fps = %g\ntracers = %s\nbackground = %s\nhighpass_sigma_px = %g\n"
+                "fps = %g\ntracers = %s\nbackground = %s\nhighpass_block_px = %d\n"
                 "threshold_sigma = %g\nepipolar_band_px = %g\nmax_residual_px = %g\n"
                 "volume_m = [%g, %g]\npairs = %d\nmax_speed_m_s = %g\nmin_length = %d\n"
                 "max_gap = %d\nrecover_merged = %d\n",
                 p.fps, std::string(enum_to_string(tracers)).c_str(),
                 std::string(enum_to_string(p.detection.background)).c_str(),
-                p.detection.highpass_sigma_px, p.detection.threshold_sigma,
+                p.detection.highpass_block_px, p.detection.threshold_sigma,
                 p.correspondence.epipolar_band_px, p.correspondence.max_residual_px,
                 p.correspondence.volume.low_m, p.correspondence.volume.high_m,
                 p.correspondence.pairs ? 1 : 0, p.tracking.max_speed_m_s, p.tracking.min_length,

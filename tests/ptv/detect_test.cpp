@@ -22,7 +22,7 @@ DetectionOptions plain_detection(CentreKind centre) {
   DetectionOptions o;
   o.tracers = TracerKind::bright;
   o.background = BackgroundKind::off;
-  o.highpass_sigma_px = 0.0;
+  o.highpass_block_px = 0;
   o.centre = centre;
   return o;
 }

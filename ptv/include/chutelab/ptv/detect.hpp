@@ -51,6 +51,7 @@ Eigen::Vector2d gaussian3_centre(const Image& signal, int px, int py);
 // Fits Σ_k a_k exp(−|p − c_k|² / 2s²) to the signal inside the box [x0, x1] × [y0, y1],
 // starting from the centres, amplitudes and width given: Levenberg–Marquardt on (c_k, a_k) and
 // the shared s. Returns false, leaving `fit` unchanged, if it fails or moves a centre off the box.
+inline constexpr int kMaxMixture = 4;  // images in one fit; a blob with more keeps its maxima
 struct MixtureFit {
   std::vector<Eigen::Vector2d> centres;
   std::vector<double> amplitudes;

@@ -29,7 +29,7 @@ struct DetectionOptions {
   TracerKind tracers = TracerKind::automatic;
   BackgroundKind background = BackgroundKind::median;
   int background_frames = 64;      // frames sampled for the background (evenly spaced)
-  double highpass_sigma_px = 4.0;  // Gaussian subtracted to remove slow illumination; 0: none
+  int highpass_block_px = 16;      // local mean over blocks this size (px) subtracted; 0: none
   double threshold_sigma = 4.0;    // detection threshold, in robust noise σ of the filtered image
   double min_peak_fraction = 0.0;  // and at least this fraction of the brightest particle's peak
   int min_area_px = 2;             // smaller blobs are noise

@@ -4,8 +4,9 @@
 // bright (gray as it is, inverted for dark tracers, blue minus red and green for the rig's blue
 // beads among clear glass on a white base, §4.2); then the static background, the temporal
 // minimum or median over frames sampled through the sequence (bed, base, walls and their
-// lighting do not move); then a high-pass, the frame minus its Gaussian blur, which removes what
-// is left of slow illumination (the side lights) without touching 3 px particle images.
+// lighting do not move); then a high-pass, the frame minus its local mean over blocks several
+// times a particle image's size, which removes what is left of slow illumination (the side
+// lights) and leaves 3 px particle images as they are.
 
 #include <span>
 
@@ -18,14 +19,17 @@ namespace chutelab::ptv {
 // (a FieldUserError naming detection.tracers otherwise).
 TracerKind resolve_tracers(TracerKind kind, int channels);
 
-// Single-channel float, tracers positive; kind must be concrete.
+// Single-channel float, tracers positive; kind must be concrete. The second form reuses `out`'s
+// buffer when it has the frame's size (no allocation per frame).
 Image tracer_signal(const Image& frame, TracerKind kind);
+void tracer_signal(const Image& frame, TracerKind kind, Image& out);
 
 // Per-pixel minimum or median over the given signals (all of one size). Empty for `off`.
 Image temporal_background(std::span<const Image> signals, BackgroundKind kind);
 
-// signal − background (if any), then minus its Gaussian blur of sigma_px (if > 0); in place.
-void flatten_signal(Image& signal, const Image& background, double highpass_sigma_px);
+// signal − background (if any), then minus its local mean over blocks of highpass_block_px
+// (if > 0); in place.
+void flatten_signal(Image& signal, const Image& background, int highpass_block_px);
 
 // Which frames of a sequence of n sample the background: at most `count`, evenly spaced.
 std::vector<std::size_t> background_sample(std::size_t n, int count);
