@@ -10,7 +10,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <opencv2/core/utility.hpp>
 #include <sstream>
 
 #include "chutelab/calib/calibration_file.hpp"
@@ -28,6 +27,7 @@ using namespace chutelab;
 constexpr int kFrames = 64;
 
 struct Rig {
+  std::filesystem::path png;  // one frame of the middle camera, kept on disk
   std::vector<calib::NamedCameraModel> models;
   std::vector<std::vector<Image>> frames;  // [camera][frame]
   std::vector<ptv::Camera> cameras;
@@ -38,7 +38,6 @@ const Rig& rig() {
     RunContext quiet;
     quiet.quiet = true;
     set_run_context(quiet);
-    cv::setNumThreads(std::getenv("CVT") ? std::atoi(std::getenv("CVT")) : -1);
     const auto d = std::filesystem::temp_directory_path() /
                    ("chutelab_ptv_bench_" + std::to_string(::getpid()));
     std::filesystem::remove_all(d);
@@ -70,6 +69,10 @@ const Rig& rig() {
       out.frames.push_back(std::move(frames));
     }
     for (const auto& m : out.models) out.cameras.push_back({m.name, &m.model});
+    out.png = std::filesystem::temp_directory_path() /
+              ("chutelab_ptv_bench_" + std::to_string(::getpid()) + ".png");
+    std::filesystem::copy_file(d / "seq" / "middle" / "frame_000007.png", out.png,
+                               std::filesystem::copy_options::overwrite_existing);
     std::filesystem::remove_all(d);
     return out;
   }();
@@ -82,6 +85,15 @@ ptv::PtvOptions options() {
   o.detection.tracers = ptv::TracerKind::blue;
   return o;
 }
+
+// What the whole command does first with every frame: decode a 1024 × 128 colour PNG.
+void BM_DecodePng(benchmark::State& state) {
+  const Rig& r = rig();
+  for (auto _ : state) benchmark::DoNotOptimize(read_image(r.png).bytes().data());
+  state.SetItemsProcessed(state.iterations());
+  state.SetLabel(std::to_string(std::filesystem::file_size(r.png) / 1024) + " kB file");
+}
+BENCHMARK(BM_DecodePng)->Unit(benchmark::kMicrosecond);
 
 void BM_DetectCameraFrame(benchmark::State& state) {
   const Rig& r = rig();
@@ -152,4 +164,10 @@ BENCHMARK(BM_ImagesToTracks)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Use
 
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  std::filesystem::remove(rig().png);
+  return 0;
+}

@@ -107,6 +107,11 @@ sed -e 's/width_px = 1080/width_px = 256/' -e 's/height_px = 170/height_px = 128
 "$exe" --quiet synth piv "$work/synth.toml" --out "$work/frames"
 a="$work/frames/frame_000000.png" b="$work/frames/frame_000001.png"
 "$exe" --quiet synth calib examples/synth_ptv_rig.toml --out "$work/views"
+"$exe" --quiet calib "$work/views/manifest.toml" --out "$work/calib.h5" --no-figures >/dev/null
+sed -e 's/^frames = 40/frames = 6/' examples/synth_ptv_rig.toml >"$work/ptv.toml"
+"$exe" --quiet synth ptv "$work/ptv.toml" --out "$work/ptvseq"
+ptv_args=(ptv --calib "$work/calib.h5" --fps 2000 --min-length 3)
+for c in upstream middle downstream; do ptv_args+=(--cam "$c=$work/ptvseq/$c"); done
 
 echo "fault injection: $exe"
 
@@ -124,6 +129,9 @@ if try_mount "$full" size=64k; then
   expect_error "calib, full disk" "disk full" "$exe" --quiet calib "$work/views/manifest.toml" --out "$full/c.h5"
   no_partial_outputs "calib, full disk" "$full"
   if ls "$full"/c*.png >/dev/null 2>&1; then fail "calib, full disk: a figure appeared"; else pass "calib, full disk: no figure"; fi
+  expect_error "ptv, full disk" "disk full" "$exe" --quiet "${ptv_args[@]}" --out "$full/t.h5" \
+    --csv "$full/t.csv" --particles-csv "$full/p.csv"
+  no_partial_outputs "ptv, full disk" "$full"
   # An earlier, whole output survives a failed rewrite.
   "$exe" --quiet piv "$a" "$b" --window 64 --overlap 0 --csv "$full/small.csv"
   cp "$full/small.csv" "$work/small.csv"
@@ -169,6 +177,8 @@ else
     "$exe" --quiet synth piv "$work/synth.toml" --out "$ro/frames"
   expect_error "calib, read-only folder" "cannot write in folder.*(--out)" \
     "$exe" --quiet calib "$work/views/manifest.toml" --out "$ro/c.h5"
+  expect_error "ptv, read-only folder" "cannot write in folder.*(--csv)" \
+    "$exe" --quiet "${ptv_args[@]}" --out "$work/t.h5" --csv "$ro/t.csv"
 fi
 
 # --- a run killed with SIGKILL, then restarted --------------------------------------------------
