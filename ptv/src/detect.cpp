@@ -58,8 +58,8 @@ Eigen::Vector2d gaussian3_centre(const Image& signal, int px, int py) {
   const double dy = offset(v(px, py - 1), c, v(px, py + 1), ok);
   if (ok) return {px + dx, py + dy};
   double sum = 0.0, sx = 0.0, sy = 0.0;
-  for (int y = py - 1; y <= py + 1; ++y) {
-    for (int x = px - 1; x <= px + 1; ++x) {
+  for (int y = std::max(0, py - 1); y <= std::min(h - 1, py + 1); ++y) {
+    for (int x = std::max(0, px - 1); x <= std::min(w - 1, px + 1); ++x) {
       const double q = std::max(0.0, v(x, y));
       sum += q;
       sx += q * x;
@@ -183,11 +183,11 @@ bool separated(const Image& s, const Eigen::Vector2i& a, const Eigen::Vector2i& 
 
 }  // namespace
 
-Particles2D detect_particles(const Image& signal, const DetectionOptions& o,
-                             DetectionStats* stats) {
+Particles2D detect_particles(const Image& signal, const DetectionOptions& o, DetectionStats* stats,
+                             float min_noise_sigma) {
   CHUTELAB_ASSERT(signal.channels() == 1 && signal.type() == PixelType::f32);
   const int w = signal.width(), h = signal.height();
-  const float sigma = robust_noise_sigma(signal);
+  const float sigma = std::max(robust_noise_sigma(signal), min_noise_sigma);
   float threshold = static_cast<float>(o.threshold_sigma) * sigma;
   cv::Mat s(h, w, CV_32F, const_cast<float*>(signal.samples<float>().data()));
   if (o.min_peak_fraction > 0.0) {

@@ -42,6 +42,12 @@ SmoothedTrack smooth_track(const Track& track, double fps, int points, int order
   SmoothedTrack s;
   s.position.resize(n);
   s.velocity.resize(n);
+  if (n < 2) {
+    // One position has no velocity.
+    s.position = track.position;
+    s.velocity.assign(static_cast<std::size_t>(n), Eigen::Vector3d::Constant(std::nan("")));
+    return s;
+  }
   const int window = std::min(points, n);
   const int p = std::min(order, window - 1);
   const int half = window / 2;
@@ -85,7 +91,7 @@ std::vector<double> centres(double lo, double hi, int n) {
 void gaussian_along(std::vector<double>& v, const std::vector<std::uint8_t>& masked,
                     std::size_t first, std::size_t stride, int n, double sigma) {
   if (sigma <= 0.0) return;
-  const int reach = static_cast<int>(std::ceil(3.0 * sigma));
+  const int reach = static_cast<int>(std::min<double>(n, std::ceil(3.0 * sigma)));
   std::vector<double> out(static_cast<std::size_t>(n), std::nan(""));
   for (int i = 0; i < n; ++i) {
     if (masked[first + i * stride]) continue;
@@ -127,7 +133,7 @@ SurfaceFields surface_fields(const TrackSet& set, const FieldOptions& o) {
     for (std::size_t i = 0; i < s.position.size(); ++i) {
       const Eigen::Vector3d& p = s.position[i];
       const int iz = bin(p.z(), z0, z1, vz), ix = bin(p.x(), x0, x1, vx);
-      if (iz >= 0 && ix >= 0) {
+      if (iz >= 0 && ix >= 0 && s.velocity[i].allFinite()) {
         const std::size_t c = static_cast<std::size_t>(iz) * vx + ix;
         sum[c] += s.velocity[i];
         sum2[c] += s.velocity[i].cwiseProduct(s.velocity[i]);
@@ -165,7 +171,7 @@ SurfaceFields surface_fields(const TrackSet& set, const FieldOptions& o) {
   // Bed height: the fullest height bin of each column, after smoothing its histogram.
   const double cell_y = o.max_height_m / hy;
   const double sigma_bins = o.bead_diameter_m / 6.0 / cell_y;
-  const int reach = static_cast<int>(std::ceil(3.0 * sigma_bins));
+  const int reach = static_cast<int>(std::min<double>(hy, std::ceil(3.0 * sigma_bins)));
   f.bed_height_raw.assign(nh, std::nan(""));
   f.bed_height_sigma.assign(nh, std::nan(""));
   f.masked.assign(nh, 1);

@@ -12,10 +12,18 @@ namespace {
 
 constexpr std::size_t kBlock = 64;  // frames read and matched together
 
-std::vector<Image> backgrounds(std::size_t cams, std::size_t frames, const FrameReader& read,
-                               const DetectionOptions& o) {
-  std::vector<Image> bg(cams);
-  if (o.background == BackgroundKind::off) return bg;
+// A median needs frames enough that a frame is not most of its own background: below this the
+// minimum is used.
+constexpr std::size_t kMinMedianFrames = 8;
+
+struct Backgrounds {
+  std::vector<Image> image;        // per camera (empty: none)
+  std::vector<float> noise_floor;  // per camera: half the sampled frames' typical noise σ
+};
+
+Backgrounds backgrounds(std::size_t cams, std::size_t frames, const FrameReader& read,
+                        const DetectionOptions& o) {
+  Backgrounds bg{std::vector<Image>(cams), std::vector<float>(cams, 0.0f)};
   const std::vector<std::size_t> sample = background_sample(frames, o.background_frames);
   std::vector<std::vector<Image>> signals(cams, std::vector<Image>(sample.size()));
   FirstError errors;
@@ -28,9 +36,28 @@ std::vector<Image> backgrounds(std::size_t cams, std::size_t frames, const Frame
                [&] { signals[c][k] = tracer_signal(read(c, sample[k]), o.tracers); });
   }
   errors.rethrow();
+  BackgroundKind kind = o.background;
+  if (kind == BackgroundKind::median && sample.size() < kMinMedianFrames)
+    kind = BackgroundKind::minimum;
+  FirstError bg_errors;
 #pragma omp parallel for schedule(dynamic, 1)
-  for (int c = 0; c < static_cast<int>(cams); ++c)
-    bg[c] = temporal_background(signals[c], o.background);
+  for (int c = 0; c < static_cast<int>(cams); ++c) {
+    bg_errors.run(static_cast<std::size_t>(c), [&] {
+      bg.image[c] = temporal_background(signals[c], kind);
+      // The noise of a typical frame, from up to eight of the sample, flattened as every frame.
+      std::vector<float> sigma;
+      for (std::size_t k = 0; k < signals[c].size();
+           k += std::max<std::size_t>(1, signals[c].size() / 8)) {
+        Image s = signals[c][k];
+        flatten_signal(s, bg.image[c], o.highpass_block_px);
+        sigma.push_back(robust_noise_sigma(s));
+      }
+      std::nth_element(sigma.begin(), sigma.begin() + static_cast<std::ptrdiff_t>(sigma.size() / 2),
+                       sigma.end());
+      bg.noise_floor[c] = 0.5f * sigma[sigma.size() / 2];
+    });
+  }
+  bg_errors.rethrow();
   return bg;
 }
 
@@ -55,7 +82,7 @@ TrackSet track_sequence(std::span<const Camera> cameras, std::size_t frames,
   const Correspondence correspondence(models, o.correspondence);
   Tracker tracker(o.tracking, o.fps);
   PipelineStats st;
-  const std::vector<Image> bg = backgrounds(nc, frames, read, o.detection);
+  const Backgrounds bg = backgrounds(nc, frames, read, o.detection);
 
   Progress progress("ptv", frames, "frames");
   std::vector<Particles2D> detections(kBlock * nc);
@@ -74,17 +101,22 @@ TrackSet track_sequence(std::span<const Camera> cameras, std::size_t frames,
       errors.run(static_cast<std::size_t>(j), [&] {
         thread_local Image s;  // one signal buffer per thread, kept between frames
         tracer_signal(read(c, first + f), o.detection.tracers, s);
-        flatten_signal(s, bg[c], o.detection.highpass_block_px);
-        detections[f * nc + c] = detect_particles(s, o.detection, &dstats[f * nc + c]);
+        flatten_signal(s, bg.image[c], o.detection.highpass_block_px);
+        detections[f * nc + c] =
+            detect_particles(s, o.detection, &dstats[f * nc + c], bg.noise_floor[c]);
       });
     }
     errors.rethrow();
+    FirstError match_errors;
 #pragma omp parallel for schedule(dynamic, 1)
     for (int f = 0; f < static_cast<int>(n); ++f) {
-      particles[f] = correspondence.match(
-          std::span<const Particles2D>(detections).subspan(static_cast<std::size_t>(f) * nc, nc),
-          &cstats[f]);
+      match_errors.run(static_cast<std::size_t>(f), [&] {
+        particles[f] = correspondence.match(
+            std::span<const Particles2D>(detections).subspan(static_cast<std::size_t>(f) * nc, nc),
+            &cstats[f]);
+      });
     }
+    match_errors.rethrow();
     for (std::size_t f = 0; f < n; ++f) {
       const std::span<const Particles2D> images =
           std::span<const Particles2D>(detections).subspan(f * nc, nc);

@@ -8,6 +8,7 @@
 
 #include "chutelab/calib/calibration_file.hpp"
 #include "chutelab/core/atomic_file.hpp"
+#include "chutelab/core/case_file.hpp"
 #include "chutelab/core/hdf5.hpp"
 #include "chutelab/core/image_io.hpp"
 #include "chutelab/core/outputs.hpp"
@@ -115,6 +116,16 @@ PtvSummary run_ptv(const PtvRunOptions& o) {
     throw FieldUserError({"cameras", "the sequences hold " + std::to_string(cams.frames) +
                                          " frame(s): tracking needs at least two"});
 
+  // The background holds its sampled frames in memory, as float signals.
+  const double sampled = static_cast<double>(std::min<std::size_t>(
+      cams.frames, static_cast<std::size_t>(o.ptv.detection.background_frames)));
+  const double bytes = sampled * 4.0 * static_cast<double>(cams.sequences.size()) *
+                       cams.sequences.front().width() * cams.sequences.front().height();
+  if (bytes > kMaxBackgroundBytes)
+    throw FieldUserError(field_error(
+        "detection.background_frames", o.ptv.detection.background_frames,
+        "frames per camera would hold " + format_number(bytes / 1e9) +
+            " GB for the background: at most " + format_number(kMaxBackgroundBytes / 1e9) + " GB"));
   PtvOptions p = o.ptv;
   const Image probe = cams.sequences.front().read(0);
   p.detection.tracers = resolve_tracers(p.detection.tracers, probe.channels());

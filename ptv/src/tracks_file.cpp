@@ -126,13 +126,19 @@ TrackSet read_tracks(const std::filesystem::path& path) {
   s.tracks.resize(static_cast<std::size_t>(nt));
   for (std::int64_t t = 0; t < nt; ++t) {
     const std::int64_t o = offset[t], n = length[t];
-    if (o < 0 || n < 1 || o + n > np || first[t] < 0 || first[t] + n > nf)
+    // Compared without sums, which a damaged offset could overflow.
+    if (o < 0 || n < 2 || o > np - n || first[t] < 0 || first[t] > nf - n)
       throw UserError("track " + std::to_string(t) + " lies outside the file's points or frames",
                       path.string());
     Track& tr = s.tracks[static_cast<std::size_t>(t)];
     tr.first_frame = first[t];
     for (std::int64_t i = o; i < o + n; ++i) {
       tr.position.emplace_back(position[3 * i], position[3 * i + 1], position[3 * i + 2]);
+      if (!tr.position.back().allFinite() || flag[i] > kRecovered)
+        throw UserError("point " + std::to_string(i) +
+                            " has a position that is not a number or "
+                            "an unknown flag",
+                        path.string());
       tr.residual_px.push_back(residual[i]);
       tr.flag.push_back(flag[i]);
       tr.particle.push_back(-1);

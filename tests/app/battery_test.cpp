@@ -849,6 +849,22 @@ TEST_F(Battery, PtvInputs) {
        })
     cases.push_back(c);
   run_all(cases);
+  // The tracks file with one byte changed at offsets spread over it: refused with one line or
+  // read as if whole, never a crash.
+  const std::string whole = read_text(dir_ / "tracks.h5");
+  const fs::path bad = dir_ / "bad_tracks.h5";
+  for (int k = 0; k < 24; ++k) {
+    std::string copy = whole;
+    const std::size_t at = (copy.size() - 1) * k / 23;
+    copy[at] = static_cast<char>(copy[at] ^ 0x5a);
+    write(bad, copy);
+    const int code = run_bounded("ptv fields " + bad.string() + fout, &err);
+    EXPECT_TRUE(code == 0 || code == 1) << "byte " << at << ": " << code << " " << err;
+    if (code == 1) {
+      EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+    }
+    fs::remove(out_ / "fields.h5");
+  }
 }
 
 TEST_F(Battery, SynthFromRunsWithoutDoubleFrames) {

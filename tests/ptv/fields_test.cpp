@@ -1,6 +1,7 @@
 // Track smoothing and the Eulerian fields (ptv/fields.hpp).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "chutelab/ptv/fields.hpp"
@@ -24,6 +25,16 @@ TEST(Fields, LocalPolynomialIsExactOnAQuadratic) {
     EXPECT_NEAR(sm.velocity[k].y(), 0.0, 1e-7);
     EXPECT_NEAR(sm.velocity[k].z(), 1.5 + 9.0 * s, 1e-7);
   }
+}
+
+// A single position has no velocity: NaN, not a value read past the fit.
+TEST(Fields, OnePositionHasNoVelocity) {
+  Track t;
+  t.position.emplace_back(0.0, 0.004, 0.5);
+  const SmoothedTrack sm = smooth_track(t, 2000.0, 7, 2);
+  ASSERT_EQ(sm.velocity.size(), 1u);
+  EXPECT_TRUE(std::isnan(sm.velocity[0].z()));
+  EXPECT_EQ(sm.position[0], t.position[0]);
 }
 
 // Tracks at a known height h with 0.2 mm of noise, moving at a known velocity: per column the

@@ -7,12 +7,15 @@
 // transfer: with the rig's cameras in one line along the chute, the epipolar curves of all
 // pairs coincide, and only this position along them tells a ghost from a particle). Each
 // consistent set is triangulated (least squares on the reprojection error) and the sets are
-// taken in order of their residual, each image used once; an image with two candidate sets of
-// similar residual is ambiguous, and neither set is taken: a missed particle costs one point of
-// a track, a ghost invents one. A grid of cells on each image keeps the search near-linear.
+// taken in order of their residual, each image used once. A set is taken only if no other open
+// set sharing one of its images has a residual within `ambiguity_ratio` of its own: then
+// neither is taken (a missed particle costs one point of a track, a ghost invents one), and the
+// refused sets stay open, so they also bar worse sets through their images. A grid of cells on each
+// image keeps the search near-linear.
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -75,10 +78,13 @@ class Correspondence {
 template <class F>
 void ImageGrid::for_each_in(double x0, double y0, double x1, double y1, F&& f) const {
   if (nx_ == 0) return;
-  const int cx0 = std::max(0, static_cast<int>(x0 / cell_)),
-            cx1 = std::min(nx_ - 1, static_cast<int>(x1 / cell_));
-  const int cy0 = std::max(0, static_cast<int>(y0 / cell_)),
-            cy1 = std::min(ny_ - 1, static_cast<int>(y1 / cell_));
+  // Cells clamped in floating point: a box far outside the image casts no huge double to int.
+  const auto cell = [&](double v, int n) {
+    return static_cast<int>(std::clamp(std::floor(v / cell_), 0.0, static_cast<double>(n - 1)));
+  };
+  if (!(x1 >= 0.0 && y1 >= 0.0 && x0 <= nx_ * cell_ && y0 <= ny_ * cell_)) return;
+  const int cx0 = cell(x0, nx_), cx1 = cell(x1, nx_);
+  const int cy0 = cell(y0, ny_), cy1 = cell(y1, ny_);
   for (int cy = cy0; cy <= cy1; ++cy) {
     for (int cx = cx0; cx <= cx1; ++cx) {
       const int c = cy * nx_ + cx;

@@ -41,8 +41,10 @@ struct DetectionStats {
 // of its pixels (tracer images cover a few per cent of them and do not move the median).
 float robust_noise_sigma(const Image& signal);
 
+// min_noise_sigma: a floor under the frame's own noise estimate. A frame unlike the rest (dark,
+// overexposed) flattens to a smooth image whose tiny σ would let its structure through.
 Particles2D detect_particles(const Image& signal, const DetectionOptions& options,
-                             DetectionStats* stats = nullptr);
+                             DetectionStats* stats = nullptr, float min_noise_sigma = 0.0f);
 
 // Sub-pixel centre by the 3-point Gaussian fit through the peak pixel and its neighbours along
 // x and y; falls back to the centroid of the 3 × 3 neighbourhood where a value is not positive.

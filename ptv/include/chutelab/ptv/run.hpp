@@ -37,6 +37,9 @@ struct PtvSummary {
   double seconds = 0.0;
 };
 
+// The sampled frames the background holds in memory (cameras × frames × image × 4 bytes).
+inline constexpr double kMaxBackgroundBytes = 4e9;
+
 PtvSummary run_ptv(const PtvRunOptions& options);
 
 struct FieldsRunOptions {
