@@ -90,12 +90,14 @@ std::array<int, N> parse_extents(const std::string& text, const char* flag, cons
 Action add_ptv_command(CLI::App& sub) {
   auto f = std::make_shared<PtvFlags>();
   ptv::PtvOptions& p = f->o.ptv;
-  sub.add_option("--calib", f->o.calibration, "Calibration of the cameras (CALIB.h5 of calib)");
+  sub.add_option("--calib", f->o.calibration,
+                 "Calibration of the cameras (CALIB.h5 of calib); required");
   sub.add_option("--cam", f->cams,
                  "NAME=IMAGES: a calibrated camera and its frames (glob, directory or "
-                 "multi-page TIFF); once per camera");
-  sub.add_option("--fps", p.fps, "Frame rate of the sequences (frames/s; the rig: 2000)");
-  sub.add_option("--out", f->o.out_h5, "Tracks file (HDF5, docs/formats.md)");
+                 "multi-page TIFF); once per camera, two at least");
+  CLI::Option* fps = sub.add_option(
+      "--fps", p.fps, "Frame rate of the sequences (frames/s; the rig: 2000); required");
+  sub.add_option("--out", f->o.out_h5, "Tracks file (HDF5, docs/formats.md); required");
   sub.add_option("--height-offset", p.apparent_height_offset_m,
                  "How far above its centre a lit tracer's image centre lies (m), subtracted "
                  "from every height (docs/ptv.md)")
@@ -107,7 +109,8 @@ Action add_ptv_command(CLI::App& sub) {
                  "Tracer images: auto (blue for colour images, else bright), bright, dark, blue")
       ->capture_default_str();
   sub.add_option("--centre", f->centre,
-                 "Centre of an isolated image: gaussian (3-point fit) or centroid")
+                 "Centre of an isolated image: centroid, gaussian (3-point fit), fit (2D Gaussian) "
+                 "or silhouette (clipped centroid)")
       ->capture_default_str();
   sub.add_option("--background", f->background, "Static background removed: median, min or off")
       ->capture_default_str();
@@ -158,9 +161,9 @@ Action add_ptv_command(CLI::App& sub) {
   ptv::FieldsRunOptions& fo = f->fields;
   fields->add_option("tracks", fo.tracks, "Tracks file of chutelab ptv")->required();
   fields->add_option("--out", fo.out_h5, "Fields file (HDF5, docs/formats.md)")->required();
-  fields->add_option("--columns", f->columns, "Velocity columns along x across (ZxX)")
+  fields->add_option("--columns", f->columns, "Velocity columns, along the chute x across it (ZxX)")
       ->capture_default_str();
-  fields->add_option("--cells", f->cells, "Bed-height cells along x across x in height (ZxXxY)")
+  fields->add_option("--cells", f->cells, "Bed-height cells, along x across x in height (ZxXxY)")
       ->capture_default_str();
   fields->add_option("--chute-length", fo.fields.chute_length_m, "Chute length (m): z from 0")
       ->capture_default_str();
@@ -181,7 +184,7 @@ Action add_ptv_command(CLI::App& sub) {
   fields->add_option("--min-tracks", fo.fields.min_tracks, "Columns with fewer tracks are masked")
       ->capture_default_str();
 
-  return [f, fields] {
+  return [f, fields, fps] {
     if (fields->parsed()) {
       ptv::FieldsRunOptions o = f->fields;
       o.fields.columns = parse_extents<2>(f->columns, "--columns", "250x9");
@@ -191,12 +194,16 @@ Action add_ptv_command(CLI::App& sub) {
       if (!run_context().quiet) {
         std::size_t open = 0;
         for (std::uint8_t m : s.masked) open += m ? 0 : 1;
-        std::fprintf(stderr, "ptv fields: %zu of %zu bed-height columns with tracks: %s\n", open,
-                     s.masked.size(), o.out_h5.c_str());
+        std::fprintf(stderr,
+                     "ptv fields: %zu of %zu bed-height columns with %d tracks or more (the "
+                     "rest masked): %s\n",
+                     open, s.masked.size(), o.fields.min_tracks, o.out_h5.c_str());
       }
       return;
     }
     ptv::PtvRunOptions o = f->o;
+    if (fps->count() == 0)
+      throw UserError("no frame rate given: the sequences' frames/s (the rig's: 2000)", "--fps");
     for (const std::string& c : f->cams) {
       const auto eq = c.find('=');
       if (eq == std::string::npos || eq == 0 || eq + 1 == c.size())

@@ -16,3 +16,8 @@ chutelab_add_library(ptv
     chutelab::calib
     opencv_core opencv_imgproc
 )
+# At -O2 (the sanitizer build) GCC 12 reports -Wuninitialized inside its AVX-512 headers for
+# Eigen's dynamic-size QR (the track smoothing), the false positive of calib/ (GCC bug 105593).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(chutelab_ptv PRIVATE -Wno-uninitialized)
+endif()

@@ -9,6 +9,14 @@
 #include "chutelab/ptv/score.hpp"
 
 int main(int argc, char** argv) {
+  if (argc == 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
+    std::printf(
+        "usage: ptv_score TRUTH.h5 TRACKS.h5 [--tolerance METRES] [--visible FRACTION]\n"
+        "Scores a chutelab ptv run against the truth of chutelab synth ptv (docs/ptv.md).\n"
+        "  --tolerance  distance within which a reconstruction finds a tracer (0.0003)\n"
+        "  --visible    fraction of its disc each camera must see for a tracer to count (0.5)\n");
+    return 0;
+  }
   if (argc < 3 || argc % 2 == 0) {
     std::fprintf(stderr,
                  "usage: ptv_score TRUTH.h5 TRACKS.h5 [--tolerance METRES] [--visible FRACTION]\n");

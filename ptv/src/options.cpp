@@ -16,7 +16,7 @@ std::optional<FieldError> PtvOptions::validate() const {
   if (!positive(fps)) return field_error("fps", fps, "must be a positive frame rate (frames/s)");
   if (!(std::abs(apparent_height_offset_m) <= 0.01))
     return field_error("apparent_height_offset_m", apparent_height_offset_m,
-                       "must be within ±0.01 m (a fraction of a bead radius)");
+                       "must be within ±0.01 m");
   const DetectionOptions& d = detection;
   if (d.background_frames < 1 || d.background_frames > 10000)
     return field_error("detection.background_frames", d.background_frames, "must be in [1, 10000]");

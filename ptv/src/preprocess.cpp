@@ -10,8 +10,8 @@ TracerKind resolve_tracers(TracerKind kind, int channels) {
   if (kind == TracerKind::automatic) return channels == 3 ? TracerKind::blue : TracerKind::bright;
   if (kind == TracerKind::blue && channels != 3)
     throw FieldUserError({"detection.tracers",
-                          "is blue but the images are gray: blue tracers are found by colour, so "
-                          "give colour images or choose bright or dark tracers"});
+                          "blue tracers need colour images, but these are gray: give colour "
+                          "images or choose bright or dark tracers"});
   return kind;
 }
 

@@ -20,17 +20,15 @@ std::optional<FieldError> PtvRunOptions::validate() const {
   if (calibration.empty())
     return FieldError{"calibration", "no calibration given: the CALIB.h5 of chutelab calib"};
   if (out_h5.empty()) return FieldError{"out_h5", "no tracks file given to write"};
-  if (ptv.fps == 0.0)
-    return FieldError{"fps", "no frame rate given: the sequences' frames/s (the rig's: 2000)"};
   if (cameras.size() < 2)
-    return FieldError{"cameras", "gives " + std::to_string(cameras.size()) +
-                                     " camera(s): PTV needs at least two, NAME=IMAGES each"};
+    return FieldError{"cameras", "PTV needs at least two cameras, NAME=IMAGES each; " +
+                                     std::to_string(cameras.size()) + " given"};
   std::set<std::string> names;
   for (const CameraImages& c : cameras) {
     if (c.name.empty() || c.images.empty())
       return FieldError{"cameras", "'" + c.name + "=" + c.images + "' is not NAME=IMAGES"};
     if (!names.insert(c.name).second)
-      return FieldError{"cameras", "names camera '" + c.name + "' twice"};
+      return FieldError{"cameras", "camera '" + c.name + "' is given twice"};
   }
   return ptv.validate();
 }
@@ -83,19 +81,24 @@ std::string parameters_text(const PtvRunOptions& o, TracerKind tracers) {
   std::string s = "calibration = " + o.calibration + "\n";
   for (const CameraImages& c : o.cameras) s += "camera " + c.name + " = " + c.images + "\n";
   const PtvOptions& p = o.ptv;
-  char line[512];
+  char line[1024];
   std::snprintf(line, sizeof line,
                 "fps = %g\ntracers = %s\nbackground = %s\nhighpass_block_px = %d\n"
                 "threshold_sigma = %g\nepipolar_band_px = %g\nmax_residual_px = %g\n"
                 "volume_m = [%g, %g]\npairs = %d\nmax_speed_m_s = %g\nmin_length = %d\n"
-                "max_gap = %d\nrecover_merged = %d\n",
+                "max_gap = %d\nrecover_merged = %d\napparent_height_offset_m = %g\ncentre = %s\n"
+                "ambiguity_ratio = %g\nmin_search_m = %g\nmax_acceleration_m_s2 = %g\n"
+                "background_frames = %d\n",
                 p.fps, std::string(enum_to_string(tracers)).c_str(),
                 std::string(enum_to_string(p.detection.background)).c_str(),
                 p.detection.highpass_block_px, p.detection.threshold_sigma,
                 p.correspondence.epipolar_band_px, p.correspondence.max_residual_px,
                 p.correspondence.volume.low_m, p.correspondence.volume.high_m,
                 p.correspondence.pairs ? 1 : 0, p.tracking.max_speed_m_s, p.tracking.min_length,
-                p.tracking.max_gap, p.tracking.recover_merged ? 1 : 0);
+                p.tracking.max_gap, p.tracking.recover_merged ? 1 : 0, p.apparent_height_offset_m,
+                std::string(enum_to_string(p.detection.centre)).c_str(),
+                p.correspondence.ambiguity_ratio, p.tracking.min_search_m,
+                p.tracking.max_acceleration_m_s2, p.detection.background_frames);
   return s + line;
 }
 
@@ -213,14 +216,16 @@ SurfaceFields run_ptv_fields(const FieldsRunOptions& o) {
   if (tracks.tracks.empty()) throw UserError("holds no tracks: nothing to average", o.tracks);
   SurfaceFields f = surface_fields(tracks, o.fields);
   H5Writer h5(o.out_h5);
-  char line[256];
+  char line[1024];
   std::snprintf(line, sizeof line,
                 "tracks = %s\nchute_length_m = %g\nchute_width_m = %g\ncolumns = %dx%d\n"
-                "cells = %dx%dx%d\nfilter_fwhm_m = %g\nsmoothing = %d points, order %d\n",
+                "cells = %dx%dx%d\nfilter_fwhm_m = %g\nsmoothing = %d points, order %d\n"
+                "bead_diameter_m = %g\nmin_tracks = %d\nmax_height_m = %g\n",
                 o.tracks.c_str(), o.fields.chute_length_m, o.fields.chute_width_m,
                 o.fields.columns[0], o.fields.columns[1], o.fields.cells[0], o.fields.cells[1],
                 o.fields.cells[2], o.fields.filter_width_m, o.fields.smoothing_points,
-                o.fields.smoothing_order);
+                o.fields.smoothing_order, o.fields.bead_diameter_m, o.fields.min_tracks,
+                o.fields.max_height_m);
   h5.write_provenance(line);
   write_fields(h5, f, o.fields);
   h5.commit();

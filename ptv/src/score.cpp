@@ -232,7 +232,7 @@ std::string score_text(const PtvScore& s) {
   std::snprintf(
       buf, sizeof buf,
       "frames %zu\n"
-      "true particles (tracers seen by every camera) %zu, found %zu (%.2f %%), "
+      "true particles (tracers each camera sees half of or more) %zu, found %zu (%.2f %%), "
       "position error RMS %.3f mm (x %.3f, y %.3f, z %.3f; bias %.3f, %.3f, %.3f), "
       "50/90/98th percentiles %.3f/%.3f/%.3f mm\n"
       "reconstructions %zu, ghosts %zu (%.2f %%)\n"

@@ -86,8 +86,9 @@ void write_tracks(H5Writer& out, const TrackSet& s) {
 TrackSet read_tracks(const std::filesystem::path& path) {
   H5Reader in(path);
   if (!in.has_attribute("/", "format") || in.attribute_string("/", "format") != kTracksFormat)
-    throw UserError("is not a PTV tracks file (no format '" + std::string(kTracksFormat) + "')",
-                    path.string());
+    throw UserError(
+        "this is not a PTV tracks file (no format '" + std::string(kTracksFormat) + "')",
+        path.string());
   TrackSet s;
   s.fps = in.attribute_double("frames", "fps");
   s.frames = in.attribute_int("frames", "count");
