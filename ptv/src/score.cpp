@@ -29,6 +29,18 @@ struct TruthFrame {
   std::vector<Eigen::Vector3d> position;
   std::vector<std::uint8_t> seen;     // by every camera
   std::vector<std::uint8_t> overlap;  // closer than a diameter to another tracer
+  std::vector<std::int32_t> by_z;     // indices in order of z, for window searches
+
+  // Calls f(index, distance) for every tracer within tol of p.
+  template <class F>
+  void for_each_within(const Eigen::Vector3d& p, double tol, F&& f) const {
+    auto it = std::lower_bound(by_z.begin(), by_z.end(), p.z() - tol,
+                               [&](std::int32_t a, double v) { return position[a].z() < v; });
+    for (; it != by_z.end() && position[*it].z() <= p.z() + tol; ++it) {
+      const double d = (position[*it] - p).norm();
+      if (d <= tol) f(*it, d);
+    }
+  }
 };
 
 TruthFrame read_truth_frame(const H5Reader& in, std::size_t f, std::size_t cams,
@@ -56,18 +68,15 @@ TruthFrame read_truth_frame(const H5Reader& in, std::size_t f, std::size_t cams,
   }
   // The analytic scene lets beads of different layers pass through each other; two tracers
   // that overlap are one image in every camera and have no identity to keep.
+  t.by_z.resize(t.id.size());
+  for (std::size_t i = 0; i < t.by_z.size(); ++i) t.by_z[i] = static_cast<std::int32_t>(i);
+  std::sort(t.by_z.begin(), t.by_z.end(),
+            [&](std::int32_t a, std::int32_t b) { return t.position[a].z() < t.position[b].z(); });
   t.overlap.assign(t.id.size(), 0);
-  std::vector<std::size_t> order(t.id.size());
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::sort(order.begin(), order.end(),
-            [&](std::size_t a, std::size_t b) { return t.position[a].z() < t.position[b].z(); });
-  for (std::size_t a = 0; a < order.size(); ++a) {
-    for (std::size_t b = a + 1; b < order.size(); ++b) {
-      const Eigen::Vector3d& pa = t.position[order[a]];
-      const Eigen::Vector3d& pb = t.position[order[b]];
-      if (pb.z() - pa.z() >= diameter) break;
-      if ((pa - pb).norm() < diameter) t.overlap[order[a]] = t.overlap[order[b]] = 1;
-    }
+  for (std::size_t i = 0; i < t.id.size(); ++i) {
+    t.for_each_within(t.position[i], diameter, [&](std::int32_t j, double d) {
+      if (static_cast<std::size_t>(j) != i && d < diameter) t.overlap[i] = 1;
+    });
   }
   return t;
 }
@@ -81,20 +90,10 @@ std::vector<std::int32_t> match_nearest(const std::vector<Eigen::Vector3d>& rec,
     std::int32_t r, t;
   };
   std::vector<Pair> pairs;
-  // Truth sorted by z for a window search.
-  std::vector<std::int32_t> order(truth.position.size());
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<std::int32_t>(i);
-  std::sort(order.begin(), order.end(), [&](std::int32_t a, std::int32_t b) {
-    return truth.position[a].z() < truth.position[b].z();
-  });
   for (std::size_t r = 0; r < rec.size(); ++r) {
-    const double z = rec[r].z();
-    auto it = std::lower_bound(order.begin(), order.end(), z - tol,
-                               [&](std::int32_t a, double v) { return truth.position[a].z() < v; });
-    for (; it != order.end() && truth.position[*it].z() <= z + tol; ++it) {
-      const double d = (truth.position[*it] - rec[r]).norm();
-      if (d <= tol) pairs.push_back({d, static_cast<std::int32_t>(r), *it});
-    }
+    truth.for_each_within(rec[r], tol, [&](std::int32_t t, double d) {
+      pairs.push_back({d, static_cast<std::int32_t>(r), t});
+    });
   }
   std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) { return a.d < b.d; });
   std::vector<std::int32_t> match(rec.size(), -1);
@@ -160,8 +159,8 @@ PtvScore score_tracks(const std::filesystem::path& truth_path, const TrackSet& s
         // A ghost is near no tracer at all; one near a tracer that another reconstruction
         // took is a duplicate, not counted as found but not invented either.
         bool near_any = false;
-        for (const auto& p : t.position)
-          near_any = near_any || (p - rec[r]).norm() <= o.track_tolerance_m;
+        t.for_each_within(rec[r], o.track_tolerance_m,
+                          [&](std::int32_t, double) { near_any = true; });
         if (!near_any) ++s.ghosts;
       }
       const std::int32_t track = set.particle_track[q0 + r];
