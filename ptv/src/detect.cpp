@@ -252,18 +252,12 @@ Particles2D detect_particles(const Image& signal, const DetectionOptions& o, Det
       if (own && (o.split_overlaps || kept.empty())) kept.push_back(m);
     }
     const auto blob_index = static_cast<std::int32_t>(label - 1);
-    if (kept.size() == 1) {
+    // One image is centred by the estimator asked for; `fit` and split blobs by the mixture.
+    if (kept.size() == 1 && o.centre != CentreKind::fit) {
       const Eigen::Vector2i& m = kept.front();
       Eigen::Vector2d c;
       if (o.centre == CentreKind::gaussian3) {
         c = gaussian3_centre(signal, m.x(), m.y());
-      } else if (o.centre == CentreKind::fit) {
-        MixtureFit fit;
-        fit.centres.push_back(gaussian3_centre(signal, m.x(), m.y()));
-        fit.amplitudes.push_back(signal.at<float>(m.x(), m.y()));
-        fit_gaussian_mixture(signal, std::max(0, bx - 1), std::max(0, by - 1),
-                             std::min(w - 1, bx + bw), std::min(h - 1, by + bh), fit);
-        c = fit.centres.front();
       } else {
         // Intensity-weighted centroid over the blob and the ring of pixels around it (which the
         // threshold cut off: without them the centre locks towards the brightest pixel); the
@@ -290,7 +284,7 @@ Particles2D detect_particles(const Image& signal, const DetectionOptions& o, Det
       out.push_back(c.x(), c.y(), signal.at<float>(m.x(), m.y()), blob_index);
       continue;
     }
-    ++st.split_blobs;
+    if (kept.size() > 1) ++st.split_blobs;
     MixtureFit fit;
     for (const auto& m : kept) {
       fit.centres.push_back(gaussian3_centre(signal, m.x(), m.y()));
