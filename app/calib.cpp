@@ -9,6 +9,7 @@
 #include "chutelab/core/field_error.hpp"
 #include "chutelab/core/run_context.hpp"
 #include "commands.hpp"
+#include "extents.hpp"
 
 namespace chutelab::app {
 namespace {
@@ -37,15 +38,6 @@ struct CalibFlags {
   std::string image_size;
   bool fixed_plates = false, no_figures = false;
 };
-
-// "1024x128" → {1024, 128}.
-std::array<int, 2> parse_image_size(const std::string& text) {
-  int w = 0, h = 0;
-  char x = 0, rest = 0;
-  if (std::sscanf(text.c_str(), "%d%c%d%c", &w, &x, &h, &rest) != 3 || x != 'x' || w <= 0 || h <= 0)
-    throw UserError("'" + text + "' is not WIDTHxHEIGHT in px, such as 1024x128", "--image-size");
-  return {w, h};
-}
 
 }  // namespace
 
@@ -91,7 +83,9 @@ Action add_calib_command(CLI::App& sub) {
     o.centre = parse_enum<calib::CentreMethod>(f->centre, "--centre");
     o.refine_placements = !f->fixed_plates;
     o.figures = !f->no_figures;
-    if (!f->image_size.empty()) o.image_size = parse_image_size(f->image_size);
+    if (!f->image_size.empty())
+      o.image_size =
+          parse_extents<2>(f->image_size, "--image-size", "WIDTHxHEIGHT in px", "1024x128");
     calib::CalibSummary s;
     with_field_inputs(kCalibFlags, [&] { s = calib::run_calib(o); });
     std::cout << calib::calibration_table(s.calibration) << std::flush;

@@ -8,6 +8,7 @@
 #include "chutelab/core/run_context.hpp"
 #include "chutelab/ptv/run.hpp"
 #include "commands.hpp"
+#include "extents.hpp"
 
 namespace chutelab::app {
 namespace {
@@ -58,32 +59,6 @@ struct PtvFlags {
   ptv::FieldsRunOptions fields;
   std::string columns = "250x9", cells = "250x16x200";
 };
-
-// "250x16x200" → {250, 16, 200}: exactly n positive integers.
-template <std::size_t N>
-std::array<int, N> parse_extents(const std::string& text, const char* flag, const char* example) {
-  std::array<int, N> out{};
-  std::size_t at = 0;
-  for (std::size_t k = 0; k < N; ++k) {
-    std::size_t used = 0;
-    long v = 0;
-    try {
-      v = std::stol(text.substr(at), &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    const std::size_t end = at + used;
-    const bool last = k + 1 == N;
-    if (used == 0 || v <= 0 || v > 100000 || text[at] == '+' || text[at] == '-' ||
-        (last ? end != text.size() : (end >= text.size() || text[end] != 'x')))
-      throw UserError("'" + text + "' is not " + std::to_string(N) +
-                          " positive counts joined by 'x', such as " + example,
-                      flag);
-    out[k] = static_cast<int>(v);
-    at = end + 1;
-  }
-  return out;
-}
 
 }  // namespace
 
@@ -187,8 +162,10 @@ Action add_ptv_command(CLI::App& sub) {
   return [f, fields, fps] {
     if (fields->parsed()) {
       ptv::FieldsRunOptions o = f->fields;
-      o.fields.columns = parse_extents<2>(f->columns, "--columns", "250x9");
-      o.fields.cells = parse_extents<3>(f->cells, "--cells", "250x16x200");
+      o.fields.columns =
+          parse_extents<2>(f->columns, "--columns", "columns along x across (ZxX)", "250x9");
+      o.fields.cells = parse_extents<3>(f->cells, "--cells",
+                                        "cells along x across x in height (ZxXxY)", "250x16x200");
       ptv::SurfaceFields s;
       with_field_inputs(kFieldsFlags, [&] { s = ptv::run_ptv_fields(o); });
       if (!run_context().quiet) {
