@@ -22,6 +22,7 @@ struct PivFlags {
   std::string replacement = "median";
   std::string dry_mask = "off";
   std::string background = "off";
+  std::string uncertainty = "statistics";
   std::string downstream = "right";
   std::int64_t first_pair = 0;
   std::int64_t max_pairs = 0;
@@ -42,6 +43,7 @@ constexpr FieldInput kPivFlags[] = {
     {"output", "--out/--csv"},
     {"out_h5", "--out"},
     {"out_csv", "--csv"},
+    {"csv_uncertainty", "--csv-uncertainty"},
     {"passes", "--window"},
     {"passes.window", "--window"},
     {"passes.overlap", "--overlap"},
@@ -94,6 +96,7 @@ piv::PivRunOptions to_run_options(PivFlags f) {
   o.piv.replacement.method = parse_enum<piv::Replacement>(f.replacement, "--replace");
   o.piv.dry_mask.mode = parse_enum<piv::DryMask>(f.dry_mask, "--dry-mask");
   o.piv.preprocess.background = parse_enum<piv::Background>(f.background, "--background");
+  o.piv.uncertainty.method = parse_enum<piv::UncertaintyMethod>(f.uncertainty, "--uncertainty");
   o.units.downstream = parse_enum<piv::Downstream>(f.downstream, "--downstream");
   if (!f.limits.empty()) {
     if (f.limits.size() != 4) throw UserError("give four values umin,umax,vmin,vmax", "--limits");
@@ -182,6 +185,11 @@ Action add_piv_command(CLI::App& sub) {
       ->capture_default_str();
   sub.add_option("--out", o.out_h5, "Result file (HDF5, layout in docs/formats.md)");
   sub.add_option("--csv", o.out_csv, "CSV x,y,u,v,flag of the pair, or of the sequence's mean");
+  sub.add_option("--uncertainty", f->uncertainty,
+                 "Uncertainty of each vector: statistics (correlation statistics) or off")
+      ->capture_default_str();
+  sub.add_flag("--csv-uncertainty", o.csv_uncertainty,
+               "Add sigma_u,sigma_v (px) to the CSV: of the pair, or of the sequence's mean");
   return [f] {
     piv::PivRunSummary s;
     with_field_inputs(kPivFlags, [&] { s = piv::run_piv(to_run_options(*f)); });

@@ -11,6 +11,7 @@ chutelab_add_library(piv
     src/run.cpp
     src/sequence.cpp
     src/status.cpp
+    src/uncertainty.cpp
     src/validation.cpp
   PUBLIC_DEPS
     chutelab::core

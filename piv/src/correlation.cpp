@@ -209,8 +209,12 @@ CorrelationPeak find_correlation_peak(std::span<const float> plane, int size, in
           : (std::abs(best_x) >= border || std::abs(best_y) >= border);
   if (on_border) return peak;
   peak.found = true;
-  peak.dx = best_x + subpixel_offset(at(best_x - 1, best_y), best, at(best_x + 1, best_y));
-  peak.dy = best_y + subpixel_offset(at(best_x, best_y - 1), best, at(best_x, best_y + 1));
+  peak.sx = best_x;
+  peak.sy = best_y;
+  peak.x_samples = {at(best_x - 1, best_y), best, at(best_x + 1, best_y)};
+  peak.y_samples = {at(best_x, best_y - 1), best, at(best_x, best_y + 1)};
+  peak.dx = best_x + subpixel_offset(peak.x_samples[0], best, peak.x_samples[2]);
+  peak.dy = best_y + subpixel_offset(peak.y_samples[0], best, peak.y_samples[2]);
   peak.height = best * norm;
   if (!want_second) return peak;
   // Second peak: the highest local maximum outside the 5×5 neighbourhood of the first. Each

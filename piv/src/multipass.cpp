@@ -15,6 +15,7 @@
 #include "chutelab/piv/deform.hpp"
 #include "chutelab/piv/piv_grid.hpp"
 #include "chutelab/piv/status.hpp"
+#include "chutelab/piv/uncertainty.hpp"
 #include "chutelab/piv/validation.hpp"
 
 namespace chutelab::piv {
@@ -101,36 +102,55 @@ struct PassOutput {
   VectorField2D field;
   std::vector<float> ratio;
   std::vector<float> coefficient;
+  std::vector<float> sigma_u, sigma_v;
 
   explicit PassOutput(const Grid2D& g)
-      : field(VectorField2D::zeros(g)), ratio(g.size(), kNaN), coefficient(g.size(), kNaN) {}
+      : field(VectorField2D::zeros(g)),
+        ratio(g.size(), kNaN),
+        coefficient(g.size(), kNaN),
+        sigma_u(g.size(), kNaN),
+        sigma_v(g.size(), kNaN) {}
+
+  void set_uncertainty(std::size_t k, const VectorUncertainty& sigma) {
+    sigma_u[k] = static_cast<float>(sigma.u);
+    sigma_v[k] = static_cast<float>(sigma.v);
+  }
 
   void mark_masked(std::size_t k) {
     field.u[k] = field.v[k] = std::numeric_limits<double>::quiet_NaN();
     field.status[k] = kMasked;
   }
 
-  // Node k measured base + the plane's peak; kNoPeak where the plane has none.
-  void record(std::size_t k, const WindowPlacement& w, std::span<const float> plane, int size,
-              int window, CorrelationMode mode, double energy_a, double energy_b, bool second) {
+  // Node k measured base + the plane's peak; kNoPeak where the plane has none. Returns the peak.
+  CorrelationPeak record(std::size_t k, const WindowPlacement& w, std::span<const float> plane,
+                         int size, int window, CorrelationMode mode, double energy_a,
+                         double energy_b, bool second) {
     field.u[k] = w.base_u;
     field.v[k] = w.base_v;
     if (!(energy_a > 0.0 && energy_b > 0.0)) {
       field.status[k] = kNoPeak;
-      return;
+      return {};
     }
     const CorrelationPeak peak = find_correlation_peak(
         plane, size, window, mode, 1.0 / std::sqrt(energy_a * energy_b), second);
     if (!peak.found) {
       field.status[k] = kNoPeak;
-      return;
+      return peak;
     }
     field.u[k] = w.base_u + peak.dx;
     field.v[k] = w.base_v + peak.dy;
     ratio[k] = static_cast<float>(peak.peak_ratio());
     coefficient[k] = static_cast<float>(peak.height);
+    return peak;
   }
 };
+
+// The uncertainty of one window's vector (correlation statistics).
+VectorUncertainty window_uncertainty(const UncertaintyOptions& options, const CorrelationPeak& peak,
+                                     const Correlator& corr) {
+  return correlation_statistics(corr.mean_free_a(), corr.mean_free_b(), corr.size(), peak,
+                                options.lag_per_width);
+}
 
 double max_change(const VectorField2D& before, const VectorField2D& after) {
   double change = 0.0;
@@ -148,17 +168,56 @@ bool finish_pass(const PivOptions& options, int run, int passes, PassOutput&& ou
                  VectorField2D& dense) {
   validate_vectors(out.field, out.ratio, out.coefficient, options.validation);
   replace_outliers(out.field, options.replacement);
+  for (std::size_t k = 0; k < out.field.size(); ++k) {  // an uncertainty only for measurements
+    if (!is_valid(out.field.status[k])) out.sigma_u[k] = out.sigma_v[k] = kNaN;
+  }
   const bool repeating = run >= passes;
   const double change = repeating ? max_change(result.field, out.field) : 0.0;
   result.field = std::move(out.field);
   result.peak_ratio = std::move(out.ratio);
   result.correlation = std::move(out.coefficient);
+  result.sigma_u = std::move(out.sigma_u);
+  result.sigma_v = std::move(out.sigma_v);
   result.passes_run = run + 1;
   if (repeating && change < options.repeat_tolerance_px) return true;
   dense = dense_predictor(result.field);
   if (options.smooth_predictor) dense = smooth_predictor(dense);
   return false;
 }
+
+// The uncertainty of a repeat's vector (measured in docs/piv_uncertainty.md). A repeat deforms
+// by a predictor measured with the same windows, which aligns the frames to each window's own
+// noise: its asymmetry no longer shows all of that noise although the error stays. The first
+// run on the final grid (deformed by the coarser pass) shows it in full, together with any
+// error the repeats then remove as displacement (an unresolved gradient). So a repeat's σ is
+// that first σ less what the repeats changed, never below the repeat's own statistics:
+//   σ² = max(σ₁² − (u − u₁)², σ_repeat²).
+struct FirstRunUncertainty {
+  std::vector<double> u, v;
+  std::vector<float> sigma_u, sigma_v;
+
+  void keep(const PivField& f) {
+    u = f.field.u;
+    v = f.field.v;
+    sigma_u = f.sigma_u;
+    sigma_v = f.sigma_v;
+  }
+
+  void combine(PassOutput& out) const {
+    if (sigma_u.size() != out.sigma_u.size()) return;
+    const auto one = [](double first, float sigma_first, double now, float& sigma) {
+      if (!std::isfinite(sigma_first) || !std::isfinite(first)) return;
+      const double change = now - first;
+      const double reduced = static_cast<double>(sigma_first) * sigma_first - change * change;
+      sigma = static_cast<float>(std::sqrt(std::max(reduced, static_cast<double>(sigma) * sigma)));
+    };
+    for (std::size_t k = 0; k < out.sigma_u.size(); ++k) {
+      if (!std::isfinite(out.sigma_u[k])) continue;
+      one(u[k], sigma_u[k], out.field.u[k], out.sigma_u[k]);
+      one(v[k], sigma_v[k], out.field.v[k], out.sigma_v[k]);
+    }
+  }
+};
 
 }  // namespace
 
@@ -182,6 +241,13 @@ PivProcessor::PivProcessor(PivOptions options, int width, int height)
     if (!pass.plan) pass.plan = std::make_shared<CorrelationPlan>(po.window, options_.correlation);
     passes_.push_back(std::move(pass));
   }
+  // The first of the trailing passes that share the final grid.
+  const PassOptions& last = options_.passes.back();
+  uncertainty_run_ = static_cast<int>(options_.passes.size()) - 1;
+  while (uncertainty_run_ > 0 && options_.passes[uncertainty_run_ - 1].window == last.window &&
+         options_.passes[uncertainty_run_ - 1].overlap == last.overlap) {
+    --uncertainty_run_;
+  }
 }
 
 PivProcessor::~PivProcessor() = default;
@@ -198,15 +264,23 @@ std::size_t PivProcessor::pass_index(int run) const {
   return std::min(static_cast<std::size_t>(run), passes_.size() - 1);  // repeats use the last
 }
 
-// Peak ratios are reported for the last pass (a repeat may be the last) and computed in every
-// pass only where the peak-ratio test is on: the second peak costs as much as the first.
-bool PivProcessor::wants_second_peak(int run) const {
-  // The peak ratio is reported for the final run only (and used by validation if switched on).
-  // Any repeat can be final (it stops once converged); the last pass itself is final only when
-  // there are no repeats.
-  if (options_.validation.min_peak_ratio > 1.0) return true;
+// Any repeat can be final (it stops once converged); the last pass itself is final only when
+// there are no repeats.
+bool PivProcessor::may_be_final(int run) const {
   const int passes = static_cast<int>(passes_.size());
   return options_.final_repeats == 0 ? run + 1 >= passes : run >= passes;
+}
+
+// Peak ratios are reported for the final run and computed in earlier ones only where the
+// peak-ratio test is on: the second peak costs as much as the first.
+bool PivProcessor::wants_second_peak(int run) const {
+  return options_.validation.min_peak_ratio > 1.0 || may_be_final(run);
+}
+
+// The first run on the final grid and every run that may be final (FirstRunUncertainty).
+bool PivProcessor::wants_uncertainty(int run) const {
+  if (options_.uncertainty.method == UncertaintyMethod::off) return false;
+  return run == uncertainty_run_ || (run > uncertainty_run_ && may_be_final(run));
 }
 
 void PivProcessor::set_static_mask(PixelMask mask) {
@@ -264,6 +338,7 @@ PivField PivProcessor::process_pair(std::span<const float> a, std::span<const fl
   PivField result;
   VectorField2D dense;  // predictor of the coming pass
   bool have_predictor = false;
+  FirstRunUncertainty first_run;
   bool resampling_ready = false;
   for (int run = 0; run < total_runs(); ++run) {
     const std::size_t p = pass_index(run);
@@ -293,6 +368,7 @@ PivField PivProcessor::process_pair(std::span<const float> a, std::span<const fl
 
     const std::vector<std::uint8_t> masked_nodes = node_mask(mask, width_, g, n);
     PassOutput out(g);
+    const bool want_sigma = wants_uncertainty(run);
     const PredictorField predictor(dense);
 
 #pragma omp parallel for schedule(dynamic, 16) if (parallel) num_threads(threads)
@@ -315,13 +391,18 @@ PivField PivProcessor::process_pair(std::span<const float> a, std::span<const fl
       const RawCorrelation raw = corr.correlate(
           partial ? std::span<const std::uint8_t>(wm, static_cast<std::size_t>(n) * n)
                   : std::span<const std::uint8_t>());
-      out.record(k, w, raw.plane, corr.size(), n, options_.correlation, raw.energy_a, raw.energy_b,
-                 want_second);
+      const CorrelationPeak peak = out.record(k, w, raw.plane, corr.size(), n,
+                                              options_.correlation, raw.energy_a, raw.energy_b,
+                                              want_second);
+      if (peak.found && want_sigma) {
+        out.set_uncertainty(k, window_uncertainty(options_.uncertainty, peak, corr));
+      }
     }
-    if (finish_pass(options_, run, static_cast<int>(passes_.size()), std::move(out), result,
-                    dense)) {
-      break;
-    }
+    if (run > uncertainty_run_) first_run.combine(out);
+    const bool done =
+        finish_pass(options_, run, static_cast<int>(passes_.size()), std::move(out), result, dense);
+    if (run == uncertainty_run_ && want_sigma) first_run.keep(result);
+    if (done) break;
     have_predictor = true;
   }
   return result;
@@ -335,12 +416,16 @@ PivField PivProcessor::process_ensemble(std::size_t pairs, const PairLoader& loa
   PivField result;
   VectorField2D dense;
   bool have_predictor = false;
+  FirstRunUncertainty first_run;
   for (int run = 0; run < total_runs(); ++run) {
     const std::size_t p = pass_index(run);
     const Pass& pass = passes_[p];
     const Grid2D& g = pass.grid;
     const int n = pass.window;
     const bool want_second = wants_second_peak(run);
+    // The ensemble's asymmetry is the sum of the pairs' (independent) asymmetries about the
+    // summed plane's peak, at (0, 0) once a predictor has been applied.
+    const bool want_sigma = wants_uncertainty(run);
     const std::size_t plane_size = static_cast<std::size_t>(pass.plan->size()) * pass.plan->size();
     const std::vector<std::uint8_t> masked_nodes = node_mask(mask, width_, g, n);
     const bool deformed = options_.deform && have_predictor;
@@ -349,6 +434,7 @@ PivField PivProcessor::process_ensemble(std::size_t pairs, const PairLoader& loa
     // Per-thread sums of planes and energies, reduced in thread order afterwards.
     std::vector<std::vector<float>> plane_sums(static_cast<std::size_t>(threads));
     std::vector<std::vector<double>> energy_sums(static_cast<std::size_t>(threads));
+    std::vector<std::vector<double>> variance_sums(static_cast<std::size_t>(threads));
     FirstError errors;
 #pragma omp parallel num_threads(threads)
     {
@@ -357,6 +443,8 @@ PivField PivProcessor::process_ensemble(std::size_t pairs, const PairLoader& loa
       std::vector<double>& energies = energy_sums[t];
       sums.assign(g.size() * plane_size, 0.0f);
       energies.assign(2 * g.size(), 0.0);
+      std::vector<double>& variances = variance_sums[t];
+      variances.assign(want_sigma ? 2 * g.size() : 0, 0.0);
       Correlator corr(*pass.plan);
       std::vector<std::uint8_t> wm(static_cast<std::size_t>(n) * n);
       std::vector<float> a, b, warped_a, warped_b;
@@ -391,6 +479,13 @@ PivField PivProcessor::process_ensemble(std::size_t pairs, const PairLoader& loa
             for (std::size_t s = 0; s < plane_size; ++s) sum[s] += raw.plane[s];
             energies[2 * k] += raw.energy_a;
             energies[2 * k + 1] += raw.energy_b;
+            if (want_sigma) {
+              const AsymmetryVariance var = asymmetry_variance(
+                  corr.mean_free_a(), corr.mean_free_b(), corr.size(),
+                  samples_at_zero(raw.plane, corr.size()), options_.uncertainty.lag_per_width);
+              variances[2 * k] += var.x;
+              variances[2 * k + 1] += var.y;
+            }
           }
           if (progress) progress->advance();
         });
@@ -416,13 +511,24 @@ PivField PivProcessor::process_ensemble(std::size_t pairs, const PairLoader& loa
       const int i = static_cast<int>(k % g.nx), j = static_cast<int>(k / g.nx);
       double pu = 0.0, pv = 0.0;
       if (have_predictor) predictor.at(g.x(i), g.y(j), pu, pv);
-      out.record(k, place_windows(0, 0, pu, pv, deformed), plane, pass.plan->size(), n,
-                 options_.correlation, ea, eb, want_second);
+      const CorrelationPeak peak =
+          out.record(k, place_windows(0, 0, pu, pv, deformed), plane, pass.plan->size(), n,
+                     options_.correlation, ea, eb, want_second);
+      if (want_sigma && peak.found && peak.sx == 0 && peak.sy == 0) {
+        double var_x = 0.0, var_y = 0.0;
+        for (int t = 0; t < threads; ++t) {
+          var_x += variance_sums[t][2 * k];
+          var_y += variance_sums[t][2 * k + 1];
+        }
+        out.set_uncertainty(k, {offset_uncertainty(peak.x_samples, std::sqrt(var_x)),
+                                offset_uncertainty(peak.y_samples, std::sqrt(var_y))});
+      }
     }
-    if (finish_pass(options_, run, static_cast<int>(passes_.size()), std::move(out), result,
-                    dense)) {
-      break;
-    }
+    if (run > uncertainty_run_) first_run.combine(out);
+    const bool done =
+        finish_pass(options_, run, static_cast<int>(passes_.size()), std::move(out), result, dense);
+    if (run == uncertainty_run_ && want_sigma) first_run.keep(result);
+    if (done) break;
     have_predictor = true;
   }
   return result;

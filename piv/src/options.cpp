@@ -70,6 +70,9 @@ std::optional<FieldError> PivOptions::validate() const {
   if (pre.clahe_tile_px < 8) {
     return field_error("preprocess.clahe_tile_px", pre.clahe_tile_px, "must be ≥ 8");
   }
+  if (!(uncertainty.lag_per_width > 0.0 && uncertainty.lag_per_width <= 8.0)) {
+    return field_error("uncertainty.lag_per_width", uncertainty.lag_per_width, "must be in (0, 8]");
+  }
   return std::nullopt;
 }
 

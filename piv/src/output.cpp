@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "chutelab/core/atomic_file.hpp"
+#include "chutelab/core/error.hpp"
 #include "chutelab/core/hdf5.hpp"
 #include "chutelab/piv/status.hpp"
 
@@ -29,22 +30,39 @@ double PhysicalUnits::vx(double v_px) const {
   return downstream == Downstream::right ? -v : v;
 }
 
-void write_piv_csv(AtomicTextFile& out, const VectorField2D& field) {
+void write_piv_csv(AtomicTextFile& out, const VectorField2D& field, std::span<const double> sigma_u,
+                   std::span<const double> sigma_v) {
   std::ostream& os = out.stream();
-  os << "x,y,u,v,flag\n";
+  const bool sigma = !sigma_u.empty();
+  CHUTELAB_ASSERT(!sigma || (sigma_u.size() == field.size() && sigma_v.size() == field.size()));
+  os << (sigma ? "x,y,u,v,flag,sigma_u,sigma_v\n" : "x,y,u,v,flag\n");
   const Grid2D& g = field.grid;
-  char line[160];
+  char line[200];
+  const auto number = [](double v, char* buffer, std::size_t size) {
+    if (std::isfinite(v)) {
+      std::snprintf(buffer, size, "%.5f", v);
+    } else {
+      std::snprintf(buffer, size, "nan");
+    }
+  };
   for (int j = 0; j < g.ny; ++j) {
     for (int i = 0; i < g.nx; ++i) {
       const std::size_t k = g.index(i, j);
       const int flag = csv_flag(field.status[k]);
       if (flag == 2) {
-        std::snprintf(line, sizeof line, "%.1f,%.1f,nan,nan,2\n", g.x(i), g.y(j));
+        std::snprintf(line, sizeof line, "%.1f,%.1f,nan,nan,2", g.x(i), g.y(j));
       } else {
-        std::snprintf(line, sizeof line, "%.1f,%.1f,%.5f,%.5f,%d\n", g.x(i), g.y(j), field.u[k],
+        std::snprintf(line, sizeof line, "%.1f,%.1f,%.5f,%.5f,%d", g.x(i), g.y(j), field.u[k],
                       field.v[k], flag);
       }
       os << line;
+      if (sigma) {
+        char su[32], sv[32];
+        number(flag == 2 ? std::nan("") : sigma_u[k], su, sizeof su);
+        number(flag == 2 ? std::nan("") : sigma_v[k], sv, sizeof sv);
+        os << ',' << su << ',' << sv;
+      }
+      os << '\n';
     }
   }
 }
@@ -93,10 +111,18 @@ void write_field_group(H5Writer& out, const std::string& group, const PivField& 
                    {"1", "correlation coefficient of the peak"});
 }
 
+bool has_uncertainty(const PivField& f) {
+  return f.sigma_u.size() == f.field.size();
+}
+
+void write_uncertainty_attributes(H5Writer& out, const std::string& method) {
+  out.set_attribute("uncertainty", "method", method);
+}
+
 }  // namespace
 
 void write_piv_h5(H5Writer& out, const SequenceResult& result, const PhysicalUnits& units,
-                  const std::string& parameters) {
+                  const std::string& parameters, UncertaintyMethod uncertainty) {
   out.write_provenance(parameters);
   const Grid2D& g = result.average.grid;
   const std::size_t nx = static_cast<std::size_t>(g.nx), ny = static_cast<std::size_t>(g.ny);
@@ -143,8 +169,32 @@ void write_piv_h5(H5Writer& out, const SequenceResult& result, const PhysicalUni
     out.write<float>("pairs/peak_ratio", ratio, shape, {"1", "highest / second correlation peak"});
     out.write<float>("pairs/correlation", corr, shape,
                      {"1", "correlation coefficient of the peak"});
+    if (uncertainty != UncertaintyMethod::off) {
+      std::vector<float> su(pairs * n), sv(pairs * n);
+      for (std::size_t p = 0; p < pairs; ++p) {
+        const PivField& f = result.pairs[p];
+        CHUTELAB_ASSERT(has_uncertainty(f));
+        std::copy(f.sigma_u.begin(), f.sigma_u.end(), su.begin() + static_cast<std::ptrdiff_t>(p * n));
+        std::copy(f.sigma_v.begin(), f.sigma_v.end(), sv.begin() + static_cast<std::ptrdiff_t>(p * n));
+      }
+      out.write<float>("uncertainty/u", su, shape,
+                       {"px", "standard uncertainty of pairs/u (NaN: not a valid vector)"});
+      out.write<float>("uncertainty/v", sv, shape,
+                       {"px", "standard uncertainty of pairs/v (NaN: not a valid vector)"});
+      write_uncertainty_attributes(out, std::string(enum_to_string(uncertainty)));
+    }
   }
-  if (result.ensemble) write_field_group(out, "ensemble", *result.ensemble);
+  if (result.ensemble) {
+    write_field_group(out, "ensemble", *result.ensemble);
+    if (uncertainty != UncertaintyMethod::off) {
+      const std::vector<std::size_t> shape = {ny, nx};
+      out.write<float>("uncertainty/u", result.ensemble->sigma_u, shape,
+                       {"px", "standard uncertainty of ensemble/u (NaN: not a valid vector)"});
+      out.write<float>("uncertainty/v", result.ensemble->sigma_v, shape,
+                       {"px", "standard uncertainty of ensemble/v (NaN: not a valid vector)"});
+      write_uncertainty_attributes(out, std::string(enum_to_string(uncertainty)));
+    }
+  }
 
   // An ensemble run has one field, not a time average of pairs: no mean/ group, and the
   // velocities below come from the ensemble field, without a standard deviation.
@@ -159,6 +209,12 @@ void write_piv_h5(H5Writer& out, const SequenceResult& result, const PhysicalUni
     out.write<double>("mean/std_v", a.std_v, shape,
                       {"px", "standard deviation of the valid displacements"});
     out.write<std::int32_t>("mean/count", a.count, shape, {"", "number of valid vectors averaged"});
+    out.write<double>("mean/sigma_u", a.sigma_mean_u, shape,
+                      {"px", "standard uncertainty of mean/u (docs/piv_uncertainty.md)"});
+    out.write<double>("mean/sigma_v", a.sigma_mean_v, shape,
+                      {"px", "standard uncertainty of mean/v (docs/piv_uncertainty.md)"});
+    out.write<double>("mean/effective_samples", a.effective_samples, shape,
+                      {"", "effective number of independent samples of the mean"});
   }
 
   if (units.enabled()) {
@@ -169,12 +225,19 @@ void write_piv_h5(H5Writer& out, const SequenceResult& result, const PhysicalUni
     out.write<double>("velocity/x", x, {ny},
                       {"m", "chute x (spanwise, + to the left wall) of each row"});
     std::vector<double> vz(g.size()), vx(g.size()), svz(g.size()), svx(g.size());
+    std::vector<double> uvz(g.size()), uvx(g.size());
     for (std::size_t k = 0; k < g.size(); ++k) {
       vz[k] = a.count[k] > 0 ? units.vz(a.mean_u[k]) : kNaN;
       vx[k] = a.count[k] > 0 ? units.vx(a.mean_v[k]) : kNaN;
       svz[k] = std::abs(units.vz(a.std_u[k]));
       svx[k] = std::abs(units.vx(a.std_v[k]));
+      uvz[k] = std::abs(units.vz(a.sigma_mean_u[k]));
+      uvx[k] = std::abs(units.vx(a.sigma_mean_v[k]));
     }
+    out.write<double>("velocity/sigma_mean_vz", uvz, shape,
+                      {"m/s", "standard uncertainty of mean_vz"});
+    out.write<double>("velocity/sigma_mean_vx", uvx, shape,
+                      {"m/s", "standard uncertainty of mean_vx"});
     out.write<double>("velocity/mean_vz", vz, shape, {"m/s", "mean streamwise surface velocity"});
     out.write<double>("velocity/mean_vx", vx, shape, {"m/s", "mean spanwise surface velocity"});
     if (!ensemble) {

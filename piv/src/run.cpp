@@ -64,6 +64,8 @@ std::string describe_options(const PivRunOptions& o) {
   line("highpass_sigma_px", num(pre.highpass_sigma_px));
   line("cap_k", num(pre.cap_k));
   line("clahe_clip", num(pre.clahe_clip));
+  line("uncertainty", quote(std::string(to_string(o.piv.uncertainty.method))));
+  line("uncertainty_lag_per_width", num(o.piv.uncertainty.lag_per_width));
   s += "\n[units]\n";
   line("dt_s", num(o.units.dt_s));
   line("m_per_px", num(o.units.m_per_px));
@@ -112,6 +114,9 @@ std::optional<FieldError> validate(const PivRunOptions& o) {
     return FieldError{"sequence_options.ensemble", "ensemble correlation needs a sequence"};
   }
   if (auto error = validate_units(o.units)) return error;
+  if (o.csv_uncertainty && o.out_csv.empty()) {
+    return FieldError{"csv_uncertainty", "adds columns to the CSV: give a CSV file too"};
+  }
   return check_output_files(
       {{o.frame_a, "frame_a"}, {o.frame_b, "frame_b"}, {o.sequence, "sequence"}, {o.mask, "mask"}},
       {{o.out_h5, "out_h5"}, {o.out_csv, "out_csv"}});
@@ -192,16 +197,30 @@ PivRunSummary run_piv(const PivRunOptions& o) {
   std::optional<AtomicTextFile> csv;
   std::optional<H5Writer> h5;
   if (!o.out_csv.empty()) {
-    const VectorField2D csv_field = result.pairs.size() == 1 ? result.pairs.front().field
-                                    : result.ensemble        ? result.ensemble->field
-                                                             : average_as_field(result.average);
+    // One pair: its field and σ; a sequence: the time average and the σ of its mean.
+    const PivField* single = result.pairs.size() == 1 ? &result.pairs.front()
+                             : result.ensemble        ? &*result.ensemble
+                                                      : nullptr;
+    const VectorField2D csv_field = single ? single->field : average_as_field(result.average);
+    std::vector<double> su, sv;
+    if (o.csv_uncertainty) {
+      if (single) {
+        su.assign(single->sigma_u.begin(), single->sigma_u.end());
+        sv.assign(single->sigma_v.begin(), single->sigma_v.end());
+      } else {
+        su = result.average.sigma_mean_u;
+        sv = result.average.sigma_mean_v;
+      }
+      if (su.size() != csv_field.size()) su.assign(csv_field.size(), std::nan(""));
+      if (sv.size() != csv_field.size()) sv.assign(csv_field.size(), std::nan(""));
+    }
     csv.emplace(o.out_csv);
-    write_piv_csv(*csv, csv_field);
+    write_piv_csv(*csv, csv_field, su, sv);
     outputs.add([&] { csv->finish(); }, [&] { csv->publish(); });
   }
   if (!o.out_h5.empty()) {
     h5.emplace(o.out_h5);
-    write_piv_h5(*h5, result, o.units, describe_options(o));
+    write_piv_h5(*h5, result, o.units, describe_options(o), o.piv.uncertainty.method);
     outputs.add([&] { h5->finish(); }, [&] { h5->publish(); });
   }
   outputs.commit();

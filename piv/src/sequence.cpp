@@ -2,6 +2,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -52,6 +53,52 @@ std::vector<std::pair<std::size_t, std::size_t>> make_pairs(std::size_t frames,
   return pairs;
 }
 
+namespace {
+
+// TimeAverage's uncertainty of the mean at every node, from the valid vectors in pair order.
+void mean_uncertainty(const std::vector<PivField>& fields, TimeAverage& avg) {
+  const std::size_t n = avg.grid.size();
+  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  avg.sigma_mean_u.assign(n, nan);
+  avg.sigma_mean_v.assign(n, nan);
+  avg.effective_samples.assign(n, 0.0);
+  std::vector<double> us, vs;
+  for (std::size_t k = 0; k < n; ++k) {
+    us.clear();
+    vs.clear();
+    double su2 = 0.0, sv2 = 0.0;
+    std::size_t with_sigma = 0;
+    for (const PivField& f : fields) {
+      if (!is_valid(f.field.status[k])) continue;
+      us.push_back(f.field.u[k]);
+      vs.push_back(f.field.v[k]);
+      if (k < f.sigma_u.size() && std::isfinite(f.sigma_u[k]) && std::isfinite(f.sigma_v[k])) {
+        su2 += static_cast<double>(f.sigma_u[k]) * f.sigma_u[k];
+        sv2 += static_cast<double>(f.sigma_v[k]) * f.sigma_v[k];
+        ++with_sigma;
+      }
+    }
+    if (us.empty()) continue;
+    const double neff = std::min(effective_sample_count(us), effective_sample_count(vs));
+    avg.effective_samples[k] = neff;
+    const double own_u = with_sigma ? su2 / static_cast<double>(with_sigma) : nan;
+    const double own_v = with_sigma ? sv2 / static_cast<double>(with_sigma) : nan;
+    if (us.size() == 1) {
+      avg.sigma_mean_u[k] = std::sqrt(own_u);
+      avg.sigma_mean_v[k] = std::sqrt(own_v);
+      continue;
+    }
+    // A NaN own variance (uncertainty off) leaves the sample variance alone.
+    const auto larger = [](double sample, double own) {
+      return std::isnan(own) ? sample : std::max(sample, own);
+    };
+    avg.sigma_mean_u[k] = std::sqrt(larger(avg.std_u[k] * avg.std_u[k], own_u) / neff);
+    avg.sigma_mean_v[k] = std::sqrt(larger(avg.std_v[k] * avg.std_v[k], own_v) / neff);
+  }
+}
+
+}  // namespace
+
 TimeAverage time_average(const std::vector<PivField>& fields) {
   TimeAverage avg;
   if (fields.empty()) return avg;
@@ -90,7 +137,28 @@ TimeAverage time_average(const std::vector<PivField>& fields) {
     avg.std_u[k] = std::sqrt(suu[k] / (avg.count[k] - 1));
     avg.std_v[k] = std::sqrt(svv[k] / (avg.count[k] - 1));
   }
+  mean_uncertainty(fields, avg);
   return avg;
+}
+
+double effective_sample_count(std::span<const double> x) {
+  const std::size_t n = x.size();
+  if (n < 3) return static_cast<double>(n);
+  double mean = 0.0;
+  for (double v : x) mean += v;
+  mean /= static_cast<double>(n);
+  double c0 = 0.0;
+  for (double v : x) c0 += (v - mean) * (v - mean);
+  if (!(c0 > 0.0)) return static_cast<double>(n);
+  double sum = 0.0;
+  for (std::size_t lag = 1; lag < n / 2; ++lag) {
+    double c = 0.0;
+    for (std::size_t i = 0; i + lag < n; ++i) c += (x[i] - mean) * (x[i + lag] - mean);
+    const double rho = c / c0;
+    if (!(rho > 0.0)) break;
+    sum += rho;
+  }
+  return std::clamp(static_cast<double>(n) / (1.0 + 2.0 * sum), 1.0, static_cast<double>(n));
 }
 
 namespace {

@@ -1,6 +1,7 @@
 chutelab_add_test(piv_tests
   SOURCES
     accuracy_test.cpp
+    uncertainty_test.cpp
     correlation_test.cpp
     deform_test.cpp
     mask_test.cpp

@@ -21,6 +21,9 @@ struct ParticleImageOptions {
   double diameter_px = 2.8;      // e⁻² diameter, = 4σ
   double peak_intensity = 200;   // peak value of a particle's Gaussian
   double noise_fraction = 0.02;  // standard deviation of additive noise / peak_intensity
+  // Fraction of the particles seen in only one frame (out-of-plane motion): each such particle
+  // is in frame A only, and an unrelated one takes its place in frame B.
+  double out_of_plane_loss = 0.0;
   unsigned seed = 1;
 };
 
@@ -62,6 +65,7 @@ inline ImagePair make_particle_pair(const ParticleImageOptions& o, const Displac
   std::uniform_real_distribution<double> ux(-margin, o.width + margin);
   std::uniform_real_distribution<double> uy(-margin, o.height + margin);
   std::uniform_real_distribution<double> brightness(0.6, 1.0);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
   const double area = (o.width + 2 * margin) * (o.height + 2 * margin);
   const auto count = static_cast<std::size_t>(std::lround(o.density_ppp * area));
   const double sigma = o.diameter_px / 4.0;
@@ -72,7 +76,11 @@ inline ImagePair make_particle_pair(const ParticleImageOptions& o, const Displac
     const double peak = o.peak_intensity * brightness(rng);
     const auto [du, dv] = d(mx, my);
     add_particle(pair.a, o.width, o.height, mx - 0.5 * du, my - 0.5 * dv, sigma, peak);
-    add_particle(pair.b, o.width, o.height, mx + 0.5 * du, my + 0.5 * dv, sigma, peak);
+    if (o.out_of_plane_loss > 0.0 && unit(rng) < o.out_of_plane_loss) {
+      add_particle(pair.b, o.width, o.height, ux(rng), uy(rng), sigma, peak);
+    } else {
+      add_particle(pair.b, o.width, o.height, mx + 0.5 * du, my + 0.5 * dv, sigma, peak);
+    }
   }
   std::normal_distribution<double> noise(0.0, o.noise_fraction * o.peak_intensity);
   for (auto* img : {&pair.a, &pair.b}) {

@@ -4,6 +4,7 @@
 // thread-safe); every thread owns a Correlator with its own aligned buffers, so nothing is
 // allocated per window.
 
+#include <array>
 #include <cstdint>
 #include <span>
 
@@ -58,9 +59,17 @@ class Correlator {
   // next call.
   RawCorrelation correlate(std::span<const std::uint8_t> mask = {});
 
+  // The mean-free, masked windows of the last correlate(), M×M with the window in the top-left
+  // and zeros elsewhere: the pixel products the correlation-statistics uncertainty is built from.
+  std::span<const float> mean_free_a() const { return {real_a_, m2()}; }
+  std::span<const float> mean_free_b() const { return {real_b_, m2()}; }
+
  private:
   std::size_t n2() const {
     return static_cast<std::size_t>(window()) * static_cast<std::size_t>(window());
+  }
+  std::size_t m2() const {
+    return static_cast<std::size_t>(size()) * static_cast<std::size_t>(size());
   }
   const CorrelationPlan* plan_;
   float* staging_a_ = nullptr;
@@ -80,6 +89,12 @@ struct CorrelationPeak {
   double height = 0.0;        // correlation coefficient of the highest peak
   double second = 0.0;        // coefficient of the second-highest local maximum
   double peak_ratio() const;  // height / second; infinite if there is no second peak
+  // The integer peak (shift s) and the raw plane values the sub-pixel fit used:
+  // x_samples = R(sx − 1, sy), R(sx, sy), R(sx + 1, sy); y_samples along y.
+  int sx = 0;
+  int sy = 0;
+  std::array<double, 3> x_samples{};
+  std::array<double, 3> y_samples{};
 };
 
 // Integer maximum, 3-point Gaussian fit in x and y (parabolic where a value is ≤ 0), and the

@@ -20,11 +20,15 @@ class Progress;
 namespace chutelab::piv {
 
 // A field on the final grid: displacement (u, v) in px from frame A to frame B, status bits
-// per node, and the correlation peak of the last pass (NaN where none was found).
+// per node, the correlation peak of the last pass (NaN where none was found) and the standard
+// uncertainty of each valid vector (uncertainty.hpp; NaN for every other vector, or all when
+// the uncertainty is off).
 struct PivField {
   VectorField2D field;
   std::vector<float> peak_ratio;
   std::vector<float> correlation;
+  std::vector<float> sigma_u;  // px
+  std::vector<float> sigma_v;
   int passes_run = 0;  // passes including repeats of the last one
 };
 
@@ -83,12 +87,15 @@ class PivProcessor {
   // The schedule of passes: every window size once, then the repeats of the last.
   int total_runs() const;
   std::size_t pass_index(int run) const;
+  bool may_be_final(int run) const;
   bool wants_second_peak(int run) const;
+  bool wants_uncertainty(int run) const;
 
   PivOptions options_;
   int width_;
   int height_;
   std::vector<Pass> passes_;
+  int uncertainty_run_ = 0;  // the run whose correlations give the uncertainty (multipass.cpp)
   PixelMask static_mask_;
 };
 

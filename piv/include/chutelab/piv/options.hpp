@@ -33,6 +33,11 @@ enum class DryMask {
   sequence,  // decided once from the whole sequence (time-averaged texture)
 };
 
+enum class UncertaintyMethod {
+  off,
+  statistics,  // correlation statistics (Wieneke 2015): from the windows' pixel products
+};
+
 enum class Background {
   off,
   min,   // per-pixel minimum over the sequence: the base without particles
@@ -49,6 +54,9 @@ inline std::string_view to_string(Replacement v) {
   return enum_to_string(v);
 }
 inline std::string_view to_string(DryMask v) {
+  return enum_to_string(v);
+}
+inline std::string_view to_string(UncertaintyMethod v) {
   return enum_to_string(v);
 }
 inline std::string_view to_string(Background v) {
@@ -89,6 +97,13 @@ struct DryMaskOptions {
   double min_std_fraction = 0.05;
 };
 
+struct UncertaintyOptions {
+  UncertaintyMethod method = UncertaintyMethod::statistics;
+  // Lag of the correlation-statistics variance estimate per σ of the correlation peak
+  // (docs/piv_uncertainty.md); larger counts more of the products' spatial correlation.
+  double lag_per_width = 2.0;
+};
+
 inline constexpr double kMaxHighpassSigmaPx = 1000.0;
 
 struct PreprocessOptions {
@@ -115,6 +130,7 @@ struct PivOptions {
   ReplacementOptions replacement;
   DryMaskOptions dry_mask;
   PreprocessOptions preprocess;
+  UncertaintyOptions uncertainty;
 
   // An empty result means valid; otherwise the field ("passes[1].window"), its value and rule.
   std::optional<FieldError> validate() const;
@@ -146,6 +162,12 @@ struct chutelab::EnumNames<chutelab::piv::DryMask> {
   using E = chutelab::piv::DryMask;
   static constexpr std::array<std::pair<E, std::string_view>, 3> table{
       {{E::off, "off"}, {E::pair, "pair"}, {E::sequence, "sequence"}}};
+};
+template <>
+struct chutelab::EnumNames<chutelab::piv::UncertaintyMethod> {
+  using E = chutelab::piv::UncertaintyMethod;
+  static constexpr std::array<std::pair<E, std::string_view>, 2> table{
+      {{E::off, "off"}, {E::statistics, "statistics"}}};
 };
 template <>
 struct chutelab::EnumNames<chutelab::piv::Background> {

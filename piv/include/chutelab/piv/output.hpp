@@ -2,6 +2,7 @@
 // PIV result files: the HDF5 layout of docs/formats.md and the CSV `x,y,u,v,flag` (px).
 
 #include <filesystem>
+#include <span>
 #include <string>
 
 #include "chutelab/core/atomic_file.hpp"
@@ -34,15 +35,18 @@ struct PhysicalUnits {
 };
 
 // CSV of one field: header `x,y,u,v,flag`, x, y the window centre and u, v the displacement, px.
-// u, v are `nan` where flag is 2.
+// u, v are `nan` where flag is 2. With sigma_u and sigma_v (px, one per node) two more columns
+// `sigma_u,sigma_v` follow the five, `nan` where a vector has no uncertainty.
 // Written into `out`; the caller commits it with the command's other outputs.
-void write_piv_csv(AtomicTextFile& out, const VectorField2D& field);
+void write_piv_csv(AtomicTextFile& out, const VectorField2D& field,
+                   std::span<const double> sigma_u = {}, std::span<const double> sigma_v = {});
 
 // The time average as a field for the CSV: flag 0 where a valid vector was averaged, else 2.
 VectorField2D average_as_field(const TimeAverage& average);
 
+// uncertainty: the method the fields' σ come from; off writes no uncertainty/ group.
 void write_piv_h5(H5Writer& out, const SequenceResult& result, const PhysicalUnits& units,
-                  const std::string& parameters);
+                  const std::string& parameters, UncertaintyMethod uncertainty);
 
 }  // namespace chutelab::piv
 

@@ -3,6 +3,7 @@
 // pairs), time averages of the valid vectors, and ensemble correlation.
 
 #include <optional>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -29,12 +30,25 @@ std::vector<std::pair<std::size_t, std::size_t>> make_pairs(std::size_t frames,
 
 // Mean, standard deviation and count of the valid vectors (status 0) per node; masked,
 // rejected and replaced vectors are left out. Nodes without any valid vector have NaN means.
+//
+// The standard uncertainty of each mean (Sciacchitano & Wieneke 2016, Meas. Sci. Technol. 27
+// 084006): U² = max(s², ⟨σᵢ²⟩) / N_eff, with s the sample standard deviation, σᵢ the pairs'
+// own uncertainties and N_eff = N / (1 + 2 Σₖ ρₖ) the effective number of independent samples,
+// ρₖ the autocorrelation of the node's valid values at lag k, summed while positive (Geyer's
+// initial positive sequence) and N_eff kept in [1, N]. The larger variance stands because the
+// sample variance of a few pairs can fall below the measurement noise it contains. With one
+// vector, U is its σ.
 struct TimeAverage {
   Grid2D grid;
   std::vector<double> mean_u, mean_v, std_u, std_v;
+  std::vector<double> sigma_mean_u, sigma_mean_v;  // px; NaN without a valid vector
+  std::vector<double> effective_samples;           // N_eff (the smaller of u's and v's)
   std::vector<std::int32_t> count;
 };
 TimeAverage time_average(const std::vector<PivField>& fields);
+
+// N_eff of a series (above), in [1, N]; 0 for an empty series.
+double effective_sample_count(std::span<const double> series);
 
 struct SequenceOptions {
   Pairing pairing;

@@ -1,0 +1,67 @@
+#pragma once
+// Standard uncertainty of each vector from its own correlation (the comparison of PIV with the
+// DEM in the validation stage, §3.5 and §4.6, needs error bars, not bare numbers).
+//
+// Correlation statistics (Wieneke 2015, Meas. Sci. Technol. 26 074002), derived here for our
+// estimator. The sub-pixel offset along x comes from the three samples L = R(s − e), C = R(s),
+// R = R(s + e) of the plane about the integer peak s (subpixel_offset). The windows a, b are
+// mean-free, and the plane is circular (or zero-padded), so re-indexing the sum gives exactly
+//   R(s + e) − R(s − e) = Σᵢ Xᵢ,   Xᵢ = a(i)·b(i + s + e) − a(i + e)·b(i + s).
+// For two images that match after deformation every Xᵢ is 0; noise, particles lost out of plane
+// and unresolved motion make them scatter, and their sum is the asymmetry that moves the fitted
+// peak. Its variance is estimated from the one realisation at hand: the Xᵢ are correlated over
+// about a particle image, so the estimator is the lag-window sum Σᵢ Σⱼ w(i − j) Xᵢ Xⱼ with
+// Bartlett weights out to lag L (positive semi-definite, and exact for the variance of a sum of
+// terms correlated only within L). L scales with the width σc of the correlation peak, which
+// is √2 times the particle image's σ: L = ⌈lag_per_width · σc⌉. The asymmetry's σ then moves
+// the fit as (R − L) does, R by +σ/2 and L by −σ/2:
+//   σx = |offset(L − σ/2, C, R + σ/2) − offset(L + σ/2, C, R − σ/2)| / 2,
+// a central difference that stays valid where the Gaussian fit turns parabolic. The same holds
+// along y with e = (0, 1). How the multipass chain uses it: multipass.cpp, FirstRunUncertainty.
+
+#include <array>
+#include <span>
+
+#include "chutelab/piv/correlation.hpp"
+
+namespace chutelab::piv {
+
+struct VectorUncertainty {
+  double u = 0.0;  // px
+  double v = 0.0;
+};
+
+// Xᵢ = a(i)·b(i + s + e) − a(i + e)·b(i + s) over an m×m torus (indices wrap), into out (m×m).
+void asymmetry_products(std::span<const float> a, std::span<const float> b, int m, int sx, int sy,
+                        int ex, int ey, std::span<float> out);
+
+// Σᵢ Σⱼ w(i − j) xᵢ xⱼ on an m×m torus with separable Bartlett weights
+// w = (1 − |dx|/(lag + 1))·(1 − |dy|/(lag + 1)); scratch holds m×m floats.
+double lag_window_variance(std::span<const float> x, int m, int lag, std::span<float> scratch);
+
+// Standard uncertainty of subpixel_offset(samples) when R − L has standard deviation sigma.
+double offset_uncertainty(const std::array<double, 3>& samples, double sigma);
+
+// The lag of the variance estimate for a peak of these samples (Gaussian width σc).
+int statistics_lag(const std::array<double, 3>& samples, double lag_per_width);
+
+// Variances of the asymmetries R(s + e) − R(s − e) along x and y, with the lags from the peak
+// samples. Uses thread-local scratch.
+struct AsymmetryVariance {
+  double x = 0.0;
+  double y = 0.0;
+};
+AsymmetryVariance asymmetry_variance(std::span<const float> a, std::span<const float> b, int m,
+                                     const CorrelationPeak& peak, double lag_per_width);
+
+// The samples of a plane about shift (0, 0), as find_correlation_peak records them about its
+// peak: where an ensemble's summed peak will be once the predictor has converged.
+CorrelationPeak samples_at_zero(std::span<const float> plane, int m);
+
+// Correlation statistics for one window pair: a, b the mean-free m×m windows the plane came
+// from (Correlator::mean_free_a/b), peak the plane's peak.
+VectorUncertainty correlation_statistics(std::span<const float> a, std::span<const float> b,
+                                         int m, const CorrelationPeak& peak,
+                                         double lag_per_width);
+
+}  // namespace chutelab::piv
