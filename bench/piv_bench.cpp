@@ -39,10 +39,12 @@ const testing::ImagePair& rig_pair(unsigned seed = 1) {
   return it->second;
 }
 
-piv::PivOptions bench_options(int repeats) {
+piv::PivOptions bench_options(int repeats, bool uncertainty) {
   piv::PivOptions o;
   o.passes = {{32, 0.5}, {16, 0.5}};
   o.final_repeats = repeats;
+  o.uncertainty.method =
+      uncertainty ? piv::UncertaintyMethod::statistics : piv::UncertaintyMethod::off;
   return o;
 }
 
@@ -50,7 +52,8 @@ piv::PivOptions bench_options(int repeats) {
 void BM_PivPair(benchmark::State& state) {
   omp_set_num_threads(static_cast<int>(state.range(0)));
   const auto& pair = rig_pair();
-  piv::PivProcessor piv(bench_options(static_cast<int>(state.range(1))), 1080, 170);
+  piv::PivProcessor piv(bench_options(static_cast<int>(state.range(1)), state.range(2) != 0), 1080,
+                        170);
   piv::PivWorkspace ws = piv.make_workspace();
   for (auto _ : state) {
     auto r = piv.process_pair(pair.a, pair.b, {}, ws);
@@ -61,13 +64,15 @@ void BM_PivPair(benchmark::State& state) {
       static_cast<double>(state.iterations() * piv.grid().size()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_PivPair)
-    ->ArgNames({"threads", "repeats"})
-    ->Args({1, 0})
-    ->Args({1, 1})
-    ->Args({1, 2})
-    ->Args({2, 0})
-    ->Args({2, 1})
-    ->Args({2, 2})
+    ->ArgNames({"threads", "repeats", "uncertainty"})
+    ->Args({1, 0, 1})
+    ->Args({1, 1, 0})
+    ->Args({1, 1, 1})
+    ->Args({1, 2, 1})
+    ->Args({2, 0, 1})
+    ->Args({2, 1, 0})
+    ->Args({2, 1, 1})
+    ->Args({2, 2, 1})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 
@@ -77,7 +82,8 @@ void BM_PivSequence(benchmark::State& state) {
   omp_set_num_threads(threads);  // else a one-thread team would still split each pair's windows
   std::vector<const testing::ImagePair*> pairs;
   for (unsigned s = 1; s <= 8; ++s) pairs.push_back(&rig_pair(s));
-  piv::PivProcessor piv(bench_options(static_cast<int>(state.range(1))), 1080, 170);
+  piv::PivProcessor piv(bench_options(static_cast<int>(state.range(1)), state.range(2) != 0), 1080,
+                        170);
   for (auto _ : state) {
 #pragma omp parallel num_threads(threads)
     {
@@ -95,12 +101,13 @@ void BM_PivSequence(benchmark::State& state) {
                          benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_PivSequence)
-    ->ArgNames({"threads", "repeats"})
-    ->Args({1, 0})
-    ->Args({1, 2})
-    ->Args({2, 0})
-    ->Args({2, 1})
-    ->Args({2, 2})
+    ->ArgNames({"threads", "repeats", "uncertainty"})
+    ->Args({1, 0, 1})
+    ->Args({1, 2, 1})
+    ->Args({2, 0, 1})
+    ->Args({2, 1, 0})
+    ->Args({2, 1, 1})
+    ->Args({2, 2, 1})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 

@@ -391,9 +391,8 @@ PivField PivProcessor::process_pair(std::span<const float> a, std::span<const fl
       const RawCorrelation raw = corr.correlate(
           partial ? std::span<const std::uint8_t>(wm, static_cast<std::size_t>(n) * n)
                   : std::span<const std::uint8_t>());
-      const CorrelationPeak peak = out.record(k, w, raw.plane, corr.size(), n,
-                                              options_.correlation, raw.energy_a, raw.energy_b,
-                                              want_second);
+      const CorrelationPeak peak = out.record(k, w, raw.plane, corr.size(), n, options_.correlation,
+                                              raw.energy_a, raw.energy_b, want_second);
       if (peak.found && want_sigma) {
         out.set_uncertainty(k, window_uncertainty(options_.uncertainty, peak, corr));
       }
@@ -480,9 +479,12 @@ PivField PivProcessor::process_ensemble(std::size_t pairs, const PairLoader& loa
             energies[2 * k] += raw.energy_a;
             energies[2 * k + 1] += raw.energy_b;
             if (want_sigma) {
-              const AsymmetryVariance var = asymmetry_variance(
-                  corr.mean_free_a(), corr.mean_free_b(), corr.size(),
-                  samples_at_zero(raw.plane, corr.size()), options_.uncertainty.lag_per_width);
+              const CorrelationPeak zero = samples_at_zero(raw.plane, corr.size());
+              const double lag_per_width = options_.uncertainty.lag_per_width;
+              const AsymmetryVariance var =
+                  asymmetry_variance(corr.mean_free_a(), corr.mean_free_b(), corr.size(), 0, 0,
+                                     fit_sensitivity(zero.x_samples, lag_per_width).lag,
+                                     fit_sensitivity(zero.y_samples, lag_per_width).lag);
               variances[2 * k] += var.x;
               variances[2 * k + 1] += var.y;
             }
@@ -520,8 +522,10 @@ PivField PivProcessor::process_ensemble(std::size_t pairs, const PairLoader& loa
           var_x += variance_sums[t][2 * k];
           var_y += variance_sums[t][2 * k + 1];
         }
-        out.set_uncertainty(k, {offset_uncertainty(peak.x_samples, std::sqrt(var_x)),
-                                offset_uncertainty(peak.y_samples, std::sqrt(var_y))});
+        const double lag_per_width = options_.uncertainty.lag_per_width;
+        out.set_uncertainty(
+            k, {fit_sensitivity(peak.x_samples, lag_per_width).per_asymmetry * std::sqrt(var_x),
+                fit_sensitivity(peak.y_samples, lag_per_width).per_asymmetry * std::sqrt(var_y)});
       }
     }
     if (run > uncertainty_run_) first_run.combine(out);

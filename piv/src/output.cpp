@@ -174,8 +174,10 @@ void write_piv_h5(H5Writer& out, const SequenceResult& result, const PhysicalUni
       for (std::size_t p = 0; p < pairs; ++p) {
         const PivField& f = result.pairs[p];
         CHUTELAB_ASSERT(has_uncertainty(f));
-        std::copy(f.sigma_u.begin(), f.sigma_u.end(), su.begin() + static_cast<std::ptrdiff_t>(p * n));
-        std::copy(f.sigma_v.begin(), f.sigma_v.end(), sv.begin() + static_cast<std::ptrdiff_t>(p * n));
+        std::copy(f.sigma_u.begin(), f.sigma_u.end(),
+                  su.begin() + static_cast<std::ptrdiff_t>(p * n));
+        std::copy(f.sigma_v.begin(), f.sigma_v.end(),
+                  sv.begin() + static_cast<std::ptrdiff_t>(p * n));
       }
       out.write<float>("uncertainty/u", su, shape,
                        {"px", "standard uncertainty of pairs/u (NaN: not a valid vector)"});

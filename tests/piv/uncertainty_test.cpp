@@ -100,19 +100,23 @@ std::vector<Condition> conditions() {
   const auto none = [](ParticleImageOptions&) {};
   add("base: d 2.8 px, 0.04 ppp, noise 2 %", none, uniform);
   for (double d : {2.0, 3.0, 4.0}) {
-    add("diameter " + std::to_string(d).substr(0, 3) + " px",
+    add(
+        "diameter " + std::to_string(d).substr(0, 3) + " px",
         [d](ParticleImageOptions& o) { o.diameter_px = d; }, uniform, d < 4.0);
   }
   for (double ppp : {0.01, 0.02, 0.08}) {
-    add("density " + std::to_string(ppp).substr(0, 4) + " ppp",
+    add(
+        "density " + std::to_string(ppp).substr(0, 4) + " ppp",
         [ppp](ParticleImageOptions& o) { o.density_ppp = ppp; }, uniform);
   }
   for (double noise : {0.01, 0.05, 0.10}) {
-    add("noise " + std::to_string(static_cast<int>(std::lround(100 * noise))) + " %",
+    add(
+        "noise " + std::to_string(static_cast<int>(std::lround(100 * noise))) + " %",
         [noise](ParticleImageOptions& o) { o.noise_fraction = noise; }, uniform, noise == 0.05);
   }
   for (double loss : {0.1, 0.2, 0.3}) {
-    add("out-of-plane loss " + std::to_string(static_cast<int>(std::lround(100 * loss))) + " %",
+    add(
+        "out-of-plane loss " + std::to_string(static_cast<int>(std::lround(100 * loss))) + " %",
         [loss](ParticleImageOptions& o) { o.out_of_plane_loss = loss; }, uniform, false);
   }
   add("shear 0.03 px/px", none, shear);
@@ -137,8 +141,8 @@ TEST(PivUncertainty, CorrelationStatisticsMatchTheError) {
   for (const Condition& c : conditions()) {
     const Calibration r = calibrate(c, options, 4);
     const double ratio = r.mean_sigma / r.rms_error;
-    std::printf("%-38s %8.4f %8.4f %8.3f %6.1f%% %8zu\n", c.name.c_str(), r.rms_error,
-                r.mean_sigma, ratio, 100.0 * r.within_sigma, r.outliers);
+    std::printf("%-38s %8.4f %8.4f %8.3f %6.1f%% %8zu\n", c.name.c_str(), r.rms_error, r.mean_sigma,
+                ratio, 100.0 * r.within_sigma, r.outliers);
     ASSERT_GT(r.samples, 1000u) << c.name;
     EXPECT_LE(r.outliers, r.samples / 100) << c.name;
     if (c.calibrated) {
@@ -240,7 +244,7 @@ TEST(PivUncertainty, MeanOfIndependentPairs) {
   for (PivField& f : fields) {
     f.field = VectorField2D::zeros(g);
     f.field.u[0] = normal(rng);
-    f.field.v[0] = 2.0;                 // no scatter at all: the pairs' σ sets the uncertainty
+    f.field.v[0] = 2.0;  // no scatter at all: the pairs' σ sets the uncertainty
     f.sigma_u = {0.01f};
     f.sigma_v = {0.05f};
   }

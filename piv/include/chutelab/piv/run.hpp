@@ -17,9 +17,9 @@ struct PivRunOptions {
   std::string frame_b;
   std::string sequence;  // … or sequence mode: a directory, glob or multi-page TIFF
   SequenceOptions sequence_options;
-  std::string mask;     // static mask image (nonzero = excluded), or empty
-  std::string out_h5;   // result file (HDF5), or empty
-  std::string out_csv;  // CSV of the pair's field, or of the sequence's time average
+  std::string mask;              // static mask image (nonzero = excluded), or empty
+  std::string out_h5;            // result file (HDF5), or empty
+  std::string out_csv;           // CSV of the pair's field, or of the sequence's time average
   bool csv_uncertainty = false;  // add the columns sigma_u,sigma_v to the CSV
   PhysicalUnits units;
   PivOptions piv;

@@ -14,10 +14,9 @@
 // Bartlett weights out to lag L (positive semi-definite, and exact for the variance of a sum of
 // terms correlated only within L). L scales with the width σc of the correlation peak, which
 // is √2 times the particle image's σ: L = ⌈lag_per_width · σc⌉. The asymmetry's σ then moves
-// the fit as (R − L) does, R by +σ/2 and L by −σ/2:
-//   σx = |offset(L − σ/2, C, R + σ/2) − offset(L + σ/2, C, R − σ/2)| / 2,
-// a central difference that stays valid where the Gaussian fit turns parabolic. The same holds
-// along y with e = (0, 1). How the multipass chain uses it: multipass.cpp, FirstRunUncertainty.
+// the fit as (R − L) does, R by +δ/2 and L by −δ/2: σx = |∂offset/∂δ|·σ (fit_sensitivity).
+// The same holds along y with e = (0, 1). How the multipass chain uses it: multipass.cpp,
+// FirstRunUncertainty.
 
 #include <array>
 #include <span>
@@ -39,20 +38,24 @@ void asymmetry_products(std::span<const float> a, std::span<const float> b, int 
 // w = (1 − |dx|/(lag + 1))·(1 − |dy|/(lag + 1)); scratch holds m×m floats.
 double lag_window_variance(std::span<const float> x, int m, int lag, std::span<float> scratch);
 
-// Standard uncertainty of subpixel_offset(samples) when R − L has standard deviation sigma.
-double offset_uncertainty(const std::array<double, 3>& samples, double sigma);
+// How the sub-pixel fit of samples (L, C, R) responds to the asymmetry: σ_offset =
+// per_asymmetry · σ(R − L), the derivative of subpixel_offset with R moved by +δ/2 and L by
+// −δ/2 (Gaussian fit; parabolic where a sample is ≤ 0). lag = ⌈lag_per_width · σc⌉ in [1, 8],
+// σc the Gaussian width 1/√(2 ln C − ln L − ln R).
+struct FitSensitivity {
+  double per_asymmetry = 0.0;
+  int lag = 1;
+};
+FitSensitivity fit_sensitivity(const std::array<double, 3>& samples, double lag_per_width);
 
-// The lag of the variance estimate for a peak of these samples (Gaussian width σc).
-int statistics_lag(const std::array<double, 3>& samples, double lag_per_width);
-
-// Variances of the asymmetries R(s + e) − R(s − e) along x and y, with the lags from the peak
-// samples. Uses thread-local scratch.
+// Variances of the asymmetries R(s + e) − R(s − e) along x and y about the integer peak s, with
+// the lags of fit_sensitivity. Uses thread-local scratch.
 struct AsymmetryVariance {
   double x = 0.0;
   double y = 0.0;
 };
 AsymmetryVariance asymmetry_variance(std::span<const float> a, std::span<const float> b, int m,
-                                     const CorrelationPeak& peak, double lag_per_width);
+                                     int sx, int sy, int lag_x, int lag_y);
 
 // The samples of a plane about shift (0, 0), as find_correlation_peak records them about its
 // peak: where an ensemble's summed peak will be once the predictor has converged.
@@ -60,8 +63,7 @@ CorrelationPeak samples_at_zero(std::span<const float> plane, int m);
 
 // Correlation statistics for one window pair: a, b the mean-free m×m windows the plane came
 // from (Correlator::mean_free_a/b), peak the plane's peak.
-VectorUncertainty correlation_statistics(std::span<const float> a, std::span<const float> b,
-                                         int m, const CorrelationPeak& peak,
-                                         double lag_per_width);
+VectorUncertainty correlation_statistics(std::span<const float> a, std::span<const float> b, int m,
+                                         const CorrelationPeak& peak, double lag_per_width);
 
 }  // namespace chutelab::piv
