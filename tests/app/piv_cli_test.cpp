@@ -96,6 +96,49 @@ TEST(PivCli, PairToCsvAndHdf5) {
   EXPECT_NE(in.attribute_string("/", "command_line").find("piv"), std::string::npos);
 }
 
+// Issue #15: the uncertainty of each vector, in the HDF5 file and as two more CSV columns.
+TEST(PivCli, UncertaintyInCsvAndHdf5) {
+  TempDir dir;
+  write_pair(dir);
+  const std::string a = (dir / "a.png").string(), b = (dir / "b.png").string();
+  const auto csv = dir / "f.csv", h5 = dir / "f.h5";
+  std::string err;
+  ASSERT_EQ(run("piv " + a + " " + b + " --out " + h5.string() + " --csv " + csv.string() +
+                    " --csv-uncertainty",
+                &err),
+            0)
+      << err;
+  const auto lines = lines_of(csv);
+  ASSERT_GT(lines.size(), 10u);
+  EXPECT_EQ(lines[0], "x,y,u,v,flag,sigma_u,sigma_v");  // the five first, as they were
+  int with_sigma = 0, valid = 0;
+  for (std::size_t k = 1; k < lines.size(); ++k) {
+    double x, y, u, v, su, sv;
+    int flag;
+    if (std::sscanf(lines[k].c_str(), "%lf,%lf,%lf,%lf,%d,%lf,%lf", &x, &y, &u, &v, &flag, &su,
+                    &sv) != 7 ||
+        flag != 0) {
+      continue;
+    }
+    ++valid;
+    // 8-bit images of 2 % noise: a few hundredths of a pixel, never zero or a whole pixel.
+    if (su > 0.002 && su < 0.3 && sv > 0.002 && sv < 0.3) ++with_sigma;
+  }
+  EXPECT_GT(valid, 0);
+  EXPECT_EQ(with_sigma, valid);
+  const H5Reader in(h5);
+  EXPECT_EQ(in.shape("uncertainty/u"), in.shape("pairs/u"));
+  EXPECT_EQ(in.info("uncertainty/v").unit, "px");
+  EXPECT_EQ(in.attribute_string("uncertainty", "method"), "statistics");
+
+  // Off: no uncertainty group; the CSV flag alone is an error naming it.
+  ASSERT_EQ(run("piv " + a + " " + b + " --out " + h5.string() + " --uncertainty off", &err), 0)
+      << err;
+  EXPECT_FALSE(H5Reader(h5).exists("uncertainty/u"));
+  EXPECT_EQ(run("piv " + a + " " + b + " --out " + h5.string() + " --csv-uncertainty", &err), 1);
+  EXPECT_NE(err.find("--csv-uncertainty"), std::string::npos) << err;
+}
+
 TEST(PivCli, SequenceWithVelocitiesAndEnsemble) {
   TempDir dir;
   std::vector<Image> frames;
@@ -128,6 +171,11 @@ TEST(PivCli, SequenceWithVelocitiesAndEnsemble) {
     // eq. 2.4: v = s/(M Δt); downstream to the right, so chute x (to the left wall) is −image y.
     EXPECT_NEAR(mz, kU * scale / dt, 0.02 * scale / dt) << extra;
     EXPECT_NEAR(mx, -kV * scale / dt, 0.02 * scale / dt) << extra;
+    // The uncertainty of the mean velocity: finite, positive and small beside the velocity.
+    const auto uz = in.read<double>("velocity/sigma_mean_vz");
+    std::size_t finite = 0;
+    for (double u : uz) finite += (std::isfinite(u) && u > 0.0 && u < 0.05 * mz) ? 1 : 0;
+    EXPECT_GT(finite, uz.size() / 2) << extra;
     EXPECT_EQ(in.exists("ensemble/u"), !extra.empty());
     EXPECT_EQ(in.exists("pairs/u"), extra.empty());
   }
