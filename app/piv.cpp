@@ -30,6 +30,7 @@ struct PivFlags {
   std::vector<double> origin;
   bool no_deform = false;
   bool no_median = false;
+  bool no_local_fit = false;
   piv::PivRunOptions run;
 };
 
@@ -113,6 +114,7 @@ piv::PivRunOptions to_run_options(PivFlags f) {
   }
   o.piv.deform = !f.no_deform;
   o.piv.validation.median.enabled = !f.no_median;
+  o.piv.validation.median.local_fit = !f.no_local_fit;
   return o;
 }
 
@@ -149,6 +151,8 @@ Action add_piv_command(CLI::App& sub) {
   sub.add_option("--correlation", f->correlation, "circular (N x N FFT) or linear (zero-padded)")
       ->capture_default_str();
   sub.add_flag("--no-median", f->no_median, "Switch off the normalised median test");
+  sub.add_flag("--no-local-fit", f->no_local_fit,
+               "Median test alone: do not re-judge flagged vectors against a local quadratic fit");
   sub.add_option("--median-threshold", o.piv.validation.median.threshold, "Median test threshold")
       ->capture_default_str();
   sub.add_option("--median-epsilon", o.piv.validation.median.epsilon_px,

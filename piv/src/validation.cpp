@@ -5,6 +5,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
+
+#include <Eigen/Dense>
 
 #include "chutelab/piv/status.hpp"
 
@@ -30,12 +33,85 @@ void for_each_neighbour(const Grid2D& g, int i, int j, Take take, Visit visit) {
   }
 }
 
-double median_residual(double centre, double* values, int n, double epsilon) {
+// The median test of one component: |u0 − um| and the neighbours' median deviation rm.
+struct MedianResidual {
+  double deviation = 0.0;
+  double scale = 0.0;
+  double normalised(double epsilon) const { return deviation / (scale + epsilon); }
+};
+
+MedianResidual median_residual(double centre, double* values, int n) {
   const double um = median_of(values, n);
   double dev[8];
   for (int k = 0; k < n; ++k) dev[k] = std::abs(values[k] - um);
-  const double rm = median_of(dev, n);
-  return std::abs(centre - um) / (rm + epsilon);
+  return {std::abs(centre - um), median_of(dev, n)};
+}
+
+// One component's deviation from a robust local polynomial of the valid vectors in the 5×5
+// neighbourhood (centre excluded), and the median of the fit's residuals: a quadratic with
+// ≥ 10 of them, a plane with 5–9.
+// The fit runs twice, the second time without the neighbours whose residual exceeds
+// 3·(median |r| + ε), so a spurious neighbour cannot bend it. NaN with fewer than 5.
+MedianResidual local_fit_residual(const Grid2D& g, const std::vector<double>& values,
+                                  const std::vector<std::uint32_t>& status, int i, int j,
+                                  double epsilon) {
+  constexpr int kRadius = 2, kMax = (2 * kRadius + 1) * (2 * kRadius + 1) - 1;
+  double xs[kMax], ys[kMax], vs[kMax], rs[kMax];
+  bool use[kMax];
+  int n = 0;
+  for (int dj = -kRadius; dj <= kRadius; ++dj) {
+    for (int di = -kRadius; di <= kRadius; ++di) {
+      const int ni = i + di, nj = j + dj;
+      if ((di == 0 && dj == 0) || ni < 0 || nj < 0 || ni >= g.nx || nj >= g.ny) continue;
+      const std::size_t k = g.index(ni, nj);
+      if (!is_valid(status[k])) continue;
+      xs[n] = di;
+      ys[n] = dj;
+      vs[n] = values[k];
+      use[n] = true;
+      ++n;
+    }
+  }
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  if (n < 5) return {kNaN, kNaN};
+  double centre_fit = 0.0, scale = 0.0;
+  for (int round = 0; round < 2; ++round) {
+    int used = 0;
+    for (int k = 0; k < n; ++k) used += use[k] ? 1 : 0;
+    const int p = used >= 10 ? 6 : 3;  // terms 1, x, y (, x², xy, y²)
+    if (used < p + 2) break;           // too few left for the refit: keep the first
+    Eigen::Matrix<double, 6, 6> normal = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> rhs = Eigen::Matrix<double, 6, 1>::Zero();
+    for (int k = 0; k < n; ++k) {
+      if (!use[k]) continue;
+      const double row[6] = {1.0, xs[k], ys[k], xs[k] * xs[k], xs[k] * ys[k], ys[k] * ys[k]};
+      for (int a = 0; a < p; ++a) {
+        rhs(a) += row[a] * vs[k];
+        for (int b = 0; b < p; ++b) normal(a, b) += row[a] * row[b];
+      }
+    }
+    for (int a = p; a < 6; ++a) normal(a, a) = 1.0;  // unused terms: coefficient 0
+    const Eigen::Matrix<double, 6, 1> c = normal.ldlt().solve(rhs);
+    int m = 0;
+    double abs_r[kMax];
+    for (int k = 0; k < n; ++k) {
+      rs[k] = vs[k] - (c(0) + c(1) * xs[k] + c(2) * ys[k] + c(3) * xs[k] * xs[k] +
+                       c(4) * xs[k] * ys[k] + c(5) * ys[k] * ys[k]);
+      if (use[k]) abs_r[m++] = std::abs(rs[k]);
+    }
+    std::nth_element(abs_r, abs_r + m / 2, abs_r + m);
+    scale = abs_r[m / 2];
+    centre_fit = c(0);
+    bool dropped = false;
+    for (int k = 0; k < n; ++k) {
+      if (use[k] && std::abs(rs[k]) > 3.0 * (scale + epsilon)) {
+        use[k] = false;
+        dropped = true;
+      }
+    }
+    if (!dropped) break;
+  }
+  return {std::abs(values[g.index(i, j)] - centre_fit), scale};
 }
 
 }  // namespace
@@ -60,9 +136,28 @@ int normalized_median_test(VectorField2D& field, const MedianTestOptions& option
             ++n;
           });
       if (n < 3) continue;
-      const double ru = median_residual(field.u[c], us, n, options.epsilon_px);
-      const double rv = median_residual(field.v[c], vs, n, options.epsilon_px);
-      reject[c] = (ru > options.threshold || rv > options.threshold) ? 1 : 0;
+      const double eps = options.epsilon_px, threshold = options.threshold;
+      const MedianResidual mu = median_residual(field.u[c], us, n);
+      const MedianResidual mv = median_residual(field.v[c], vs, n);
+      if (mu.normalised(eps) <= threshold && mv.normalised(eps) <= threshold) continue;
+      // Flagged: judged again by its deviation from a robust local fit of the 5×5 neighbours,
+      // which follows a resolved gradient or extremum where the median of the 3×3 ring cannot.
+      // On the grid's border the fit reaches from one side only, and it must also explain at
+      // least half of the median's deviation: border windows lose particles across the frame
+      // edge, and the looser fit would excuse their errors of a few tenths of a pixel.
+      if (options.local_fit) {
+        constexpr double kExplained = 0.5;
+        const bool interior = i > 0 && j > 0 && i + 1 < g.nx && j + 1 < g.ny;
+        const auto passes = [&](const MedianResidual& fit, const MedianResidual& median) {
+          if (median.normalised(eps) <= threshold) return true;  // this component was fine
+          return fit.deviation / (fit.scale + eps) <= threshold &&
+                 (interior || fit.deviation <= kExplained * median.deviation);
+        };
+        const MedianResidual fu = local_fit_residual(g, field.u, field.status, i, j, eps);
+        const MedianResidual fv = local_fit_residual(g, field.v, field.status, i, j, eps);
+        if (passes(fu, mu) && passes(fv, mv)) continue;  // NaN compares false: rejected
+      }
+      reject[c] = 1;
     }
   }
   int count = 0;

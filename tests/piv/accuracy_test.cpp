@@ -80,3 +80,57 @@ TEST(PivAccuracy, OseenVortex) {
 
 }  // namespace
 }  // namespace chutelab::piv
+
+namespace chutelab::piv {
+namespace {
+
+// Issue #15: on resolved gradients the default validation must not replace good vectors. On
+// sinusoids of 1–1.5 px amplitude and 64–128 px wavelength (32 → 16 px, defaults) fewer than
+// 1 % are replaced. The RMS error over every vector with a value is within 5 % of that with the
+// median test off: the 32 px pass, 4 nodes per 64 px wavelength, still loses a few extrema
+// that its neighbours cannot describe (+2–4 %, docs/piv_validation.md).
+TEST(PivAccuracy, SinusoidsKeepTheirExtremes) {
+  for (double amplitude : {1.0, 1.5}) {
+    for (double wavelength : {64.0, 128.0}) {
+      const auto truth = [=](double x, double) {
+        return std::array<double, 2>{amplitude * std::sin(2.0 * M_PI * x / wavelength), 0.0};
+      };
+      double rms[2] = {0.0, 0.0};
+      double replaced = 0.0;
+      for (int median = 0; median < 2; ++median) {
+        PivOptions options = multipass_32_16();
+        options.validation.median.enabled = median == 1;
+        PivProcessor piv(options, 256, 256);
+        double sq = 0.0;
+        std::size_t n = 0, failed = 0, total = 0;
+        for (unsigned seed = 0; seed < 3; ++seed) {
+          ParticleImageOptions io;
+          io.seed = 300 + seed;
+          const auto pair = make_particle_pair(io, truth);
+          const PivField r = piv.process_pair(pair.a, pair.b);
+          const Grid2D& g = r.field.grid;
+          for (int j = 0; j < g.ny; ++j) {
+            for (int i = 0; i < g.nx; ++i) {
+              const std::size_t k = g.index(i, j);
+              ++total;
+              failed += (r.field.status[k] & kFailedMedian) ? 1 : 0;
+              if (!has_value(r.field.status[k])) continue;
+              const auto [tu, tv] = truth(g.x(i), g.y(j));
+              sq += std::pow(r.field.u[k] - tu, 2) + std::pow(r.field.v[k] - tv, 2);
+              ++n;
+            }
+          }
+        }
+        rms[median] = std::sqrt(sq / (2.0 * n));
+        if (median == 1) replaced = static_cast<double>(failed) / total;
+      }
+      std::printf("sinusoid %.1f px, %.0f px: replaced %.2f %%, rms %.4f (median off %.4f)\n",
+                  amplitude, wavelength, 100.0 * replaced, rms[1], rms[0]);
+      EXPECT_LT(replaced, 0.01) << amplitude << " px, " << wavelength << " px";
+      EXPECT_LE(rms[1], rms[0] * 1.05) << amplitude << " px, " << wavelength << " px";
+    }
+  }
+}
+
+}  // namespace
+}  // namespace chutelab::piv

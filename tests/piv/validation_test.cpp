@@ -11,46 +11,65 @@
 namespace chutelab::piv {
 namespace {
 
-// A measured field of the test vortex, 32 → 16 px: realistic noise for the median test.
-VectorField2D measured_vortex() {
+// A measured field, 32 → 16 px, of the given flow: realistic noise for the median test.
+VectorField2D measured(const chutelab::testing::DisplacementFn& truth) {
   chutelab::testing::ParticleImageOptions io;
   io.seed = 21;
-  const auto pair = chutelab::testing::make_particle_pair(io, test_vortex(128, 128));
+  const auto pair = chutelab::testing::make_particle_pair(io, truth);
   PivOptions o;
   o.validation.median.enabled = false;  // the field under test must not be pre-filtered
   return PivProcessor(o, 256, 256).process_pair(pair.a, pair.b).field;
 }
 
+// Issue acceptance (#3, kept by #15 with the local fit): on uniform, shear and vortex flows with
+// 5 % spurious vectors (random, 1–8 px from the truth), ≥ 95 % of them flagged and < 1 % of the
+// good ones.
 TEST(MedianTest, FlagsSpuriousVectorsAndSparesGoodOnes) {
-  VectorField2D field = measured_vortex();
-  for (auto& s : field.status) s = 0;
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<double> spurious(-8.0, 8.0);
-  std::vector<std::uint8_t> corrupted(field.size(), 0);
-  std::size_t n_bad = 0;
-  std::vector<std::size_t> order(field.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::shuffle(order.begin(), order.end(), rng);
-  for (std::size_t k = 0; k < field.size() / 20; ++k) {  // 5 %
-    const std::size_t node = order[k];
-    field.u[node] = spurious(rng);
-    field.v[node] = spurious(rng);
-    corrupted[node] = 1;
-    ++n_bad;
+  const std::pair<const char*, chutelab::testing::DisplacementFn> flows[] = {
+      {"uniform",
+       [](double, double) {
+         return std::array<double, 2>{2.3, -1.6};
+       }},
+      {"shear",
+       [](double, double y) {
+         return std::array<double, 2>{0.03 * (y - 128.0), 0.0};
+       }},
+      {"vortex", test_vortex(128, 128)},
+  };
+  for (const auto& [name, truth] : flows) {
+    VectorField2D field = measured(truth);
+    for (auto& s : field.status) s = 0;
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> magnitude(1.0, 8.0), angle(0.0, 2.0 * M_PI);
+    std::vector<std::uint8_t> corrupted(field.size(), 0);
+    std::size_t n_bad = 0;
+    std::vector<std::size_t> order(field.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::shuffle(order.begin(), order.end(), rng);
+    for (std::size_t k = 0; k < field.size() / 20; ++k) {  // 5 %
+      const std::size_t node = order[k];
+      const double r = magnitude(rng), a = angle(rng);
+      field.u[node] += r * std::cos(a);
+      field.v[node] += r * std::sin(a);
+      corrupted[node] = 1;
+      ++n_bad;
+    }
+    normalized_median_test(field, MedianTestOptions{});
+    std::size_t caught = 0, false_alarms = 0;
+    for (std::size_t k = 0; k < field.size(); ++k) {
+      const bool flagged = (field.status[k] & kFailedMedian) != 0;
+      if (corrupted[k]) {
+        caught += flagged ? 1 : 0;
+      } else {
+        false_alarms += flagged ? 1 : 0;
+      }
+    }
+    const double good = static_cast<double>(field.size() - n_bad);
+    std::printf("%s: caught %zu/%zu, false alarms %zu/%.0f\n", name, caught, n_bad, false_alarms,
+                good);
+    EXPECT_GE(static_cast<double>(caught), 0.95 * n_bad) << name;
+    EXPECT_LT(static_cast<double>(false_alarms), 0.01 * good) << name;
   }
-  normalized_median_test(field, MedianTestOptions{});
-  std::size_t caught = 0, false_alarms = 0;
-  for (std::size_t k = 0; k < field.size(); ++k) {
-    const bool flagged = (field.status[k] & kFailedMedian) != 0;
-    if (corrupted[k])
-      caught += flagged ? 1 : 0;
-    else
-      false_alarms += flagged ? 1 : 0;
-  }
-  const double good = static_cast<double>(field.size() - n_bad);
-  std::printf("caught %zu/%zu, false alarms %zu/%.0f\n", caught, n_bad, false_alarms, good);
-  EXPECT_GE(static_cast<double>(caught), 0.95 * n_bad);  // issue acceptance
-  EXPECT_LT(static_cast<double>(false_alarms), 0.01 * good);
 }
 
 TEST(MedianTest, ResidualFollowsWesterweelScarano) {

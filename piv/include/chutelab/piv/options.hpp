@@ -72,6 +72,9 @@ struct MedianTestOptions {
   bool enabled = true;
   double epsilon_px = 0.1;  // noise level ε of Westerweel & Scarano (2005), px
   double threshold = 2.0;   // residual above which a vector is rejected
+  // Re-judge each flagged vector against a robust local quadratic of its 5×5 neighbourhood
+  // (validation.hpp): keeps resolved gradients and extrema that the 3×3 median cuts off.
+  bool local_fit = true;
 };
 
 struct ValidationOptions {

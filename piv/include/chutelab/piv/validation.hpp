@@ -14,6 +14,15 @@ namespace chutelab::piv {
 // and rm the median of their |ui − um|. A valid vector with r > threshold in either component
 // gets kFailedMedian. Nodes with fewer than 3 valid neighbours are not tested. All residuals
 // are computed from the input state, so the result does not depend on visiting order.
+//
+// With options.local_fit (the default) a vector the median flags is judged again: its
+// deviation from a robust least-squares quadratic of the valid vectors in its 5×5
+// neighbourhood (a plane with fewer than 10), normalised by the median of the fit's residuals
+// + ε, must also exceed the threshold; on the grid's border the fit must also explain half of
+// the median's deviation, or the median's verdict stands. The median of a 3×3 ring cuts off
+// every resolved extremum (a 1.5 px sinusoid of 64 px wavelength lost 13 % of its vectors at
+// 32 → 16 px); the fit follows it, and a spurious neighbour is dropped from the fit before it
+// can bend it (docs/piv_validation.md).
 // Returns the number of vectors rejected.
 int normalized_median_test(VectorField2D& field, const MedianTestOptions& options);
 
