@@ -1,14 +1,27 @@
 // PIV throughput on rig-sized pairs (1080 × 170 px, §2.2): 32 → 16 px, 50 % overlap,
 // deformation on. Prints pairs/s (items) and vectors/s (counters). Not a test.
+//
+//   build/bench/piv_bench --write-frames DIR [PAIRS]   writes PAIRS (100) double frames as
+//                                                     16-bit TIFFs for bench/piv_command.sh
 #include <benchmark/benchmark.h>
 #include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
 #include <map>
+#include <string>
 
 #include "../tests/support/particle_images.hpp"
+#include "chutelab/core/image_io.hpp"
 #include "chutelab/core/run_context.hpp"
 #include "chutelab/piv/correlation.hpp"
 #include "chutelab/piv/deform.hpp"
 #include "chutelab/piv/multipass.hpp"
+#include "chutelab/piv/run.hpp"
 
 namespace {
 
@@ -151,6 +164,61 @@ void BM_DeformPair(benchmark::State& state) {
 }
 BENCHMARK(BM_DeformPair)->ArgName("method")->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
+// A rig frame as the camera stores it: 16 bits, the particle images' peak near 40 000.
+Image to_u16(const std::vector<float>& frame) {
+  Image image(1080, 170, 1, PixelType::u16);
+  auto out = image.samples<std::uint16_t>();
+  for (std::size_t k = 0; k < frame.size(); ++k) {
+    out[k] = static_cast<std::uint16_t>(std::clamp(std::lround(200.0f * frame[k]), 0L, 65535L));
+  }
+  return image;
+}
+
+void write_frames(const std::filesystem::path& dir, int pairs) {
+  std::filesystem::create_directories(dir);
+  for (int p = 0; p < pairs; ++p) {
+    const auto& pair = rig_pair(static_cast<unsigned>(1000 + p));
+    char name[64];
+    std::snprintf(name, sizeof name, "frame_%06d.tif", 2 * p);
+    write_image(dir / name, to_u16(pair.a));
+    std::snprintf(name, sizeof name, "frame_%06d.tif", 2 * p + 1);
+    write_image(dir / name, to_u16(pair.b));
+  }
+}
+
+// The whole command in-process (what `chutelab piv --sequence` does after start-up): 16-bit
+// TIFFs read from disk, every pair at the defaults (uncertainty on), the HDF5 file written.
+void BM_PivCommand(benchmark::State& state) {
+  const int threads = static_cast<int>(state.range(0));
+  RunContext context;
+  context.threads = threads;
+  context.quiet = true;
+  set_run_context(context);
+  const int pairs = 100;
+  const auto dir = std::filesystem::temp_directory_path() / "chutelab_piv_bench_frames";
+  if (!std::filesystem::exists(dir / "frame_000199.tif")) write_frames(dir, pairs);
+  piv::PivRunOptions o;
+  o.sequence = (dir / "frame_*.tif").string();
+  o.out_h5 = (std::filesystem::temp_directory_path() / "chutelab_piv_bench.h5").string();
+  for (auto _ : state) benchmark::DoNotOptimize(piv::run_piv(o));
+  state.SetItemsProcessed(state.iterations() * pairs);
+}
+BENCHMARK(BM_PivCommand)
+    ->ArgName("threads")
+    ->Arg(1)
+    ->Arg(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  if (argc >= 3 && std::strcmp(argv[1], "--write-frames") == 0) {
+    write_frames(argv[2], argc >= 4 ? std::atoi(argv[3]) : 100);
+    return 0;
+  }
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -19,3 +19,7 @@ chutelab_add_library(piv
     PkgConfig::FFTW3F
     opencv_core opencv_imgproc
 )
+# The correlation statistics copy 16-float rows; GCC turns such loops into memcpy calls, which
+# cost more than the copies (measured with bench/piv_bench, docs/piv_uncertainty.md).
+set_source_files_properties(src/uncertainty.cpp PROPERTIES COMPILE_OPTIONS
+  "$<$<CXX_COMPILER_ID:GNU>:-fno-tree-loop-distribute-patterns>")

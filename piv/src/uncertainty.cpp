@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 #include <vector>
 
 #include "chutelab/core/error.hpp"
@@ -10,74 +11,126 @@ namespace chutelab::piv {
 
 namespace {
 
-// dst[x] = src[(x + shift) mod m]: a row read at a wrapped offset, as two straight copies.
-void rotated_row(const float* src, int m, int shift, float* dst) {
-  const int s = ((shift % m) + m) % m;
-  std::copy(src + s, src + m, dst);
-  std::copy(src, src + s, dst + (m - s));
+// out[x] = p[x]·q[(x + cq) mod m] − r[(x + cr) mod m]·t[(x + ct) mod m] for x in [0, m), in
+// runs of x where no index wraps, each a plain vector loop (no copies, no modulo per pixel).
+template <int M>
+void product_difference_row(const float* p, const float* q, int cq, const float* r, int cr,
+                            const float* t, int ct, int m_runtime, float* out) {
+  const int m = M > 0 ? M : m_runtime;
+  int x = 0;
+  while (x < m) {
+    // The run ends where the first of the three shifted indices wraps.
+    const int iq = (x + cq) % m, ir = (x + cr) % m, it = (x + ct) % m;
+    const int end = std::min({m, x + (m - iq), x + (m - ir), x + (m - it)});
+    const float* qq = q + iq - x;
+    const float* rr = r + ir - x;
+    const float* tt = t + it - x;
+#pragma omp simd
+    for (int k = x; k < end; ++k) out[k] = p[k] * qq[k] - rr[k] * tt[k];
+    x = end;
+  }
+}
+
+}  // namespace
+
+namespace {
+
+// The window side as a compile-time constant for the common windows: the loops then unroll into
+// a few vector instructions instead of generic loops with run-time trip counts.
+template <class F>
+auto with_window_side(int m, F&& f) {
+  switch (m) {
+    case 16:
+      return f(std::integral_constant<int, 16>{});
+    case 32:
+      return f(std::integral_constant<int, 32>{});
+    default:
+      return f(std::integral_constant<int, 0>{});
+  }
+}
+
+template <int M>
+void asymmetry_products_for(std::span<const float> a, std::span<const float> b, int m_runtime,
+                            int sx, int sy, int ex, int ey, std::span<float> out) {
+  const int m = M > 0 ? M : m_runtime;
+  const auto wrap = [m](int k) { return ((k % m) + m) % m; };
+  for (int y = 0; y < m; ++y) {
+    const float* a0 = a.data() + static_cast<std::size_t>(y) * m;
+    const float* ae = a.data() + static_cast<std::size_t>(wrap(y + ey)) * m;
+    const float* bs = b.data() + static_cast<std::size_t>(wrap(y + sy)) * m;
+    const float* bse = b.data() + static_cast<std::size_t>(wrap(y + sy + ey)) * m;
+    // a(i)·b(i + s + e) − a(i + e)·b(i + s)
+    product_difference_row<M>(a0, bse, wrap(sx + ex), ae, wrap(ex), bs, wrap(sx), m,
+                              out.data() + static_cast<std::size_t>(y) * m);
+  }
 }
 
 }  // namespace
 
 void asymmetry_products(std::span<const float> a, std::span<const float> b, int m, int sx, int sy,
                         int ex, int ey, std::span<float> out) {
-  const auto wrap = [m](int k) { return ((k % m) + m) % m; };
-  thread_local std::vector<float> rows;
-  rows.resize(3 * static_cast<std::size_t>(m));
-  float* const ae = rows.data();  // a(i + e)
-  float* const bs = ae + m;       // b(i + s)
-  float* const bse = bs + m;      // b(i + s + e)
-  for (int y = 0; y < m; ++y) {
-    const float* a0 = a.data() + static_cast<std::size_t>(y) * m;
-    rotated_row(a.data() + static_cast<std::size_t>(wrap(y + ey)) * m, m, ex, ae);
-    rotated_row(b.data() + static_cast<std::size_t>(wrap(y + sy)) * m, m, sx, bs);
-    rotated_row(b.data() + static_cast<std::size_t>(wrap(y + sy + ey)) * m, m, sx + ex, bse);
-    float* row = out.data() + static_cast<std::size_t>(y) * m;
-#pragma omp simd
-    for (int x = 0; x < m; ++x) row[x] = a0[x] * bse[x] - ae[x] * bs[x];
-  }
+  with_window_side(m, [&](auto side) {
+    asymmetry_products_for<decltype(side)::value>(a, b, m, sx, sy, ex, ey, out);
+  });
 }
 
 // Bartlett weights make the quadratic form a sum of squared box sums: with boxes of side
 // b = lag + 1, Σₖ (Σ_{j ∈ box(k)} xⱼ)² counts each pair (i, j) b − |i − j| times per axis, so
-// Σᵢⱼ w(i − j) xᵢ xⱼ = Σₖ Sₖ² / b²: O(m² b) in vector loops.
-double lag_window_variance(std::span<const float> x, int m, int lag, std::span<float> scratch) {
-  CHUTELAB_ASSERT(lag >= 0 && x.size() >= static_cast<std::size_t>(m) * m &&
-                  scratch.size() >= static_cast<std::size_t>(m) * m);
+// Σᵢⱼ w(i − j) xᵢ xⱼ = Σₖ Sₖ² / b²: O(m² b) in whole-row vector loops.
+namespace {
+
+template <int M>
+double lag_window_variance_for(std::span<const float> x, int m_runtime, int lag,
+                               std::span<float> scratch) {
+  const int m = M > 0 ? M : m_runtime;
   const int box = std::min(lag, (m - 1) / 2) + 1;  // never count a lag twice around the torus
-  thread_local std::vector<float> twice, column;
-  twice.resize(2 * static_cast<std::size_t>(m));
-  column.resize(static_cast<std::size_t>(m));
-  // Box sums along each row (wrapping), from the row read twice over.
-  for (int y = 0; y < m; ++y) {
-    const float* row = x.data() + static_cast<std::size_t>(y) * m;
-    std::copy(row, row + m, twice.data());
-    std::copy(row, row + m, twice.data() + m);
-    float* sums = scratch.data() + static_cast<std::size_t>(y) * m;
-    std::fill(sums, sums + m, 0.0f);
-    for (int d = 0; d < box; ++d) {
-      const float* from = twice.data() + d;
+  const int stride = m + box - 1;                  // a row and its wrapped continuation
+  // Pass 1, box sums down the columns (wrapping), each row continued periodically by box − 1
+  // values. The whole pass is written before pass 2 reads it: loads of just-stored, differently
+  // aligned data stall on store forwarding and once cost half the time.
+  for (int k = 0; k < m; ++k) {
+    float* c = scratch.data() + static_cast<std::size_t>(k) * stride;
+    const float* first = x.data() + static_cast<std::size_t>(k) * m;
 #pragma omp simd
-      for (int k = 0; k < m; ++k) sums[k] += from[k];
+    for (int i = 0; i < m; ++i) c[i] = first[i];
+    for (int d = 1; d < box; ++d) {
+      const int r = k + d < m ? k + d : k + d - m;
+      const float* row = x.data() + static_cast<std::size_t>(r) * m;
+#pragma omp simd
+      for (int i = 0; i < m; ++i) c[i] += row[i];
     }
   }
-  // Box sums of those down the columns, squared and summed.
-  double total = 0.0;
-  float* const c = column.data();
   for (int k = 0; k < m; ++k) {
-    std::fill(c, c + m, 0.0f);
-    for (int d = 0; d < box; ++d) {
-      const int r = k + d < m ? k + d : k + d - m;
-      const float* from = scratch.data() + static_cast<std::size_t>(r) * m;
+    float* c = scratch.data() + static_cast<std::size_t>(k) * stride;
+    for (int j = 0; j + 1 < box; ++j) c[m + j] = c[j];
+  }
+  // Pass 2, box sums along each row from shifted loads, squared and summed.
+  double total = 0.0;
+  float* const acc = scratch.data() + static_cast<std::size_t>(m) * stride;
+  for (int k = 0; k < m; ++k) {
+    const float* c = scratch.data() + static_cast<std::size_t>(k) * stride;
 #pragma omp simd
-      for (int i = 0; i < m; ++i) c[i] += from[i];
+    for (int i = 0; i < m; ++i) acc[i] = c[i];
+    for (int d = 1; d < box; ++d) {
+#pragma omp simd
+      for (int i = 0; i < m; ++i) acc[i] += c[i + d];
     }
     float row_total = 0.0f;
 #pragma omp simd reduction(+ : row_total)
-    for (int i = 0; i < m; ++i) row_total += c[i] * c[i];
+    for (int i = 0; i < m; ++i) row_total += acc[i] * acc[i];
     total += row_total;
   }
   return total / (static_cast<double>(box) * box);
+}
+
+}  // namespace
+
+double lag_window_variance(std::span<const float> x, int m, int lag, std::span<float> scratch) {
+  CHUTELAB_ASSERT(lag >= 0 && x.size() >= static_cast<std::size_t>(m) * m &&
+                  scratch.size() >= static_cast<std::size_t>(m) * (m + m / 2 + 1));
+  return with_window_side(m, [&](auto side) {
+    return lag_window_variance_for<decltype(side)::value>(x, m, lag, scratch);
+  });
 }
 
 FitSensitivity fit_sensitivity(const std::array<double, 3>& s, double lag_per_width) {
@@ -106,7 +159,7 @@ AsymmetryVariance asymmetry_variance(std::span<const float> a, std::span<const f
   thread_local std::vector<float> products, scratch;
   if (products.size() < m2) {
     products.resize(m2);
-    scratch.resize(m2);
+    scratch.resize(static_cast<std::size_t>(m) * (m + m / 2 + 1));
   }
   AsymmetryVariance out;
   asymmetry_products(a, b, m, sx, sy, 1, 0, products);

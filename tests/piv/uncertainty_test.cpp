@@ -198,7 +198,7 @@ TEST(PivUncertainty, AsymmetryProductsSumToThePeakAsymmetry) {
 // The separable lag-window sum against the double sum it stands for.
 TEST(PivUncertainty, LagWindowVarianceIsTheBartlettWeightedDoubleSum) {
   const int m = 12;
-  std::vector<float> x(m * m), scratch(m * m);
+  std::vector<float> x(m * m), scratch(m * (m + m / 2 + 1));
   std::mt19937 rng(3);
   std::normal_distribution<float> normal;
   for (float& v : x) v = normal(rng);

@@ -35,7 +35,7 @@ void asymmetry_products(std::span<const float> a, std::span<const float> b, int 
                         int ex, int ey, std::span<float> out);
 
 // Σᵢ Σⱼ w(i − j) xᵢ xⱼ on an m×m torus with separable Bartlett weights
-// w = (1 − |dx|/(lag + 1))·(1 − |dy|/(lag + 1)); scratch holds m×m floats.
+// w = (1 − |dx|/(lag + 1))·(1 − |dy|/(lag + 1)); scratch holds m·(m + m/2 + 1) floats.
 double lag_window_variance(std::span<const float> x, int m, int lag, std::span<float> scratch);
 
 // How the sub-pixel fit of samples (L, C, R) responds to the asymmetry: σ_offset =
