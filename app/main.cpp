@@ -1,5 +1,7 @@
 // chutelab: the table of sub-commands. Global flags (--threads, --quiet) may come before or
 // after the sub-command; every failure leaves through run_command's exit codes.
+#include <malloc.h>
+
 #include <iostream>
 #include <string>
 #include <vector>
@@ -70,6 +72,12 @@ std::string parse_error_text(const CLI::ParseError& e) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Frames, planes and fields of a few hundred kB are allocated and freed for every pair or
+  // frame. glibc serves blocks above 128 kB with mmap and returns them at free, so each one
+  // costs fresh zeroed pages from the kernel. Kept in the heap, `chutelab piv --sequence` on
+  // 100 pairs spent 0.2 s less in the kernel and 8 % less wall time (bench/piv_command.sh).
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
   CLI::App app{"chutelab: measure and simulate granular flows down inclined, rotating chutes"};
   app.name("chutelab");
   app.set_version_flag("--version", chutelab::version_string());

@@ -36,9 +36,12 @@ CorrelationPlan::CorrelationPlan(int window, CorrelationMode mode)
   auto* spectrum = static_cast<fftwf_complex*>(fftwf_malloc(nc * sizeof(fftwf_complex)));
   {
     std::lock_guard lock(planner_mutex());
-    // MEASURE takes milliseconds for these sizes and is worth it: plans live for a whole run.
-    forward_ = fftwf_plan_dft_r2c_2d(size_, size_, real, spectrum, FFTW_MEASURE);
-    inverse_ = fftwf_plan_dft_c2r_2d(size_, size_, spectrum, real, FFTW_MEASURE);
+    // ESTIMATE, not MEASURE: measuring took 62 ms for 32 × 32 and 6 ms for 16 × 16 in every
+    // command, and on this VM chose plans slower than the estimate (1.38 against 1.03 µs for a
+    // 16 px window with its peak search; bench/piv_bench). The estimate is also the same plan in
+    // every run, so results do not depend on timing noise.
+    forward_ = fftwf_plan_dft_r2c_2d(size_, size_, real, spectrum, FFTW_ESTIMATE);
+    inverse_ = fftwf_plan_dft_c2r_2d(size_, size_, spectrum, real, FFTW_ESTIMATE);
   }
   fftwf_free(spectrum);
   fftwf_free(real);
