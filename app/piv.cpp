@@ -193,7 +193,8 @@ Action add_piv_command(CLI::App& sub) {
                  "Uncertainty of each vector: statistics (correlation statistics) or off")
       ->capture_default_str();
   sub.add_flag("--csv-uncertainty", o.csv_uncertainty,
-               "Add sigma_u,sigma_v (px) to the CSV: of the pair, or of the sequence's mean");
+               "Add sigma_u,sigma_v (px) to the CSV: of the pair, the ensemble field or the "
+               "sequence's mean");
   return [f] {
     piv::PivRunSummary s;
     with_field_inputs(kPivFlags, [&] { s = piv::run_piv(to_run_options(*f)); });

@@ -214,7 +214,12 @@ BENCHMARK(BM_PivCommand)
 
 int main(int argc, char** argv) {
   if (argc >= 3 && std::strcmp(argv[1], "--write-frames") == 0) {
-    write_frames(argv[2], argc >= 4 ? std::atoi(argv[3]) : 100);
+    const int pairs = argc >= 4 ? std::atoi(argv[3]) : 100;
+    if (pairs < 1) {
+      std::fprintf(stderr, "piv_bench: --write-frames: '%s' is not a count of pairs\n", argv[3]);
+      return 1;
+    }
+    write_frames(argv[2], pairs);
     return 0;
   }
   benchmark::Initialize(&argc, argv);

@@ -188,10 +188,12 @@ bool finish_pass(const PivOptions& options, int run, int passes, PassOutput&& ou
 // The uncertainty of a repeat's vector (measured in docs/piv_uncertainty.md). A repeat deforms
 // by a predictor measured with the same windows, which aligns the frames to each window's own
 // noise: its asymmetry no longer shows all of that noise although the error stays. The first
-// run on the final grid (deformed by the coarser pass) shows it in full, together with any
-// error the repeats then remove as displacement (an unresolved gradient). So a repeat's σ is
-// that first σ less what the repeats changed, never below the repeat's own statistics:
-//   σ² = max(σ₁² − (u − u₁)², σ_repeat²).
+// run on the final grid (deformed by the coarser pass, or not deformed when every pass has the
+// final window) shows it in full, together with any error the repeats then remove as
+// displacement (an unresolved gradient, or the whole residual of an undeformed first run). So
+// a repeat's σ is that first σ less what the repeats changed, never below the repeat's own
+// statistics: σ² = max(σ₁² − (u − u₁)², σ_repeat²). A vector without a first σ (not valid in
+// that run) keeps σ_repeat, which runs low (about ⅔ of the error).
 struct FirstRunUncertainty {
   std::vector<double> u, v;
   std::vector<float> sigma_u, sigma_v;
@@ -505,6 +507,7 @@ PivField PivProcessor::process_ensemble(std::size_t pairs, const PairLoader& loa
       std::fill(plane.begin(), plane.end(), 0.0f);
       double ea = 0.0, eb = 0.0;
       for (int t = 0; t < threads; ++t) {
+        if (plane_sums[t].empty()) continue;  // OpenMP may give a smaller team than asked
         const float* sum = plane_sums[t].data() + k * plane_size;
         for (std::size_t s = 0; s < plane_size; ++s) plane[s] += sum[s];
         ea += energy_sums[t][2 * k];
@@ -519,6 +522,7 @@ PivField PivProcessor::process_ensemble(std::size_t pairs, const PairLoader& loa
       if (want_sigma && peak.found && peak.sx == 0 && peak.sy == 0) {
         double var_x = 0.0, var_y = 0.0;
         for (int t = 0; t < threads; ++t) {
+          if (variance_sums[t].empty()) continue;
           var_x += variance_sums[t][2 * k];
           var_y += variance_sums[t][2 * k + 1];
         }

@@ -118,6 +118,9 @@ std::optional<FieldError> validate(const PivRunOptions& o) {
   if (o.csv_uncertainty && o.out_csv.empty()) {
     return FieldError{"csv_uncertainty", "adds columns to the CSV: give a CSV file too"};
   }
+  if (o.csv_uncertainty && o.piv.uncertainty.method == UncertaintyMethod::off) {
+    return FieldError{"csv_uncertainty", "needs the uncertainty: it is switched off"};
+  }
   return check_output_files(
       {{o.frame_a, "frame_a"}, {o.frame_b, "frame_b"}, {o.sequence, "sequence"}, {o.mask, "mask"}},
       {{o.out_h5, "out_h5"}, {o.out_csv, "out_csv"}});

@@ -137,6 +137,11 @@ TEST(PivCli, UncertaintyInCsvAndHdf5) {
   EXPECT_FALSE(H5Reader(h5).exists("uncertainty/u"));
   EXPECT_EQ(run("piv " + a + " " + b + " --out " + h5.string() + " --csv-uncertainty", &err), 1);
   EXPECT_NE(err.find("--csv-uncertainty"), std::string::npos) << err;
+  EXPECT_EQ(
+      run("piv " + a + " " + b + " --csv " + csv.string() + " --uncertainty off --csv-uncertainty",
+          &err),
+      1);
+  EXPECT_NE(err.find("--csv-uncertainty"), std::string::npos) << err;
 }
 
 TEST(PivCli, SequenceWithVelocitiesAndEnsemble) {

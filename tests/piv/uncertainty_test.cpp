@@ -153,6 +153,8 @@ TEST(PivUncertainty, CorrelationStatisticsMatchTheError) {
     } else {
       EXPECT_GE(ratio, 0.5) << c.name;
       EXPECT_LE(ratio, 2.0) << c.name;
+      EXPECT_GE(r.within_sigma, 0.40) << c.name;
+      EXPECT_LE(r.within_sigma, 0.90) << c.name;
     }
   }
 }
@@ -197,26 +199,29 @@ TEST(PivUncertainty, AsymmetryProductsSumToThePeakAsymmetry) {
 
 // The separable lag-window sum against the double sum it stands for.
 TEST(PivUncertainty, LagWindowVarianceIsTheBartlettWeightedDoubleSum) {
-  const int m = 12;
-  std::vector<float> x(m * m), scratch(m * (m + m / 2 + 1));
-  std::mt19937 rng(3);
-  std::normal_distribution<float> normal;
-  for (float& v : x) v = normal(rng);
-  for (int lag : {0, 1, 3}) {
-    double brute = 0.0;
-    for (int i = 0; i < m * m; ++i) {
-      for (int j = 0; j < m * m; ++j) {
-        const auto lag_of = [m](int a, int b) {
-          const int d = std::abs(a - b);
-          return std::min(d, m - d);
-        };
-        const int dx = lag_of(i % m, j % m), dy = lag_of(i / m, j / m);
-        if (dx > lag || dy > lag) continue;
-        const double w = (1.0 - dx / (lag + 1.0)) * (1.0 - dy / (lag + 1.0));
-        brute += w * x[i] * x[j];
+  for (const int m : {12, 16, 32}) {  // 16 and 32 take the compile-time paths
+    std::vector<float> x(m * m), scratch(m * (m + m / 2 + 1));
+    std::mt19937 rng(3);
+    std::normal_distribution<float> normal;
+    for (float& v : x) v = normal(rng);
+    for (int lag : {0, 1, 3, 20}) {  // 20: capped at (m − 1)/2
+      double brute = 0.0;
+      for (int i = 0; i < m * m; ++i) {
+        for (int j = 0; j < m * m; ++j) {
+          const auto lag_of = [m](int a, int b) {
+            const int d = std::abs(a - b);
+            return std::min(d, m - d);
+          };
+          const int l = std::min(lag, (m - 1) / 2);
+          const int dx = lag_of(i % m, j % m), dy = lag_of(i / m, j / m);
+          if (dx > l || dy > l) continue;
+          const double w = (1.0 - dx / (l + 1.0)) * (1.0 - dy / (l + 1.0));
+          brute += w * x[i] * x[j];
+        }
       }
+      EXPECT_NEAR(lag_window_variance(x, m, lag, scratch), brute, 1e-4 * std::abs(brute))
+          << m << " px, lag " << lag;
     }
-    EXPECT_NEAR(lag_window_variance(x, m, lag, scratch), brute, 1e-4 * std::abs(brute)) << lag;
   }
 }
 
@@ -253,9 +258,10 @@ TEST(PivUncertainty, MeanOfIndependentPairs) {
   const double neff = avg.effective_samples[0];
   EXPECT_GE(neff, 0.7 * 400);
   EXPECT_LE(neff, 400);
-  EXPECT_NEAR(avg.sigma_mean_u[0], avg.std_u[0] / std::sqrt(neff), 1e-12);
-  EXPECT_NEAR(avg.sigma_mean_u[0], 0.1 / 20.0, 0.001);
-  EXPECT_NEAR(avg.sigma_mean_v[0], 0.05 / std::sqrt(neff), 1e-6);
+  // σ/√N of the scatter (0.1 px) and of the pairs' own σ (0.05 px, no scatter), to within the
+  // sampling of s and of N_eff (≤ 20 %).
+  EXPECT_NEAR(avg.sigma_mean_u[0], 0.1 / 20.0, 0.2 * 0.1 / 20.0);
+  EXPECT_NEAR(avg.sigma_mean_v[0], 0.05 / 20.0, 0.2 * 0.05 / 20.0);
   const TimeAverage one = time_average({fields.front()});
   EXPECT_NEAR(one.sigma_mean_u[0], 0.01, 1e-7);
 }

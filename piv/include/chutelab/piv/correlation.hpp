@@ -61,6 +61,7 @@ class Correlator {
 
   // The mean-free, masked windows of the last correlate(), M×M with the window in the top-left
   // and zeros elsewhere: the pixel products the correlation-statistics uncertainty is built from.
+  // Intact after the transform: FFTW's out-of-place r2c plans preserve their input by default.
   std::span<const float> mean_free_a() const { return {real_a_, m2()}; }
   std::span<const float> mean_free_b() const { return {real_b_, m2()}; }
 

@@ -34,10 +34,11 @@ std::vector<std::pair<std::size_t, std::size_t>> make_pairs(std::size_t frames,
 // The standard uncertainty of each mean (Sciacchitano & Wieneke 2016, Meas. Sci. Technol. 27
 // 084006): U² = max(s², ⟨σᵢ²⟩) / N_eff, with s the sample standard deviation, σᵢ the pairs'
 // own uncertainties and N_eff = N / (1 + 2 Σₖ ρₖ) the effective number of independent samples,
-// ρₖ the autocorrelation of the node's valid values at lag k, summed while positive (Geyer's
-// initial positive sequence) and N_eff kept in [1, N]. The larger variance stands because the
-// sample variance of a few pairs can fall below the measurement noise it contains. With one
-// vector, U is its σ.
+// ρₖ the autocorrelation of the node's valid values at lag k (lags count valid vectors),
+// summed up to the first ρₖ ≤ 0 (a simplified initial positive sequence; Geyer 1992 sums
+// pairs), and N_eff kept in [1, N]. The larger variance stands because the sample variance of
+// a few pairs can fall below the measurement noise it contains. With one vector, U is its σ;
+// without pair uncertainties (--uncertainty off), U = s/√N_eff.
 struct TimeAverage {
   Grid2D grid;
   std::vector<double> mean_u, mean_v, std_u, std_v;

@@ -11,9 +11,12 @@
 // and unresolved motion make them scatter, and their sum is the asymmetry that moves the fitted
 // peak. Its variance is estimated from the one realisation at hand: the Xᵢ are correlated over
 // about a particle image, so the estimator is the lag-window sum Σᵢ Σⱼ w(i − j) Xᵢ Xⱼ with
-// Bartlett weights out to lag L (positive semi-definite, and exact for the variance of a sum of
-// terms correlated only within L). L scales with the width σc of the correlation peak, which
-// is √2 times the particle image's σ: L = ⌈lag_per_width · σc⌉. The asymmetry's σ then moves
+// Bartlett weights out to lag L. They keep the estimate ≥ 0 but taper: a correlation at lag k
+// counts (1 − k/(L + 1)) of itself. That is exact for white products (pixel noise) and low
+// where products stay correlated over a few pixels (chance overlaps of unpaired particles:
+// 1.44× low in variance at 10 % out-of-plane loss). L scales with the width σc of the
+// correlation peak, √2 times the particle image's σ: L = ⌈lag_per_width · σc⌉ in [1, 8], and
+// at most (m − 1)/2 so that no lag counts twice around the window. The asymmetry's σ then moves
 // the fit as (R − L) does, R by +δ/2 and L by −δ/2: σx = |∂offset/∂δ|·σ (fit_sensitivity).
 // The same holds along y with e = (0, 1). How the multipass chain uses it: multipass.cpp,
 // FirstRunUncertainty.
