@@ -190,7 +190,8 @@ Action add_piv_command(CLI::App& sub) {
   sub.add_option("--out", o.out_h5, "Result file (HDF5, layout in docs/formats.md)");
   sub.add_option("--csv", o.out_csv, "CSV x,y,u,v,flag of the pair, or of the sequence's mean");
   sub.add_option("--uncertainty", f->uncertainty,
-                 "Uncertainty of each vector: statistics (correlation statistics) or off")
+                 "Uncertainty of each vector: statistics (correlation statistics), peak-ratio "
+                 "(coarser, cheaper) or off")
       ->capture_default_str();
   sub.add_flag("--csv-uncertainty", o.csv_uncertainty,
                "Add sigma_u,sigma_v (px) to the CSV: of the pair, the ensemble field or the "

@@ -145,13 +145,16 @@ struct PassOutput {
   }
 };
 
-// The uncertainty of one window's vector (correlation statistics).
+// The uncertainty of one window's vector by the chosen method.
 VectorUncertainty window_uncertainty(const UncertaintyOptions& options, const CorrelationPeak& peak,
                                      const Correlator& corr) {
+  if (options.method == UncertaintyMethod::peak_ratio) {
+    const double sigma = peak_ratio_uncertainty(peak.peak_ratio());
+    return {sigma, sigma};
+  }
   return correlation_statistics(corr.mean_free_a(), corr.mean_free_b(), corr.size(), peak,
                                 options.lag_per_width);
 }
-
 double max_change(const VectorField2D& before, const VectorField2D& after) {
   double change = 0.0;
   for (std::size_t k = 0; k < after.size(); ++k) {
@@ -279,9 +282,17 @@ bool PivProcessor::wants_second_peak(int run) const {
   return options_.validation.min_peak_ratio > 1.0 || may_be_final(run);
 }
 
-// The first run on the final grid and every run that may be final (FirstRunUncertainty).
+// Correlation statistics: the first run on the final grid and every run that may be final
+// (FirstRunUncertainty). The peak ratio: the runs that may be final.
 bool PivProcessor::wants_uncertainty(int run) const {
-  if (options_.uncertainty.method == UncertaintyMethod::off) return false;
+  switch (options_.uncertainty.method) {
+    case UncertaintyMethod::off:
+      return false;
+    case UncertaintyMethod::peak_ratio:
+      return may_be_final(run);
+    case UncertaintyMethod::statistics:
+      break;
+  }
   return run == uncertainty_run_ || (run > uncertainty_run_ && may_be_final(run));
 }
 
@@ -399,10 +410,11 @@ PivField PivProcessor::process_pair(std::span<const float> a, std::span<const fl
         out.set_uncertainty(k, window_uncertainty(options_.uncertainty, peak, corr));
       }
     }
-    if (run > uncertainty_run_) first_run.combine(out);
+    const bool statistics = options_.uncertainty.method == UncertaintyMethod::statistics;
+    if (statistics && run > uncertainty_run_) first_run.combine(out);
     const bool done =
         finish_pass(options_, run, static_cast<int>(passes_.size()), std::move(out), result, dense);
-    if (run == uncertainty_run_ && want_sigma) first_run.keep(result);
+    if (statistics && run == uncertainty_run_ && want_sigma) first_run.keep(result);
     if (done) break;
     have_predictor = true;
   }
@@ -426,7 +438,9 @@ PivField PivProcessor::process_ensemble(std::size_t pairs, const PairLoader& loa
     const bool want_second = wants_second_peak(run);
     // The ensemble's asymmetry is the sum of the pairs' (independent) asymmetries about the
     // summed plane's peak, at (0, 0) once a predictor has been applied.
-    const bool want_sigma = wants_uncertainty(run);
+    // The peak-ratio model is fitted to single pairs: an ensemble has no σ from it.
+    const bool want_sigma =
+        options_.uncertainty.method == UncertaintyMethod::statistics && wants_uncertainty(run);
     const std::size_t plane_size = static_cast<std::size_t>(pass.plan->size()) * pass.plan->size();
     const std::vector<std::uint8_t> masked_nodes = node_mask(mask, width_, g, n);
     const bool deformed = options_.deform && have_predictor;
@@ -532,10 +546,11 @@ PivField PivProcessor::process_ensemble(std::size_t pairs, const PairLoader& loa
                 fit_sensitivity(peak.y_samples, lag_per_width).per_asymmetry * std::sqrt(var_y)});
       }
     }
-    if (run > uncertainty_run_) first_run.combine(out);
+    const bool statistics = options_.uncertainty.method == UncertaintyMethod::statistics;
+    if (statistics && run > uncertainty_run_) first_run.combine(out);
     const bool done =
         finish_pass(options_, run, static_cast<int>(passes_.size()), std::move(out), result, dense);
-    if (run == uncertainty_run_ && want_sigma) first_run.keep(result);
+    if (statistics && run == uncertainty_run_ && want_sigma) first_run.keep(result);
     if (done) break;
     have_predictor = true;
   }

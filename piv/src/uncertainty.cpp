@@ -185,4 +185,12 @@ VectorUncertainty correlation_statistics(std::span<const float> a, std::span<con
   return {fx.per_asymmetry * std::sqrt(var.x), fy.per_asymmetry * std::sqrt(var.y)};
 }
 
+double peak_ratio_uncertainty(double peak_ratio) {
+  // No second peak (an infinite ratio) leaves the floor C.
+  const double power = std::isfinite(peak_ratio) && peak_ratio > 0.0
+                           ? kPeakRatioA * std::pow(peak_ratio, -kPeakRatioB)
+                           : 0.0;
+  return std::hypot(power, kPeakRatioC);
+}
+
 }  // namespace chutelab::piv

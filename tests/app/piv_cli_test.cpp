@@ -131,6 +131,22 @@ TEST(PivCli, UncertaintyInCsvAndHdf5) {
   EXPECT_EQ(in.info("uncertainty/v").unit, "px");
   EXPECT_EQ(in.attribute_string("uncertainty", "method"), "statistics");
 
+  // The peak-ratio option: σ never below the model's floor.
+  ASSERT_EQ(run("piv " + a + " " + b + " --out " + h5.string() + " --uncertainty peak-ratio", &err),
+            0)
+      << err;
+  {
+    const H5Reader pr(h5);
+    EXPECT_EQ(pr.attribute_string("uncertainty", "method"), "peak-ratio");
+    std::size_t finite = 0;
+    for (float s : pr.read<float>("uncertainty/u")) {
+      if (!std::isfinite(s)) continue;
+      ++finite;
+      EXPECT_GE(s, 0.0255f);
+    }
+    EXPECT_GT(finite, 10u);
+  }
+
   // Off: no uncertainty group; the CSV flag alone is an error naming it.
   ASSERT_EQ(run("piv " + a + " " + b + " --out " + h5.string() + " --uncertainty off", &err), 0)
       << err;

@@ -7,11 +7,13 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "../support/particle_images.hpp"
+#include "../support/piv_uncertainty_conditions.hpp"
 #include "chutelab/piv/multipass.hpp"
 #include "chutelab/piv/sequence.hpp"
 #include "chutelab/piv/status.hpp"
@@ -21,17 +23,11 @@
 namespace chutelab::piv {
 namespace {
 
+using chutelab::testing::Condition;
 using chutelab::testing::DisplacementFn;
 using chutelab::testing::make_particle_pair;
 using chutelab::testing::ParticleImageOptions;
-
-struct Condition {
-  std::string name;
-  ParticleImageOptions images;
-  DisplacementFn truth;
-  // false: a known limit of the method (docs/piv_uncertainty.md), held to σ within 2× only
-  bool calibrated = true;
-};
+using chutelab::testing::uncertainty_conditions;
 
 struct Calibration {
   std::size_t samples = 0;   // vector components compared
@@ -83,54 +79,6 @@ Calibration calibrate(const Condition& c, const PivOptions& options, int pairs) 
   return out;
 }
 
-std::vector<Condition> conditions() {
-  const DisplacementFn uniform = [](double, double) { return std::array<double, 2>{2.3, -1.6}; };
-  const DisplacementFn shear = [](double, double y) {
-    return std::array<double, 2>{0.03 * (y - 128.0), 0.5};
-  };
-  const DisplacementFn vortex = test_vortex(128.0, 128.0);
-  std::vector<Condition> list;
-  const auto add = [&](std::string name, auto change, DisplacementFn truth,
-                       bool calibrated = true) {
-    Condition c{std::move(name), {}, std::move(truth), calibrated};
-    c.images.seed = 40u + static_cast<unsigned>(list.size());
-    change(c.images);
-    list.push_back(std::move(c));
-  };
-  const auto none = [](ParticleImageOptions&) {};
-  add("base: d 2.8 px, 0.04 ppp, noise 2 %", none, uniform);
-  for (double d : {2.0, 3.0, 4.0}) {
-    add(
-        "diameter " + std::to_string(d).substr(0, 3) + " px",
-        [d](ParticleImageOptions& o) { o.diameter_px = d; }, uniform, d < 4.0);
-  }
-  for (double ppp : {0.01, 0.02, 0.08}) {
-    add(
-        "density " + std::to_string(ppp).substr(0, 4) + " ppp",
-        [ppp](ParticleImageOptions& o) { o.density_ppp = ppp; }, uniform);
-  }
-  for (double noise : {0.01, 0.05, 0.10}) {
-    add(
-        "noise " + std::to_string(static_cast<int>(std::lround(100 * noise))) + " %",
-        [noise](ParticleImageOptions& o) { o.noise_fraction = noise; }, uniform, noise == 0.05);
-  }
-  for (double loss : {0.1, 0.2, 0.3}) {
-    add(
-        "out-of-plane loss " + std::to_string(static_cast<int>(std::lround(100 * loss))) + " %",
-        [loss](ParticleImageOptions& o) { o.out_of_plane_loss = loss; }, uniform, false);
-  }
-  add("shear 0.03 px/px", none, shear);
-  add("Oseen vortex, 3 px peak", none, vortex, false);
-  add(
-      "vortex, noise 5 %, loss 20 %",
-      [](ParticleImageOptions& o) {
-        o.noise_fraction = 0.05;
-        o.out_of_plane_loss = 0.2;
-      },
-      vortex, false);
-  return list;
-}
-
 // The issue asks for every condition; the method meets it in those marked calibrated. The others
 // are its known limits: out-of-plane loss is underestimated (σ ≈ 0.6 of the error), the vortex
 // overestimated (1.6×), and the coverage of ±σ leaves 60–76 % at 4 px, 1 % and 10 % noise.
@@ -138,7 +86,7 @@ TEST(PivUncertainty, CorrelationStatisticsMatchTheError) {
   PivOptions options;  // the defaults: 32 → 16 px, 50 %, one repeat, correlation statistics
   std::printf("%-38s %8s %8s %8s %7s %8s\n", "condition", "rms err", "mean σ", "ratio", "≤ σ",
               "outliers");
-  for (const Condition& c : conditions()) {
+  for (const Condition& c : uncertainty_conditions()) {
     const Calibration r = calibrate(c, options, 4);
     const double ratio = r.mean_sigma / r.rms_error;
     std::printf("%-38s %8.4f %8.4f %8.3f %6.1f%% %8zu\n", c.name.c_str(), r.rms_error, r.mean_sigma,
@@ -157,6 +105,42 @@ TEST(PivUncertainty, CorrelationStatisticsMatchTheError) {
       EXPECT_LE(r.within_sigma, 0.90) << c.name;
     }
   }
+}
+
+// The peak-ratio option, fitted by bench/piv_peak_ratio_fit on other seeds of the same
+// conditions: over all of them together the mean σ is within 1.25 of the RMS error. It is the
+// coarse option: it sees noise and lost particles only through the peak ratio, so per
+// condition it is 0.7–2.5× the error (printed for docs/piv_uncertainty.md, held to 3×), and
+// pooled its ±σ holds 82 % of the errors rather than 68 %.
+TEST(PivUncertainty, PeakRatioModelMatchesTheErrorOverAllConditions) {
+  PivOptions options;
+  options.uncertainty.method = UncertaintyMethod::peak_ratio;
+  double sq = 0.0, sigma = 0.0, within = 0.0, n = 0.0;
+  for (const Condition& c : uncertainty_conditions()) {
+    const Calibration r = calibrate(c, options, 4);
+    const double ratio = r.mean_sigma / r.rms_error;
+    std::printf("peak ratio, %-38s rms %.4f  mean σ %.4f  ratio %.3f  ≤ σ %.1f%%\n", c.name.c_str(),
+                r.rms_error, r.mean_sigma, ratio, 100.0 * r.within_sigma);
+    EXPECT_GE(ratio, 1.0 / 3.0) << c.name;
+    EXPECT_LE(ratio, 3.0) << c.name;
+    const double m = static_cast<double>(r.samples);
+    sq += m * r.rms_error * r.rms_error;
+    sigma += m * r.mean_sigma;
+    within += m * r.within_sigma;
+    n += m;
+  }
+  const double ratio = (sigma / n) / std::sqrt(sq / n);
+  std::printf("peak ratio, all conditions: ratio %.3f, ≤ σ %.1f%%\n", ratio, 100.0 * within / n);
+  EXPECT_GE(ratio, 1.0 / 1.25);
+  EXPECT_LE(ratio, 1.25);
+}
+
+// The model itself: the floor C where there is no second peak, and A·PR^(−B) dominating at low
+// ratios (the fit's form, not its numbers).
+TEST(PivUncertainty, PeakRatioModelShape) {
+  EXPECT_DOUBLE_EQ(peak_ratio_uncertainty(std::numeric_limits<double>::infinity()), kPeakRatioC);
+  EXPECT_GT(peak_ratio_uncertainty(1.5), peak_ratio_uncertainty(3.0));
+  EXPECT_NEAR(peak_ratio_uncertainty(1.5), kPeakRatioA * std::pow(1.5, -kPeakRatioB), kPeakRatioC);
 }
 
 // The identity the method rests on: Σ Xᵢ = R(s + e) − R(s − e) for the correlator's own plane.

@@ -36,6 +36,8 @@ enum class DryMask {
 enum class UncertaintyMethod {
   off,
   statistics,  // correlation statistics (Wieneke 2015): from the windows' pixel products
+  peak_ratio,  // from the peak ratio alone (Charonko & Vlachos 2013): cheaper, blind to noise
+               // that does not lower the ratio
 };
 
 enum class Background {
@@ -169,8 +171,8 @@ struct chutelab::EnumNames<chutelab::piv::DryMask> {
 template <>
 struct chutelab::EnumNames<chutelab::piv::UncertaintyMethod> {
   using E = chutelab::piv::UncertaintyMethod;
-  static constexpr std::array<std::pair<E, std::string_view>, 2> table{
-      {{E::off, "off"}, {E::statistics, "statistics"}}};
+  static constexpr std::array<std::pair<E, std::string_view>, 3> table{
+      {{E::off, "off"}, {E::statistics, "statistics"}, {E::peak_ratio, "peak-ratio"}}};
 };
 template <>
 struct chutelab::EnumNames<chutelab::piv::Background> {

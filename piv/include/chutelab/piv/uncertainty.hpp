@@ -20,6 +20,11 @@
 // the fit as (R − L) does, R by +δ/2 and L by −δ/2: σx = |∂offset/∂δ|·σ (fit_sensitivity).
 // The same holds along y with e = (0, 1). How the multipass chain uses it: multipass.cpp,
 // FirstRunUncertainty.
+//
+// The peak-ratio option (Charonko & Vlachos 2013, Meas. Sci. Technol. 24 065301) reads σ off
+// the ratio PR of the highest to the second correlation peak: σ = √[(A·PR^(−B))² + C²], the
+// paper's form without its Gaussian term for PR near 1 (validation leaves none there), with
+// coefficients fitted to chutelab's own errors by bench/piv_peak_ratio_fit.
 
 #include <array>
 #include <span>
@@ -68,5 +73,13 @@ CorrelationPeak samples_at_zero(std::span<const float> plane, int m);
 // from (Correlator::mean_free_a/b), peak the plane's peak.
 VectorUncertainty correlation_statistics(std::span<const float> a, std::span<const float> b, int m,
                                          const CorrelationPeak& peak, double lag_per_width);
+
+// σ of both components from the peak ratio of the final run, px. The coefficients come from
+// bench/piv_peak_ratio_fit (the conditions of the uncertainty tests, other seeds, the defaults):
+// rerun it after changing the PIV chain.
+inline constexpr double kPeakRatioA = 0.3619;  // px
+inline constexpr double kPeakRatioB = 1.727;
+inline constexpr double kPeakRatioC = 0.02552;  // px
+double peak_ratio_uncertainty(double peak_ratio);
 
 }  // namespace chutelab::piv
