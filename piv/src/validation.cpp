@@ -142,15 +142,19 @@ int normalized_median_test(VectorField2D& field, const MedianTestOptions& option
       if (mu.normalised(eps) <= threshold && mv.normalised(eps) <= threshold) continue;
       // Flagged: judged again by its deviation from a robust local fit of the 5×5 neighbours,
       // which follows a resolved gradient or extremum where the median of the 3×3 ring cannot.
-      // On the grid's border the fit reaches from one side only, and it must also explain at
-      // least half of the median's deviation: border windows lose particles across the frame
-      // edge, and the looser fit would excuse their errors of a few tenths of a pixel.
+      // Only a smooth neighbourhood (the fit's residuals within 3ε) can excuse a vector: where
+      // neighbours scatter, as along the edge of the seeded bed, a fit follows the scatter and
+      // kept vectors 0.5 px off that the median rejects. On the grid's border the fit reaches
+      // from one side only, and it must also explain at least half of the median's deviation:
+      // border windows lose particles across the frame edge, and the looser fit would excuse
+      // their errors of a few tenths of a pixel.
       if (options.local_fit) {
         constexpr double kExplained = 0.5;
+        constexpr double kSmooth = 3.0;
         const bool interior = i > 0 && j > 0 && i + 1 < g.nx && j + 1 < g.ny;
         const auto passes = [&](const MedianResidual& fit, const MedianResidual& median) {
           if (median.normalised(eps) <= threshold) return true;  // this component was fine
-          return fit.deviation / (fit.scale + eps) <= threshold &&
+          return fit.scale <= kSmooth * eps && fit.deviation / (fit.scale + eps) <= threshold &&
                  (interior || fit.deviation <= kExplained * median.deviation);
         };
         const MedianResidual fu = local_fit_residual(g, field.u, field.status, i, j, eps);

@@ -18,8 +18,9 @@ namespace chutelab::piv {
 // With options.local_fit (the default) a vector the median flags is judged again: its
 // deviation from a robust least-squares quadratic of the valid vectors in its 5×5
 // neighbourhood (a plane with fewer than 10), normalised by the median of the fit's residuals
-// + ε, must also exceed the threshold; on the grid's border the fit must also explain half of
-// the median's deviation, or the median's verdict stands. The median of a 3×3 ring cuts off
+// + ε, must also exceed the threshold. The median's verdict stands where that median residual
+// exceeds 3ε (a scattered neighbourhood) and, on the grid's border, where the fit explains less
+// than half of the median's deviation. The median of a 3×3 ring cuts off
 // every resolved extremum (a 1.5 px sinusoid of 64 px wavelength lost 13 % of its vectors at
 // 32 → 16 px); the fit follows it, and a spurious neighbour is dropped from the fit before it
 // can bend it (docs/piv_validation.md).
