@@ -45,6 +45,7 @@ constexpr FieldInput kPivFlags[] = {
     {"out_h5", "--out"},
     {"out_csv", "--csv"},
     {"csv_uncertainty", "--csv-uncertainty"},
+    {"uncertainty.method", "--uncertainty"},
     {"passes", "--window"},
     {"passes.window", "--window"},
     {"passes.overlap", "--overlap"},

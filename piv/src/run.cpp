@@ -121,6 +121,10 @@ std::optional<FieldError> validate(const PivRunOptions& o) {
   if (o.csv_uncertainty && o.piv.uncertainty.method == UncertaintyMethod::off) {
     return FieldError{"csv_uncertainty", "needs the uncertainty: it is switched off"};
   }
+  if (o.sequence_options.ensemble && o.piv.uncertainty.method == UncertaintyMethod::peak_ratio) {
+    return FieldError{"uncertainty.method",
+                      "peak-ratio is fitted to single pairs: an ensemble needs statistics or off"};
+  }
   return check_output_files(
       {{o.frame_a, "frame_a"}, {o.frame_b, "frame_b"}, {o.sequence, "sequence"}, {o.mask, "mask"}},
       {{o.out_h5, "out_h5"}, {o.out_csv, "out_csv"}});

@@ -160,6 +160,18 @@ TEST(PivCli, UncertaintyInCsvAndHdf5) {
   EXPECT_NE(err.find("--csv-uncertainty"), std::string::npos) << err;
 }
 
+TEST(PivCli, PeakRatioUncertaintyOfAnEnsembleIsRefused) {
+  TempDir dir;
+  write_pair(dir);
+  std::string err;
+  EXPECT_EQ(run("piv --sequence " + dir.path().string() + " --ensemble --uncertainty peak-ratio" +
+                    " --out " + (dir / "e.h5").string(),
+                &err),
+            1);
+  EXPECT_NE(err.find("--uncertainty"), std::string::npos) << err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "e.h5"));
+}
+
 TEST(PivCli, SequenceWithVelocitiesAndEnsemble) {
   TempDir dir;
   std::vector<Image> frames;
