@@ -155,6 +155,7 @@ VectorUncertainty window_uncertainty(const UncertaintyOptions& options, const Co
   return correlation_statistics(corr.mean_free_a(), corr.mean_free_b(), corr.size(), peak,
                                 options.lag_per_width);
 }
+
 double max_change(const VectorField2D& before, const VectorField2D& after) {
   double change = 0.0;
   for (std::size_t k = 0; k < after.size(); ++k) {
@@ -198,18 +199,25 @@ bool finish_pass(const PivOptions& options, int run, int passes, PassOutput&& ou
 // statistics: σ² = max(σ₁² − (u − u₁)², σ_repeat²). A vector without a first σ (not valid in
 // that run) keeps σ_repeat, which runs low (about ⅔ of the error).
 struct FirstRunUncertainty {
+  FirstRunUncertainty(bool statistics, int run) : enabled(statistics), first_run(run) {}
+
+  bool enabled = false;  // correlation statistics only
+  int first_run = 0;     // the first run on the final grid
   std::vector<double> u, v;
   std::vector<float> sigma_u, sigma_v;
 
-  void keep(const PivField& f) {
+  // Keeps the first run's vectors and σ (after its validation).
+  void keep(int run, const PivField& f) {
+    if (!enabled || run != first_run) return;
     u = f.field.u;
     v = f.field.v;
     sigma_u = f.sigma_u;
     sigma_v = f.sigma_v;
   }
 
-  void combine(PassOutput& out) const {
-    if (sigma_u.size() != out.sigma_u.size()) return;
+  // Corrects a later run's σ before its validation.
+  void combine(int run, PassOutput& out) const {
+    if (!enabled || run <= first_run || sigma_u.size() != out.sigma_u.size()) return;
     const auto one = [](double first, float sigma_first, double now, float& sigma) {
       if (!std::isfinite(sigma_first) || !std::isfinite(first)) return;
       const double change = now - first;
@@ -223,6 +231,15 @@ struct FirstRunUncertainty {
     }
   }
 };
+
+// finish_pass with the first run's uncertainty kept and applied to the runs after it.
+bool finish_run(const PivOptions& options, int run, int passes, PassOutput&& out, PivField& result,
+                VectorField2D& dense, FirstRunUncertainty& first_run) {
+  first_run.combine(run, out);
+  const bool done = finish_pass(options, run, passes, std::move(out), result, dense);
+  first_run.keep(run, result);
+  return done;
+}
 
 }  // namespace
 
@@ -351,7 +368,8 @@ PivField PivProcessor::process_pair(std::span<const float> a, std::span<const fl
   PivField result;
   VectorField2D dense;  // predictor of the coming pass
   bool have_predictor = false;
-  FirstRunUncertainty first_run;
+  FirstRunUncertainty first_run(options_.uncertainty.method == UncertaintyMethod::statistics,
+                                uncertainty_run_);
   bool resampling_ready = false;
   for (int run = 0; run < total_runs(); ++run) {
     const std::size_t p = pass_index(run);
@@ -410,12 +428,10 @@ PivField PivProcessor::process_pair(std::span<const float> a, std::span<const fl
         out.set_uncertainty(k, window_uncertainty(options_.uncertainty, peak, corr));
       }
     }
-    const bool statistics = options_.uncertainty.method == UncertaintyMethod::statistics;
-    if (statistics && run > uncertainty_run_) first_run.combine(out);
-    const bool done =
-        finish_pass(options_, run, static_cast<int>(passes_.size()), std::move(out), result, dense);
-    if (statistics && run == uncertainty_run_ && want_sigma) first_run.keep(result);
-    if (done) break;
+    if (finish_run(options_, run, static_cast<int>(passes_.size()), std::move(out), result, dense,
+                   first_run)) {
+      break;
+    }
     have_predictor = true;
   }
   return result;
@@ -429,7 +445,8 @@ PivField PivProcessor::process_ensemble(std::size_t pairs, const PairLoader& loa
   PivField result;
   VectorField2D dense;
   bool have_predictor = false;
-  FirstRunUncertainty first_run;
+  FirstRunUncertainty first_run(options_.uncertainty.method == UncertaintyMethod::statistics,
+                                uncertainty_run_);
   for (int run = 0; run < total_runs(); ++run) {
     const std::size_t p = pass_index(run);
     const Pass& pass = passes_[p];
@@ -546,12 +563,10 @@ PivField PivProcessor::process_ensemble(std::size_t pairs, const PairLoader& loa
                 fit_sensitivity(peak.y_samples, lag_per_width).per_asymmetry * std::sqrt(var_y)});
       }
     }
-    const bool statistics = options_.uncertainty.method == UncertaintyMethod::statistics;
-    if (statistics && run > uncertainty_run_) first_run.combine(out);
-    const bool done =
-        finish_pass(options_, run, static_cast<int>(passes_.size()), std::move(out), result, dense);
-    if (statistics && run == uncertainty_run_ && want_sigma) first_run.keep(result);
-    if (done) break;
+    if (finish_run(options_, run, static_cast<int>(passes_.size()), std::move(out), result, dense,
+                   first_run)) {
+      break;
+    }
     have_predictor = true;
   }
   return result;
