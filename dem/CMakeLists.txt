@@ -1,12 +1,19 @@
 chutelab_add_library(dem
   SOURCES
     src/case.cpp
+    src/config.cpp
     src/contact.cpp
     src/contact_batch.cpp
+    src/forces.cpp
+    src/integrator.cpp
+    src/neighbor_lists.cpp
     src/pair_scan.cpp
+    src/particle_data.cpp
     src/run.cpp
     src/run_file.cpp
     src/system.cpp
+    src/walls.cpp
+    src/work_split.cpp
   PUBLIC_DEPS
     chutelab::core
 )

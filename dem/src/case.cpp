@@ -10,6 +10,7 @@
 
 #include "chutelab/core/error.hpp"
 #include "chutelab/core/field_error.hpp"
+#include "chutelab/dem/walls.hpp"
 
 namespace chutelab::dem {
 namespace {
@@ -520,14 +521,12 @@ std::optional<std::string> initial_state_problem(const std::vector<ParticleInit>
 std::optional<WallPenetration> wall_penetration(const SystemConfig& config, Vec3 p, double r) {
   const double allowed = 0.01 * r;
   for (const PlaneWall& w : config.planes) {
-    const Vec3 n = (1.0 / norm(w.normal)) * w.normal;
-    Vec3 a1 = w.axis1 - dot(w.axis1, n) * n;
-    a1 = (1.0 / norm(a1)) * a1;
-    const Vec3 rel = p - w.point;
-    const double dn = dot(rel, n);
+    const PlaneGeometry g = plane_geometry(w);
+    const Vec3 rel = p - g.point;
+    const double dn = dot(rel, g.normal);
     // A centre behind the wall counts too: the particle is outside the chute.
-    const bool within = std::abs(dot(rel, a1)) <= w.half_length1 &&
-                        std::abs(dot(rel, cross(n, a1))) <= w.half_length2;
+    const bool within = std::abs(dot(rel, g.axis1)) <= g.half_length1 &&
+                        std::abs(dot(rel, g.axis2)) <= g.half_length2;
     if (within && r - dn > allowed) return WallPenetration{w.name, r - dn};
   }
   for (const HalfCylinderWall& c : config.cylinders) {

@@ -53,6 +53,34 @@ TEST(PlaneWall, FiniteRectangleOnlyActsInsideItsExtent) {
   EXPECT_GT(velocity(s, 3).y, 0.9);  // bounced (en = 0.96)
 }
 
+TEST(WallEnergy, BoundedWallsStoreEnergyOnlyWhereTheyPush) {
+  // Particles at rest pressed 0.1 mm into walls: inside a wall's extent the contact stores
+  // ½·kn·δ² (the tangential spring is still zero); beyond a rectangle's edge or the half
+  // cylinder's z range there is no contact, and no energy, as the force pass sees it.
+  SystemConfig c = glass_config();
+  add_plane(c, PlaneWall{"plate", {0, 0, 0}, {0, 1, 0}, {0, 0, 1}, 0.01, 0.02},
+            ContactParameters{});
+  c.cylinders.push_back({"trough", 0.04, 0.1, 0.2});
+  c.pair_pw.push_back(ContactParameters{});
+  System s(c);
+  const double r = 0.0015, depth = 1e-4;
+  const double R = 0.04, rho = R - r + depth;  // centre distance from the cylinder's axis
+  s.add_particles({particle(1, {0.015, r - depth, 0.005}),  // on the plate
+                   particle(2, {0.025, r - depth, 0.005}),  // beyond its x extent
+                   particle(3, {0.0, R - rho, 0.15}),       // in the trough
+                   particle(4, {0.0, R - rho, 0.25})});     // beyond its z range
+  s.run(1);  // the energy is that of the contacts of the last force pass
+  // The overlaps where the particles are now (the contact pushed them 9 nm out in the step).
+  const double d_plate = r - position(s, 1).y;
+  const Vec3 p3 = position(s, 3);
+  const double d_trough = std::hypot(p3.x, p3.y - R) + r - R;
+  ASSERT_NEAR(d_plate, depth, 0.01 * depth);
+  ASSERT_NEAR(d_trough, depth, 0.01 * depth);
+  const double expected =
+      0.5 * s.pw(0, 0).kn * d_plate * d_plate + 0.5 * s.pw(0, 1).kn * d_trough * d_trough;
+  EXPECT_NEAR(s.elastic_energy(), expected, 1e-9 * expected);
+}
+
 TEST(FixedParticles, ActAsWallsOfInfiniteMass) {
   // Head-on impact on a fixed bead: the reduced mass is the mobile bead's, so its speed comes
   // back as en·v and the contact lasts tc(m) of eq. 3.8.

@@ -1,0 +1,25 @@
+#include "chutelab/dem/walls.hpp"
+
+namespace chutelab::dem {
+
+PlaneGeometry plane_geometry(const PlaneWall& w) {
+  PlaneGeometry g;
+  g.point = w.point;
+  g.normal = (1.0 / norm(w.normal)) * w.normal;
+  const Vec3 a1 = w.axis1 - dot(w.axis1, g.normal) * g.normal;
+  g.axis1 = (1.0 / norm(a1)) * a1;
+  g.axis2 = cross(g.normal, g.axis1);
+  g.half_length1 = w.half_length1;
+  g.half_length2 = w.half_length2;
+  g.bounded = std::isfinite(w.half_length1) || std::isfinite(w.half_length2);
+  return g;
+}
+
+Walls::Walls(const SystemConfig& config) {
+  for (const PlaneWall& p : config.planes) planes_.push_back(plane_geometry(p));
+  for (const HalfCylinderWall& c : config.cylinders) {
+    cylinders_.push_back({c.radius_m, c.z_min, c.z_max});
+  }
+}
+
+}  // namespace chutelab::dem
