@@ -43,6 +43,14 @@ Action add_dem_command(CLI::App& sub) {
           "dem: %llu steps of %zu particles in %.1f s: %.3g particle-steps/s, %zu snapshots\n",
           static_cast<unsigned long long>(s.steps), s.particles, s.seconds, s.particle_steps_per_s,
           s.snapshots);
+      if (s.chute) {
+        std::fprintf(stderr, "dem: fed %.4g kg (%.4g kg/s), drained %.4g kg (%.4g kg/s)%s%s\n",
+                     s.fed_kg, s.fed_kg_s, s.drained_kg, s.drained_kg_s,
+                     s.skipped_sites ? ", sluice blocked: sites left empty " : "",
+                     s.skipped_sites ? std::to_string(s.skipped_sites).c_str() : "");
+        if (s.spilled)
+          std::fprintf(stderr, "dem: %zu particles fell over a side wall\n", s.spilled);
+      }
     }
   };
 }

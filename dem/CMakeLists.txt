@@ -1,6 +1,7 @@
 chutelab_add_library(dem
   SOURCES
     src/case.cpp
+    src/chute.cpp
     src/config.cpp
     src/contact.cpp
     src/contact_batch.cpp

@@ -47,7 +47,25 @@ constexpr FieldInput kCaseKeys[] = {
     {"frame.omega_rad_s", "frame.omega_rpm"},
     {"frame.z_axis_m", "frame.z_axis"},
     {"frame.gravity_m_s2", "frame.gravity"},
+    {"chute.length_m", "chute.length"},
+    {"chute.width_m", "chute.width"},
+    {"chute.diameter_m", "chute.diameter"},
+    {"chute.side_height_m", "chute.side_height"},
+    {"inflow.mass_rate_kg_s", "inflow.mass_rate"},
+    {"inflow.sluice_height_m", "inflow.sluice_height"},
+    {"inflow.sluice_length_m", "inflow.sluice_length"},
+    {"inflow.species", "inflow.feed"},
+    {"inflow.fractions", "inflow.feed.fraction"},
+    {"inflow.lattice_gap", "inflow.lattice_gap"},
 };
+
+// A library's field error as the case key's one-line error.
+[[noreturn]] void throw_case_field_error(const FieldError& error, const std::string& where) {
+  const std::string key(input_for_field(error.field, kCaseKeys).value_or(error.field));
+  const bool indexed = error.field.find('[') != std::string::npos;
+  throw UserError(
+      "key '" + key + "'" + (indexed ? " of " + error.field : "") + ": " + error.problem, where);
+}
 
 Vec3 vec3(const CaseSection& s, std::string_view key, Vec3 fallback,
           const Range& range = Range::any()) {
@@ -102,8 +120,52 @@ void read_species(const CaseSection& root, DemCase& out) {
   }
 }
 
+// [chute]: the thesis' chutes (chute.hpp), whose walls come before the [[wall]] sections.
+void read_chute(const CaseSection& root, DemCase& out) {
+  if (!root.has("chute")) return;
+  const CaseSection s = root.section("chute");
+  ChuteOptions c;
+  c.shape = parse_enum<ChuteShape>(s.string("shape", "rectangular"), s.location("shape"));
+  const bool rectangular = c.shape == ChuteShape::kRectangular;
+  c.length_m = s.number("length", c.length_m, Range::positive());
+  if (rectangular) {
+    c.width_m = s.number("width", c.width_m, Range::positive());
+  } else {
+    c.diameter_m = s.number("diameter", c.diameter_m, Range::positive());
+  }
+  // The semi-cylinder's side walls stand above its axis; the rectangle's on the base.
+  c.side_height_m =
+      s.number("side_height", rectangular ? 0.045 : 0.5 * c.diameter_m, Range::positive());
+  c.divider = s.boolean("divider", false);
+  if (s.has("rough_species")) {
+    c.rough_species =
+        species_index(out.system.species, s.string("rough_species"), s.location("rough_species"));
+    if (!out.system.species[static_cast<std::size_t>(c.rough_species)].fixed) {
+      throw UserError("key '" + s.key_path("rough_species") +
+                          "' must name a species with fixed = true (the beads stay put)",
+                      s.location("rough_species"));
+    }
+  }
+  c.rough_sides = s.boolean("rough_sides", false);
+  c.rough_divider = s.boolean("rough_divider", false);
+  if (c.rough_species < 0 && (c.rough_sides || c.rough_divider)) {
+    throw UserError("rough_sides and rough_divider need the beads' species: rough_species",
+                    s.location(c.rough_sides ? "rough_sides" : "rough_divider"));
+  }
+  if (c.rough_divider && !c.divider) {
+    throw UserError("rough_divider needs divider = true", s.location("rough_divider"));
+  }
+  double max_d = 0.0;
+  for (const Species& sp : out.system.species) max_d = std::max(max_d, sp.diameter_m);
+  if (const auto e = validate(c, max_d)) throw_case_field_error(*e, s.location("length"));
+  add_chute_walls(c, out.system);
+  out.chute = c;
+}
+
 void read_walls(const CaseSection& root, DemCase& out) {
-  std::vector<std::string> names;
+  std::vector<std::string> names;  // with the chute's
+  for (const auto& p : out.system.planes) names.push_back(p.name);
+  for (const auto& c : out.system.cylinders) names.push_back(c.name);
   for (const CaseSection& w : root.sections("wall")) {
     const std::string type = w.string("type", {"plane", "half_cylinder"});
     const std::string name = w.string("name");
@@ -123,6 +185,7 @@ void read_walls(const CaseSection& root, DemCase& out) {
                         w.location("half_lengths"));
       p.half_length1 = half[0];
       p.half_length2 = half[1];
+      p.two_sided = w.boolean("two_sided", false);
       if (!(norm(p.normal) > 0.0))
         throw UserError("key '" + w.key_path("normal") + "' must not be zero",
                         w.location("normal"));
@@ -192,6 +255,24 @@ void read_contacts(const CaseSection& root, DemCase& out) {
         c.pair_pw[s * W + w] = p;
         have_pw[s * W + w] = 1;
       }
+    }
+  }
+  // A rough chute's beads meet the flowing particles with the particle–particle law and the
+  // smooth base's friction (§5.3: "made equal to friction between the smooth base and flowing
+  // particles"), unless a [[contact]] says otherwise.
+  if (out.chute && out.chute->rough_species >= 0) {
+    const auto rough = static_cast<std::size_t>(out.chute->rough_species);
+    const auto base =
+        static_cast<std::size_t>(std::find(walls.begin(), walls.end(), "base") - walls.begin());
+    for (std::size_t i = 0; i < S; ++i) {
+      if (c.species[i].fixed || have_pp[i * S + rough] || !have_pp[i * S + i] ||
+          !have_pw[i * W + base]) {
+        continue;
+      }
+      ContactParameters p = c.pair_pp[i * S + i];
+      p.mu = c.pair_pw[i * W + base].mu;
+      c.pair_pp[i * S + rough] = c.pair_pp[rough * S + i] = p;
+      have_pp[i * S + rough] = have_pp[rough * S + i] = 1;
     }
   }
   for (std::size_t i = 0; i < S; ++i) {
@@ -297,6 +378,102 @@ void read_particles(const CaseSection& root, DemCase& out, const std::filesystem
       }
     }
   }
+}
+
+// The next free particle id.
+std::int64_t next_free_id(const std::vector<ParticleInit>& particles) {
+  std::int64_t next = 0;
+  for (const ParticleInit& p : particles) next = std::max(next, p.id + 1);
+  return next;
+}
+
+// A rough chute's fixed beads join the initial particles.
+void add_rough_beads(DemCase& out) {
+  if (!out.chute || out.chute->rough_species < 0) return;
+  const ChuteOptions& c = *out.chute;
+  const double db = out.system.species[static_cast<std::size_t>(c.rough_species)].diameter_m;
+  const std::vector<ParticleInit> beads =
+      rough_wall_particles(c, c.rough_species, db, next_free_id(out.particles));
+  if (beads.size() + out.particles.size() > kMaxParticles) {
+    throw UserError("the rough chute needs " + std::to_string(beads.size()) + " beads; at most " +
+                        std::to_string(kMaxParticles) + " particles in all",
+                    out.source);
+  }
+  out.particles.insert(out.particles.end(), beads.begin(), beads.end());
+}
+
+// [inflow] with [[inflow.feed]] entries (species, fraction); one mobile species is fed whole
+// without them.
+void read_inflow(const CaseSection& root, DemCase& out) {
+  if (!root.has("inflow")) return;
+  const CaseSection s = root.section("inflow");
+  if (!out.chute) throw UserError("[inflow] feeds a [chute]: the case has none", out.source);
+  InflowOptions o;
+  o.mass_rate_kg_s = s.number("mass_rate", o.mass_rate_kg_s, Range::positive());
+  o.sluice_height_m = s.number("sluice_height", o.sluice_height_m, Range::positive());
+  o.direction = parse_enum<SluiceDirection>(s.string("direction", "base"), s.location("direction"));
+  o.sluice_length_m = s.number("sluice_length", o.sluice_length_m, Range::positive());
+  o.basis =
+      parse_enum<FractionBasis>(s.string("fractions_by", "number"), s.location("fractions_by"));
+  o.seed = static_cast<std::uint64_t>(s.integer("seed", 1, Range::non_negative()));
+  o.lattice_gap = s.number("lattice_gap", o.lattice_gap, Range::closed(0.0, 1.0));
+  const auto& species = out.system.species;
+  for (const CaseSection& f : s.sections("feed")) {
+    const int sp = species_index(species, f.string("species"), f.location("species"));
+    if (species[static_cast<std::size_t>(sp)].fixed) {
+      throw UserError(
+          "species '" + species[static_cast<std::size_t>(sp)].name + "' is fixed: it cannot be fed",
+          f.location("species"));
+    }
+    o.species.push_back(sp);
+    o.fractions.push_back(f.number("fraction", Range::closed(0.0, 1.0)));
+  }
+  if (o.species.empty()) {
+    for (std::size_t k = 0; k < species.size(); ++k) {
+      if (!species[k].fixed) o.species.push_back(static_cast<int>(k));
+    }
+    if (o.species.size() != 1) {
+      throw UserError("[inflow] needs [[inflow.feed]] entries (species, fraction): the case has " +
+                          std::to_string(o.species.size()) + " mobile species",
+                      out.source);
+    }
+    o.fractions = {1.0};
+  }
+  if (o.sluice_height_m > out.chute->side_wall_base() + out.chute->side_height_m) {
+    throw UserError("key '" + s.key_path("sluice_height") +
+                        "' = " + format_number(o.sluice_height_m) + " is above the side walls (" +
+                        format_number(out.chute->side_wall_base() + out.chute->side_height_m) +
+                        " m)",
+                    s.location("sluice_height"));
+  }
+  if (const auto e = validate(o)) throw_case_field_error(*e, s.location("mass_rate"));
+  if (inflow_slab(o, *out.chute, out.system).sites.empty()) {
+    throw UserError("the sluice leaves no room for a particle (sluice_height, lattice_gap)",
+                    s.location("sluice_height"));
+  }
+  o.first_id = next_free_id(out.particles);
+  out.inflow = o;
+}
+
+void read_outflow(const CaseSection& root, DemCase& out) {
+  // A chute drains by default: particles past its end leave the system.
+  if (!out.chute) {
+    if (root.has("outflow")) {
+      throw UserError("[outflow] drains a [chute]: the case has none", out.source);
+    }
+    return;
+  }
+  const CaseSection s = root.section("outflow");
+  OutflowOptions o;
+  o.interval_s = s.number("interval", o.interval_s, Range::positive());
+  o.burden_depth_m = s.number("burden_depth", o.burden_depth_m, Range::positive());
+  o.margin_m = s.number("margin", o.margin_m, Range::positive());
+  if (o.interval_s < out.system.dt_s) {
+    throw UserError("key '" + s.key_path("interval") + "' = " + format_number(o.interval_s) +
+                        " s is shorter than a step (dem.dt)",
+                    s.location("interval"));
+  }
+  out.outflow = o;
 }
 
 }  // namespace
@@ -523,8 +700,9 @@ std::optional<WallPenetration> wall_penetration(const SystemConfig& config, Vec3
   for (const PlaneWall& w : config.planes) {
     const PlaneGeometry g = plane_geometry(w);
     const Vec3 rel = p - g.point;
-    const double dn = dot(rel, g.normal);
-    // A centre behind the wall counts too: the particle is outside the chute.
+    double dn = dot(rel, g.normal);
+    if (g.two_sided) dn = std::abs(dn);
+    // A centre behind a one-sided wall counts too: the particle is outside the chute.
     const bool within = std::abs(dot(rel, g.axis1)) <= g.half_length1 &&
                         std::abs(dot(rel, g.axis2)) <= g.half_length2;
     if (within && r - dn > allowed) return WallPenetration{w.name, r - dn};
@@ -560,19 +738,19 @@ DemCase parse_dem_case(const std::string& text, const std::string& source_name) 
   out.output.checkpoint_interval_s =
       output.number("checkpoint_interval", 0.0, Range::non_negative());
   read_species(root, out);
+  read_chute(root, out);
   read_walls(root, out);
   read_contacts(root, out);
   read_periodic(root, out);
   const std::filesystem::path base = std::filesystem::path(source_name).parent_path();
   read_particles(root, out, base);
+  add_rough_beads(out);
+  read_inflow(root, out);
+  read_outflow(root, out);
   file.reject_unknown_keys();
   // The engine's own checks (tc/20, periodic lengths, geometry), reported by the case's keys.
   if (const auto error = out.system.validate()) {
-    const std::string key(input_for_field(error->field, kCaseKeys).value_or(error->field));
-    const bool indexed = error->field.find('[') != std::string::npos;
-    throw UserError(
-        "key '" + key + "'" + (indexed ? " of " + error->field : "") + ": " + error->problem,
-        key == "dem.dt" ? dem.location("dt") : source_name);
+    throw_case_field_error(*error, error->field == "dt_s" ? dem.location("dt") : source_name);
   }
   if (const auto problem = initial_state_problem(out.particles, out.system)) {
     throw UserError("initial state: " + *problem, source_name);

@@ -178,6 +178,7 @@ std::string describe_physics(const SystemConfig& c) {
     vec(at + ".axis1", p.axis1);
     line(at + ".half_length1", p.half_length1);
     line(at + ".half_length2", p.half_length2);
+    line(at + ".two_sided", p.two_sided ? 1 : 0);
   }
   for (const HalfCylinderWall& h : c.cylinders) {
     const std::string at = "cylinders[" + h.name + "]";

@@ -126,7 +126,19 @@ DemRunSummary run_dem(const DemRunOptions& o) {
                  memory / 1e9, wanted_steps);
   }
   System system(dem_case.system);
+  // The chute's operations: the drain after each of its steps, the feed before the next.
+  std::shared_ptr<Outflow> outflow;
+  std::shared_ptr<Inflow> inflow;
+  if (dem_case.chute && dem_case.outflow) {
+    outflow = std::make_shared<Outflow>(*dem_case.outflow, *dem_case.chute, system.config());
+    system.add_operation(outflow);
+  }
+  if (dem_case.chute && dem_case.inflow) {
+    inflow = std::make_shared<Inflow>(*dem_case.inflow, *dem_case.chute, system.config());
+    system.add_operation(inflow);
+  }
   std::size_t next_snapshot = 0;
+  InflowState fed_before;
   if (o.restart.empty()) {
     system.add_particles(dem_case.particles);
   } else {
@@ -134,6 +146,13 @@ DemRunSummary run_dem(const DemRunOptions& o) {
     Checkpoint c = read_checkpoint(o.restart, system.config());
     next_snapshot = c.next_snapshot;
     system.restore(std::move(c.particles), c.time, c.steps, c.springs);
+    if (inflow && !c.inflow) {
+      fail("restart", "the checkpoint has no inflow state: it is not of this chute case");
+    }
+    if (inflow) {
+      inflow->restore(*c.inflow);
+      fed_before = *c.inflow;
+    }
   }
   if (system.step_count() >= total) {
     fail(!o.restart.empty() ? "restart"
@@ -193,6 +212,8 @@ DemRunSummary run_dem(const DemRunOptions& o) {
     run.write_snapshot(system);
     if (csv) write_trajectory_rows(*csv, system, o.trajectory_ids);
   };
+  const InflowState* feed_state = inflow ? &inflow->state() : nullptr;
+  const double start_time = system.time();
   if (o.restart.empty()) snapshot();  // the initial state
 
   const auto start = std::chrono::steady_clock::now();
@@ -229,7 +250,8 @@ DemRunSummary run_dem(const DemRunOptions& o) {
     if (is_snapshot(step)) snapshot();
     if (ckpt_every && step % ckpt_every == 0 && step < total) {
       system.prepare_checkpoint();
-      write_checkpoint(checkpoint, system, next_snapshot + run.snapshots(), dem_case.text);
+      write_checkpoint(checkpoint, system, next_snapshot + run.snapshots(), dem_case.text,
+                       feed_state);
       last_checkpoint = checkpoint;
     }
   }
@@ -237,7 +259,12 @@ DemRunSummary run_dem(const DemRunOptions& o) {
   // It is committed with the other outputs: all of them appear, or none.
   system.prepare_checkpoint();
   H5Writer final_checkpoint(checkpoint);
-  write_checkpoint(final_checkpoint, system, next_snapshot + run.snapshots(), dem_case.text);
+  write_checkpoint(final_checkpoint, system, next_snapshot + run.snapshots(), dem_case.text,
+                   feed_state);
+  if (inflow || outflow) {
+    run.write_chute(inflow.get(), outflow.get(), dem_case.outflow.value_or(OutflowOptions{}),
+                    system.config().frame);
+  }
   progress.finish();
   OutputSet outputs;
   outputs.add([&] { run.finish(); }, [&] { run.publish(); });
@@ -252,6 +279,18 @@ DemRunSummary run_dem(const DemRunOptions& o) {
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   s.particle_steps_per_s =
       s.seconds > 0 ? static_cast<double>(s.steps) * s.particles / s.seconds : 0;
+  const double simulated = system.time() - start_time;
+  if (inflow || outflow) s.chute = true;
+  if (inflow) {
+    s.fed_kg = inflow->state().mass_kg - fed_before.mass_kg;
+    s.skipped_sites = inflow->state().skipped - fed_before.skipped;
+  }
+  if (outflow) {
+    s.drained_kg = outflow->mass_kg();
+    for (const ExitRecord& r : outflow->records()) s.spilled += r.spilled ? 1 : 0;
+  }
+  s.fed_kg_s = simulated > 0 ? s.fed_kg / simulated : 0.0;
+  s.drained_kg_s = simulated > 0 ? s.drained_kg / simulated : 0.0;
   return s;
 }
 

@@ -157,15 +157,76 @@ void RunWriter::publish() {
   xmf_->publish();
 }
 
+void RunWriter::write_chute(const Inflow* inflow, const Outflow* outflow,
+                            const OutflowOptions& drain, const FrameOptions& frame) {
+  const auto series = [&](const std::string& g, const std::vector<std::pair<double, double>>& h,
+                          const char* what) {
+    std::vector<double> t, m;
+    for (const auto& [time, mass] : h) {
+      t.push_back(time);
+      m.push_back(mass);
+    }
+    out_.write<double>(g + "/time", t, {t.size()}, {"s", "simulated time"});
+    out_.write<double>(g + "/mass", m, {m.size()}, {"kg", what});
+  };
+  if (inflow) {
+    const InflowSlab& slab = inflow->slab();
+    const InflowState& st = inflow->state();
+    series("chute/inflow", inflow->history(), "mass fed since the start, cumulative");
+    out_.set_attribute("chute/inflow", "slab_sites", static_cast<std::int64_t>(slab.sites.size()));
+    out_.set_attribute("chute/inflow", "lattice_spacing_m", slab.spacing_m);
+    out_.set_attribute("chute/inflow", "speed_m_s", slab.speed_m_s);
+    out_.set_attribute("chute/inflow", "period_s", slab.period_s);
+    out_.set_attribute("chute/inflow", "inserted", static_cast<std::int64_t>(st.inserted));
+    out_.set_attribute("chute/inflow", "skipped_sites", static_cast<std::int64_t>(st.skipped));
+  }
+  if (outflow) {
+    series("chute/outflow", outflow->history(), "mass drained since the start, cumulative");
+    const std::vector<ExitRecord>& r = outflow->records();
+    const std::size_t n = r.size();
+    std::vector<double> t(n), pos(3 * n), vel(3 * n), fall(n), radius(n);
+    std::vector<std::int64_t> id(n);
+    std::vector<std::int32_t> species(n), spilled(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      t[k] = r[k].time_s;
+      id[k] = r[k].id;
+      species[k] = r[k].species;
+      spilled[k] = r[k].spilled ? 1 : 0;
+      const Vec3 p = r[k].position, v = r[k].velocity;
+      for (int a = 0; a < 3; ++a) {
+        pos[3 * k + a] = a == 0 ? p.x : a == 1 ? p.y : p.z;
+        vel[3 * k + a] = a == 0 ? v.x : a == 1 ? v.y : v.z;
+      }
+      const BurdenLanding land = burden_landing(p, v, frame, drain.burden_depth_m);
+      fall[k] = land.fall_time_s;
+      radius[k] = land.radius_m;
+    }
+    const std::string g = "chute/exits";
+    out_.write<double>(g + "/time", t, {n}, {"s", "when the particle was removed"});
+    out_.write<std::int64_t>(g + "/id", id, {n}, {"", "particle id"});
+    out_.write<std::int32_t>(g + "/species", species, {n}, {"", "species index (/species)"});
+    out_.write<double>(g + "/position", pos, {n, 3}, {"m", "centre when removed, chute frame"});
+    out_.write<double>(g + "/velocity", vel, {n, 3},
+                       {"m/s", "velocity when removed, co-rotating frame"});
+    out_.write<std::int32_t>(g + "/spilled", spilled, {n},
+                             {"", "1: fell over a side wall, 0: left past the end"});
+    out_.write<double>(g + "/landing_radius", radius, {n},
+                       {"m", "distance from the rotation axis on the burden surface (eq. 6.7)"});
+    out_.write<double>(g + "/fall_time", fall, {n}, {"s", "free fall to the burden (eq. 6.6)"});
+    out_.set_attribute(g, "burden_depth_m", drain.burden_depth_m);
+  }
+}
+
 void write_checkpoint(const std::filesystem::path& path, const System& system,
-                      std::size_t next_snapshot, const std::string& case_text) {
+                      std::size_t next_snapshot, const std::string& case_text,
+                      const InflowState* inflow) {
   H5Writer out(path);
-  write_checkpoint(out, system, next_snapshot, case_text);
+  write_checkpoint(out, system, next_snapshot, case_text, inflow);
   out.commit();
 }
 
 void write_checkpoint(H5Writer& out, const System& system, std::size_t next_snapshot,
-                      const std::string& case_text) {
+                      const std::string& case_text, const InflowState* inflow) {
   out.write_provenance(case_text);
   out.set_attribute("/", "physics", describe_physics(system.config()));
   out.set_attribute("/", "format", std::string(kCheckpointFormat));
@@ -208,6 +269,14 @@ void write_checkpoint(H5Writer& out, const System& system, std::size_t next_snap
   out.set_attribute("/", "step", static_cast<std::int64_t>(system.step_count()));
   out.set_attribute("/", "next_snapshot", static_cast<std::int64_t>(next_snapshot));
   out.set_attribute("/", "dt_s", system.config().dt_s);
+  if (inflow) {
+    out.create_group("inflow");
+    out.set_attribute("inflow", "slabs", static_cast<std::int64_t>(inflow->slabs));
+    out.set_attribute("inflow", "inserted", static_cast<std::int64_t>(inflow->inserted));
+    out.set_attribute("inflow", "skipped", static_cast<std::int64_t>(inflow->skipped));
+    out.set_attribute("inflow", "mass_kg", inflow->mass_kg);
+    out.set_attribute("inflow", "next_id", inflow->next_id);
+  }
 }
 
 Checkpoint read_checkpoint(const std::filesystem::path& path, const SystemConfig& config) {
@@ -259,6 +328,15 @@ Checkpoint read_checkpoint(const std::filesystem::path& path, const SystemConfig
   c.time = in.attribute_double("/", "time");
   c.steps = static_cast<std::uint64_t>(in.attribute_int("/", "step"));
   c.next_snapshot = static_cast<std::size_t>(in.attribute_int("/", "next_snapshot"));
+  if (in.exists("inflow")) {
+    InflowState s;
+    s.slabs = static_cast<std::uint64_t>(in.attribute_int("inflow", "slabs"));
+    s.inserted = static_cast<std::uint64_t>(in.attribute_int("inflow", "inserted"));
+    s.skipped = static_cast<std::uint64_t>(in.attribute_int("inflow", "skipped"));
+    s.mass_kg = in.attribute_double("inflow", "mass_kg");
+    s.next_id = in.attribute_int("inflow", "next_id");
+    c.inflow = s;
+  }
   return c;
 }
 

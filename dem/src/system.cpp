@@ -99,7 +99,7 @@ void System::remove_particles(const std::vector<std::int64_t>& ids) {
 }
 
 void System::add_operation(std::shared_ptr<Operation> operation) {
-  CHUTELAB_ASSERT(operation && operation->period_steps() >= 1);
+  CHUTELAB_ASSERT(operation);
   operations_.push_back(std::move(operation));
 }
 
@@ -186,7 +186,9 @@ double System::start_step(bool finish_previous) {
 void System::apply_operations() {
   for (const StepPoint point : {StepPoint::kAfterStep, StepPoint::kBeforeStep}) {
     for (const auto& op : operations_) {
-      if (op->point() == point && counters_.steps % op->period_steps() == 0) op->apply(*this);
+      if (op->point() == point && op->next_step(counters_.steps) == counters_.steps) {
+        op->apply(*this);
+      }
     }
   }
 }
@@ -196,7 +198,7 @@ void System::run(std::uint64_t steps) {
   for (std::uint64_t s = 0; s < steps; ++s) {
     const std::uint64_t next = counters_.steps + (open ? 1 : 0);
     const bool due = std::any_of(operations_.begin(), operations_.end(),
-                                 [&](const auto& op) { return next % op->period_steps() == 0; });
+                                 [&](const auto& op) { return op->next_step(next) == next; });
     if (due) {
       if (open) finish_step();
       open = false;

@@ -12,6 +12,7 @@ PlaneGeometry plane_geometry(const PlaneWall& w) {
   g.half_length1 = w.half_length1;
   g.half_length2 = w.half_length2;
   g.bounded = std::isfinite(w.half_length1) || std::isfinite(w.half_length2);
+  g.two_sided = w.two_sided;
   return g;
 }
 

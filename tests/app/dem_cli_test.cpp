@@ -154,6 +154,119 @@ TEST(DemCli, RestartFromTheMidRunCheckpointIsBitwiseIdentical) {
   EXPECT_NE(b.velocity, full.read(3).velocity);
 }
 
+// A short rough chute, fed and drained, rotating: the thesis' runs in miniature.
+const char* kChuteCase = R"([dem]
+dt = 2.5e-6
+duration = 0.03
+
+[frame]
+inclination_deg = 30
+omega_rpm = 16
+z_axis = 0.02
+
+[output]
+snapshot_interval = 0.005
+checkpoint_interval = 0.015
+
+[chute]
+length = 0.06
+width = 0.024
+side_height = 0.02
+rough_species = "base"
+
+[inflow]
+mass_rate = 0.2
+sluice_height = 0.015
+
+[outflow]
+interval = 2.5e-4
+
+[[species]]
+name = "glass"
+diameter = 0.003
+density = 2550
+
+[[species]]
+name = "base"
+diameter = 0.003
+density = 2550
+fixed = true
+
+[[contact]]
+species_a = "glass"
+species_b = "glass"
+kn = 1000
+en = 0.96
+et = 0.33
+mu = 0.1
+
+[[wall_contact]]
+species = "*"
+wall = "*"
+kn = 1000
+en = 0.96
+et = 0.33
+mu = 0.22
+)";
+
+TEST(DemCli, ChuteRunFeedsDrainsAndRestartsBitForBit) {
+  TempDir dir;
+  write(dir / "chute.toml", kChuteCase);
+  const std::string c = (dir / "chute.toml").string();
+  std::string err;
+  ASSERT_EQ(run("dem " + c + " --out " + (dir / "full.h5").string(), &err), 0) << err;
+  {
+    const H5Reader in(dir / "full.h5");
+    const auto fed = in.read<double>("chute/inflow/mass", {kAnyExtent});
+    const auto t = in.read<double>("chute/inflow/time", {kAnyExtent});
+    ASSERT_GT(fed.size(), 5u);
+    // The rate between the first slab and the last, against the case's 0.2 kg/s.
+    EXPECT_NEAR((fed.back() - fed.front()) / (t.back() - t.front()), 0.2, 0.004);
+    EXPECT_TRUE(in.exists("chute/exits/landing_radius"));
+    // The rough base: 8 beads across (0.024 / 0.003), 20 along, fixed where they were put.
+    const dem::RunReader run_file(dir / "full.h5");
+    const dem::Snapshot last = run_file.read(run_file.snapshot_count() - 1);
+    std::size_t beads = 0;
+    for (auto s : last.species) beads += s == 1 ? 1 : 0;
+    EXPECT_EQ(beads, 8u * 20u);
+  }
+  // The same run broken at its mid-run checkpoint: the feed continues where it was.
+  ASSERT_EQ(run("dem " + c + " --duration 0.015 --out " + (dir / "first.h5").string() +
+                " --checkpoint " + (dir / "mid.h5").string()),
+            0);
+  ASSERT_EQ(run("dem " + c + " --restart " + (dir / "mid.h5").string() + " --out " +
+                    (dir / "second.h5").string() + " --checkpoint " + (dir / "end.h5").string(),
+                &err),
+            0)
+      << err;
+  const dem::RunReader full(dir / "full.h5"), second(dir / "second.h5");
+  const dem::Snapshot a = full.read(full.snapshot_count() - 1);
+  const dem::Snapshot b = second.read(second.snapshot_count() - 1);
+  EXPECT_EQ(a.time, b.time);
+  EXPECT_EQ(a.id, b.id);
+  EXPECT_EQ(a.position, b.position);  // bit for bit
+  EXPECT_EQ(a.velocity, b.velocity);
+}
+
+TEST(DemCli, EveryShippedCaseStarts) {
+  // cases/: the thesis' runs; each must start and run 2 steps (the issue's --duration 0.005 is
+  // scripts/check_cases.sh, which CI runs: 2000 steps of each is a minute in all).
+  const std::filesystem::path dir = std::filesystem::path(CHUTELAB_SOURCE_DIR) / "cases";
+  TempDir out;
+  int count = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (entry.path().extension() != ".toml") continue;
+    ++count;
+    std::string err;
+    EXPECT_EQ(run("--quiet dem " + entry.path().string() + " --duration 5e-6 --out " +
+                      (out / "run.h5").string(),
+                  &err),
+              0)
+        << entry.path() << ": " << err;
+  }
+  EXPECT_GE(count, 30);
+}
+
 TEST(DemCli, BadCaseFilesAreOneLineErrorsAndLeaveNoOutput) {
   TempDir dir;
   const std::string out = " --out " + (dir / "o.h5").string();
@@ -185,6 +298,21 @@ TEST(DemCli, BadCaseFilesAreOneLineErrorsAndLeaveNoOutput) {
                "0.33\nmu = 0.1\n",
                ""),
        "no [[contact]] for species glass and glass"},
+      {"unknown chute key", replace(kChuteCase, "length = 0.06", "length = 0.06\nlenght = 0.9"),
+       "unknown key 'chute.lenght'"},
+      {"unknown chute shape",
+       replace(kChuteCase, "length = 0.06", "length = 0.06\nshape = \"round\""),
+       "'round' is not one of: rectangular, semi_cylindrical"},
+      {"rough beads that move",
+       replace(kChuteCase, "rough_species = \"base\"", "rough_species = \"glass\""),
+       "must name a species with fixed = true"},
+      {"chute narrower than four beads", replace(kChuteCase, "width = 0.024", "width = 0.01"),
+       "key 'chute.width': 0.01 m is too narrow"},
+      {"sluice above the side walls",
+       replace(kChuteCase, "sluice_height = 0.015", "sluice_height = 0.05"),
+       "key 'inflow.sluice_height' = 0.05 is above the side walls"},
+      {"inflow without a chute", std::string(kCase) + "\n[inflow]\nmass_rate = 1\n",
+       "[inflow] feeds a [chute]"},
   };
   for (const auto& c : cases) {
     write(dir / "bad.toml", c.text);

@@ -1,5 +1,6 @@
 chutelab_add_test(dem_tests
   SOURCES
+    chute_test.cpp
     contact_test.cpp
     lists_test.cpp
     motion_test.cpp

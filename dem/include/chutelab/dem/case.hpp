@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "chutelab/core/case_file.hpp"
+#include "chutelab/dem/chute.hpp"
 #include "chutelab/dem/system.hpp"
 
 namespace chutelab::dem {
@@ -24,7 +25,11 @@ struct OutputOptions {
 
 struct DemCase {
   SystemConfig system;
-  std::vector<ParticleInit> particles;
+  std::vector<ParticleInit> particles;  // with a rough chute's fixed beads
+  // A chute case ([chute], [inflow], [outflow]): its walls are in `system` already.
+  std::optional<ChuteOptions> chute;
+  std::optional<InflowOptions> inflow;
+  std::optional<OutflowOptions> outflow;
   double duration_s = 1.0;
   OutputOptions output;
   std::string text;    // the case file, recorded in the run file

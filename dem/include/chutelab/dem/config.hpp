@@ -24,8 +24,9 @@ struct Species {
   double inertia() const { return 0.4 * mass() * radius() * radius(); }  // solid sphere
 };
 
-// A plane wall, one-sided: particles stay on the side its normal points to. With finite half
-// extents it is a rectangle centred on `point` spanned by axis1 and normal × axis1.
+// A plane wall, one-sided: particles stay on the side its normal points to; a two-sided one (a
+// thin divider) keeps each particle on the side it is on. With finite half extents it is a
+// rectangle centred on `point` spanned by axis1 and normal × axis1.
 struct PlaneWall {
   std::string name;
   Vec3 point;
@@ -33,6 +34,7 @@ struct PlaneWall {
   Vec3 axis1{0.0, 0.0, 1.0};
   double half_length1 = std::numeric_limits<double>::infinity();
   double half_length2 = std::numeric_limits<double>::infinity();
+  bool two_sided = false;
 };
 
 // The inside of a semi-cylindrical chute: axis along z through (0, radius), so its lowest line

@@ -25,6 +25,12 @@ struct DemRunSummary {
   std::size_t snapshots = 0;
   double seconds = 0.0;
   double particle_steps_per_s = 0.0;
+  // A chute case's feed and drain over this run (kg, kg/s); zero without them.
+  bool chute = false;
+  double fed_kg = 0.0, drained_kg = 0.0;
+  double fed_kg_s = 0.0, drained_kg_s = 0.0;  // over the run's simulated time
+  std::uint64_t skipped_sites = 0;            // inflow sites left empty (a blocked sluice)
+  std::size_t spilled = 0;                    // particles that fell over a side wall
 };
 
 // Limits checked before a run starts (docs/dem.md "Limits"), with the particle limits of case.hpp.

@@ -24,6 +24,10 @@ class RunWriter {
   // Opens RUN.h5.tmp; the file and its .xmf sidecar appear under their names at publish().
   RunWriter(std::filesystem::path path, const DemCase& dem_case);
   void write_snapshot(const System& system);
+  // A chute's feed and drain (group /chute): fed and drained mass over time, and every particle
+  // that left, with where it lands on the burden surface (eq. 6.1–6.7). Either may be null.
+  void write_chute(const Inflow* inflow, const Outflow* outflow, const OutflowOptions& drain,
+                   const FrameOptions& frame);
   void finish();   // closes RUN.h5.tmp and writes RUN.xmf.tmp (a full disk: UserError)
   void publish();  // renames both into place
   void commit() {
@@ -59,15 +63,17 @@ struct Checkpoint {
   std::vector<System::PairSpring> springs;
   std::size_t next_snapshot = 0;
   double dt_s = 0.0;
+  std::optional<InflowState> inflow;  // a chute's feed, where it was
 };
 
 // Writes the full state (after System::prepare_checkpoint) into `out`, with the physics of the
 // configuration (describe_physics) that a restart must match.
 void write_checkpoint(H5Writer& out, const System& system, std::size_t next_snapshot,
-                      const std::string& case_text);
+                      const std::string& case_text, const InflowState* inflow = nullptr);
 // The same, committed under its name at once.
 void write_checkpoint(const std::filesystem::path& path, const System& system,
-                      std::size_t next_snapshot, const std::string& case_text);
+                      std::size_t next_snapshot, const std::string& case_text,
+                      const InflowState* inflow = nullptr);
 // Reads a checkpoint and checks it fits the configuration: every physical setting (species,
 // walls, contacts, periodic box, frame, dt, skin) must be the one it was written with, and a
 // difference is a UserError naming the first setting that differs.

@@ -31,16 +31,30 @@ class System;
 // finished state) or before the next one starts. After-step operations run first.
 enum class StepPoint { kAfterStep, kBeforeStep };
 
-// An updater or analyzer called at a fixed point of the step (HOOMD's Updater and Analyzer):
-// between steps k − 1 and k when k is a multiple of its period. Particles an operation adds
+// An updater or analyzer called at a fixed point of the step (HOOMD's Updater and Analyzer),
+// between steps k − 1 and k for the step counts k it asks for. Particles an operation adds
 // start with zero force (inserted where nothing touches them); one it removes leaves its last
 // contact forces on its partners for the half kick that follows, then the lists are rebuilt.
 class Operation {
  public:
   virtual ~Operation() = default;
   virtual StepPoint point() const = 0;
-  virtual std::uint64_t period_steps() const = 0;  // ≥ 1
+  // The first step count ≥ now at which it runs.
+  virtual std::uint64_t next_step(std::uint64_t now) const = 0;
   virtual void apply(System& system) = 0;
+};
+
+// An operation every `period` steps (≥ 1), at step counts that are multiples of it.
+class PeriodicOperation : public Operation {
+ public:
+  explicit PeriodicOperation(std::uint64_t period) : period_(period) {}
+  std::uint64_t next_step(std::uint64_t now) const override {
+    return (now + period_ - 1) / period_ * period_;
+  }
+  std::uint64_t period() const { return period_; }
+
+ private:
+  std::uint64_t period_;
 };
 
 // Statistics for progress reports and tests.

@@ -15,6 +15,7 @@ struct PlaneGeometry {
   Vec3 point, normal, axis1, axis2;
   double half_length1, half_length2;
   bool bounded;
+  bool two_sided;
 };
 PlaneGeometry plane_geometry(const PlaneWall& wall);
 
@@ -29,7 +30,8 @@ struct WallContact {
 };
 
 // A one-sided plane touches a sphere whose centre is within a radius of it (either side: a
-// particle pushed through by less than its radius is pushed back), inside its extents.
+// particle pushed through by less than its radius is pushed back), inside its extents; a
+// two-sided one pushes it away on the side its centre is.
 inline bool plane_contact(const PlaneGeometry& g, Vec3 r, double radius, WallContact& c) {
   const Vec3 rel = r - g.point;
   const double dn = dot(rel, g.normal);
@@ -37,6 +39,10 @@ inline bool plane_contact(const PlaneGeometry& g, Vec3 r, double radius, WallCon
   if (g.bounded && !(std::abs(dot(rel, g.axis1)) <= g.half_length1 &&
                      std::abs(dot(rel, g.axis2)) <= g.half_length2)) {
     return false;
+  }
+  if (g.two_sided && dn < 0.0) {
+    c = {g.normal, radius + dn};
+    return true;
   }
   c = {-1.0 * g.normal, radius - dn};
   return true;
