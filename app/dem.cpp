@@ -50,6 +50,7 @@ Action add_dem_command(CLI::App& sub) {
                      s.skipped_sites ? std::to_string(s.skipped_sites).c_str() : "");
         if (s.spilled)
           std::fprintf(stderr, "dem: %zu particles fell over a side wall\n", s.spilled);
+        std::fputs(s.measurements.c_str(), stderr);
       }
     }
   };

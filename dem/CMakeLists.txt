@@ -7,6 +7,7 @@ chutelab_add_library(dem
     src/contact_batch.cpp
     src/forces.cpp
     src/integrator.cpp
+    src/measure.cpp
     src/neighbor_lists.cpp
     src/pair_scan.cpp
     src/particle_data.cpp

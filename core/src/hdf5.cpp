@@ -395,6 +395,14 @@ void H5Writer::finish() {
   if (H5Fclose(file) < 0) impl_->fail("cannot write HDF5 file", final_path_);
 }
 
+void H5Writer::reopen() {
+  CHUTELAB_ASSERT(!committed_ && impl_->file < 0);
+  const Id fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+  H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V110, H5F_LIBVER_V110);
+  impl_->file = H5Fopen(tmp_path_.string().c_str(), H5F_ACC_RDWR, fapl.get());
+  if (impl_->file < 0) impl_->fail("cannot reopen HDF5 file", final_path_);
+}
+
 void H5Writer::publish() {
   CHUTELAB_ASSERT(!committed_ && impl_->file < 0);
   rename_into_place(tmp_path_, final_path_);

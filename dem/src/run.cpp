@@ -13,6 +13,7 @@
 #include "chutelab/core/progress.hpp"
 #include "chutelab/core/run_context.hpp"
 #include "chutelab/dem/case.hpp"
+#include "chutelab/dem/measure.hpp"
 #include "chutelab/dem/run_file.hpp"
 
 namespace chutelab::dem {
@@ -261,13 +262,25 @@ DemRunSummary run_dem(const DemRunOptions& o) {
   H5Writer final_checkpoint(checkpoint);
   write_checkpoint(final_checkpoint, system, next_snapshot + run.snapshots(), dem_case.text,
                    feed_state);
-  if (inflow || outflow) {
-    run.write_chute(inflow.get(), outflow.get(), dem_case.outflow.value_or(OutflowOptions{}),
-                    system.config().frame);
+  if (dem_case.chute) {
+    run.write_chute(*dem_case.chute, inflow.get(), outflow.get(),
+                    dem_case.outflow.value_or(OutflowOptions{}), system.config().frame);
   }
   progress.finish();
   OutputSet outputs;
-  outputs.add([&] { run.finish(); }, [&] { run.publish(); });
+  std::optional<Measurements> measured;
+  outputs.add(
+      [&] {
+        run.finish();
+        // A chute run is measured from its own snapshots (read back from the unpublished
+        // file), and the measurements join it.
+        if (!dem_case.chute) return;
+        measured = measure_run(run.h5().unpublished_path(), o.measure);
+        run.h5().reopen();
+        write_measurements(run.h5(), *measured, "measurements");
+        run.h5().finish();
+      },
+      [&] { run.publish(); });
   if (csv) outputs.add([&] { csv->finish(); }, [&] { csv->publish(); });
   outputs.add([&] { final_checkpoint.finish(); }, [&] { final_checkpoint.publish(); });
   outputs.commit();
@@ -290,6 +303,7 @@ DemRunSummary run_dem(const DemRunOptions& o) {
     for (const ExitRecord& r : outflow->records()) s.spilled += r.spilled ? 1 : 0;
   }
   s.fed_kg_s = simulated > 0 ? s.fed_kg / simulated : 0.0;
+  if (measured) s.measurements = summarize(*measured);
   s.drained_kg_s = simulated > 0 ? s.drained_kg / simulated : 0.0;
   return s;
 }

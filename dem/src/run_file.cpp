@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "chutelab/core/atomic_file.hpp"
+#include "chutelab/core/enum_names.hpp"
 #include "chutelab/core/error.hpp"
 
 namespace chutelab::dem {
@@ -157,8 +158,16 @@ void RunWriter::publish() {
   xmf_->publish();
 }
 
-void RunWriter::write_chute(const Inflow* inflow, const Outflow* outflow,
+void RunWriter::write_chute(const ChuteOptions& chute, const Inflow* inflow, const Outflow* outflow,
                             const OutflowOptions& drain, const FrameOptions& frame) {
+  out_.create_group("chute");
+  out_.set_attribute("chute", "shape", std::string(enum_to_string(chute.shape)));
+  out_.set_attribute("chute", "length_m", chute.length_m);
+  out_.set_attribute("chute", "half_width_m", chute.half_width());
+  out_.set_attribute("chute", "top_m", chute.side_wall_base() + chute.side_height_m);
+  out_.set_attribute("chute", "inclination_rad", frame.inclination_rad);
+  out_.set_attribute("chute", "omega_rad_s", frame.omega_rad_s);
+  out_.set_attribute("chute", "z_axis_m", frame.z_axis_m);
   const auto series = [&](const std::string& g, const std::vector<std::pair<double, double>>& h,
                           const char* what) {
     std::vector<double> t, m;

@@ -61,6 +61,11 @@ class H5Writer {
   void finish();
   // Renames the finished file into place.
   void publish();
+  // Opens the finished, unpublished file again for more datasets (results computed by reading
+  // it back); finish() closes it again.
+  void reopen();
+  // Where the file is until publish().
+  const std::filesystem::path& unpublished_path() const { return tmp_path_; }
   const std::filesystem::path& path() const { return final_path_; }
 
  private:

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "chutelab/dem/measure.hpp"
+
 namespace chutelab::dem {
 
 struct DemRunOptions {
@@ -17,6 +19,7 @@ struct DemRunOptions {
   std::string checkpoint;            // where checkpoints go; default RUN.checkpoint.h5
   std::string trajectory_csv;        // t,id,x,y,z,vx,vy,vz,wx,wy,wz at every snapshot, or empty
   std::vector<std::int64_t> trajectory_ids;
+  MeasureOptions measure;  // a chute run's measurements (measure.hpp)
 };
 
 struct DemRunSummary {
@@ -31,6 +34,7 @@ struct DemRunSummary {
   double fed_kg_s = 0.0, drained_kg_s = 0.0;  // over the run's simulated time
   std::uint64_t skipped_sites = 0;            // inflow sites left empty (a blocked sluice)
   std::size_t spilled = 0;                    // particles that fell over a side wall
+  std::string measurements;                   // their summary, for a chute run
 };
 
 // Limits checked before a run starts (docs/dem.md "Limits"), with the particle limits of case.hpp.

@@ -26,8 +26,10 @@ class RunWriter {
   void write_snapshot(const System& system);
   // A chute's feed and drain (group /chute): fed and drained mass over time, and every particle
   // that left, with where it lands on the burden surface (eq. 6.1–6.7). Either may be null.
-  void write_chute(const Inflow* inflow, const Outflow* outflow, const OutflowOptions& drain,
-                   const FrameOptions& frame);
+  void write_chute(const ChuteOptions& chute, const Inflow* inflow, const Outflow* outflow,
+                   const OutflowOptions& drain, const FrameOptions& frame);
+  // The HDF5 file itself (measurements are added after finish(), see H5Writer::reopen).
+  H5Writer& h5() { return out_; }
   void finish();   // closes RUN.h5.tmp and writes RUN.xmf.tmp (a full disk: UserError)
   void publish();  // renames both into place
   void commit() {
