@@ -341,10 +341,11 @@ Measurements measure_run(const std::filesystem::path& path, const MeasureOptions
     window = *o.window;
     steady = true;
     if (window.second < t_first || window.first > t_last) {
-      throw FieldUserError(
-          {"window", "[" + format_number(window.first) + ", " + format_number(window.second) +
-                         "] s holds no snapshot: the run has " + format_number(t_first) + " to " +
-                         format_number(t_last) + " s"});
+      char text[160];
+      std::snprintf(text, sizeof text,
+                    "[%.6g, %.6g] s holds no snapshot: the run has %.6g to %.6g s", window.first,
+                    window.second, t_first, t_last);
+      throw FieldUserError({"window", text});
     }
   } else {
     window = steady_window(history, t_first, t_last, o, &steady);

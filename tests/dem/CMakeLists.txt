@@ -3,6 +3,7 @@ chutelab_add_test(dem_tests
     chute_test.cpp
     contact_test.cpp
     lists_test.cpp
+    measure_test.cpp
     motion_test.cpp
     pair_scan_test.cpp
     walls_test.cpp
