@@ -158,6 +158,9 @@ void read_chute(const CaseSection& root, DemCase& out) {
   double max_d = 0.0;
   for (const Species& sp : out.system.species) max_d = std::max(max_d, sp.diameter_m);
   if (const auto e = validate(c, max_d)) throw_case_field_error(*e, s.location("length"));
+  if (!(out.system.frame.gravity_m_s2 > 0.0)) {
+    throw UserError("a chute needs gravity: frame.gravity must be > 0", s.location("shape"));
+  }
   add_chute_walls(c, out.system);
   out.chute = c;
 }
@@ -234,10 +237,12 @@ void read_contacts(const CaseSection& root, DemCase& out) {
   for (const CaseSection& e : root.sections("contact")) {
     const std::string a = e.string("species_a"), b = e.string("species_b");
     const ContactParameters p = contact_parameters(e);
+    // 1: named by the entry that set it last; 2: set through "*".
+    const int how = a == "*" || b == "*" ? 2 : 1;
     for (int i : indices(a, e.location("species_a"))) {
       for (int j : indices(b, e.location("species_b"))) {
         c.pair_pp[i * S + j] = c.pair_pp[j * S + i] = p;
-        have_pp[i * S + j] = have_pp[j * S + i] = 1;
+        have_pp[i * S + j] = have_pp[j * S + i] = how;
       }
     }
   }
@@ -259,13 +264,13 @@ void read_contacts(const CaseSection& root, DemCase& out) {
   }
   // A rough chute's beads meet the flowing particles with the particle–particle law and the
   // smooth base's friction (§5.3: "made equal to friction between the smooth base and flowing
-  // particles"), unless a [[contact]] says otherwise.
+  // particles"), unless a [[contact]] names the pair.
   if (out.chute && out.chute->rough_species >= 0) {
     const auto rough = static_cast<std::size_t>(out.chute->rough_species);
     const auto base =
         static_cast<std::size_t>(std::find(walls.begin(), walls.end(), "base") - walls.begin());
     for (std::size_t i = 0; i < S; ++i) {
-      if (c.species[i].fixed || have_pp[i * S + rough] || !have_pp[i * S + i] ||
+      if (c.species[i].fixed || have_pp[i * S + rough] == 1 || !have_pp[i * S + i] ||
           !have_pw[i * W + base]) {
         continue;
       }
@@ -439,17 +444,23 @@ void read_inflow(const CaseSection& root, DemCase& out) {
     }
     o.fractions = {1.0};
   }
-  if (o.sluice_height_m > out.chute->side_wall_base() + out.chute->side_height_m) {
+  if (o.sluice_height_m > out.chute->top()) {
     throw UserError("key '" + s.key_path("sluice_height") +
                         "' = " + format_number(o.sluice_height_m) + " is above the side walls (" +
-                        format_number(out.chute->side_wall_base() + out.chute->side_height_m) +
-                        " m)",
+                        format_number(out.chute->top()) + " m)",
                     s.location("sluice_height"));
   }
   if (const auto e = validate(o)) throw_case_field_error(*e, s.location("mass_rate"));
-  if (inflow_slab(o, *out.chute, out.system).sites.empty()) {
+  const InflowSlab slab = inflow_slab(o, *out.chute, out.system);
+  if (slab.sites.empty()) {
     throw UserError("the sluice leaves no room for a particle (sluice_height, lattice_gap)",
                     s.location("sluice_height"));
+  }
+  if (slab.period_s < 10.0 * out.system.dt_s) {
+    throw UserError("key '" + s.key_path("mass_rate") + "' = " + format_number(o.mass_rate_kg_s) +
+                        " kg/s needs a slab every " + format_number(slab.period_s) +
+                        " s, under ten steps: the sluice is too small for it (sluice_height)",
+                    s.location("mass_rate"));
   }
   o.first_id = next_free_id(out.particles);
   out.inflow = o;

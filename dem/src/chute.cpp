@@ -51,8 +51,7 @@ bool fits_in_chute(const ChuteOptions& c, double rough_d, Vec3 p, double r) {
   const double divider_d = c.rough_divider ? rough_d : 0.0;
   if (c.divider && std::abs(p.x) < r + divider_d) return false;
   if (p.z < r) return false;  // the inlet wall
-  const double top = c.side_wall_base() + c.side_height_m;
-  if (p.y > top - r) return false;
+  if (p.y > c.top() - r) return false;
   if (c.shape == ChuteShape::kRectangular) {
     return p.y >= rough_d + r && std::abs(p.x) <= 0.5 * c.width_m - side_d - r;
   }
@@ -117,15 +116,16 @@ void add_chute_walls(const ChuteOptions& c, SystemConfig& config) {
     config.cylinders.push_back({"base", 0.5 * c.diameter_m, 0.0, L});
   }
   // Side walls (axis2 = normal × axis1 is ±y): from the base, or the cylinder's axis, up Hs.
+  // They and the inlet are thin plates, two-sided: a particle that went over one stays out.
   const double side_y = y0 + 0.5 * Hs;
-  config.planes.push_back(
-      rectangle("left", {hw, side_y, half_L}, {-1, 0, 0}, along, half_L, 0.5 * Hs));
-  config.planes.push_back(
-      rectangle("right", {-hw, side_y, half_L}, {1, 0, 0}, along, half_L, 0.5 * Hs));
+  config.planes.push_back(rectangle("left", {hw, side_y, half_L}, {-1, 0, 0}, along, half_L,
+                                    0.5 * Hs, /*two_sided=*/true));
+  config.planes.push_back(rectangle("right", {-hw, side_y, half_L}, {1, 0, 0}, along, half_L,
+                                    0.5 * Hs, /*two_sided=*/true));
   // The inlet wall closes the whole cross-section (axis2 = z × x = y).
-  const double top = y0 + Hs;
-  config.planes.push_back(
-      rectangle("inlet", {0, 0.5 * top, 0}, {0, 0, 1}, {1, 0, 0}, hw, 0.5 * top));
+  const double top = c.top();
+  config.planes.push_back(rectangle("inlet", {0, 0.5 * top, 0}, {0, 0, 1}, {1, 0, 0}, hw, 0.5 * top,
+                                    /*two_sided=*/true));
   if (c.divider) {
     config.planes.push_back(rectangle("divider", {0, 0.5 * top, half_L}, {1, 0, 0}, along, half_L,
                                       0.5 * top, /*two_sided=*/true));
@@ -143,7 +143,7 @@ std::vector<ParticleInit> rough_wall_particles(const ChuteOptions& c, int specie
     }
     section.emplace_back(x, y);
   };
-  const double r = 0.5 * Db, top = c.side_wall_base() + c.side_height_m;
+  const double r = 0.5 * Db, top = c.top();
   double sides_from = 0.0;  // the lowest side-wall bead
   if (c.shape == ChuteShape::kRectangular) {
     const auto n = static_cast<int>(std::floor(c.width_m / Db + 1e-9));
@@ -323,6 +323,43 @@ void Inflow::apply(System& system) {
   state_.inserted += added.size();
   ++state_.slabs;
   history_.emplace_back(system.time(), state_.mass_kg);
+}
+
+void Inflow::restore(const InflowState& state, double t) {
+  state_ = state;
+  history_.assign(1, {t, state.mass_kg});
+}
+
+void Outflow::restore(double mass_kg, double t) {
+  mass_kg_ = mass_kg;
+  history_.assign(1, {t, mass_kg});
+}
+
+std::string describe_operations(const InflowOptions* in, const OutflowOptions* out) {
+  std::string s;
+  const auto line = [&s](const std::string& field, double v) {
+    s += field + " = " + format_number(v) + "\n";
+  };
+  if (in) {
+    line("inflow.mass_rate_kg_s", in->mass_rate_kg_s);
+    line("inflow.sluice_height_m", in->sluice_height_m);
+    line("inflow.direction", static_cast<double>(in->direction));
+    line("inflow.sluice_length_m", in->sluice_length_m);
+    for (std::size_t k = 0; k < in->species.size(); ++k) {
+      line("inflow.feed[" + std::to_string(k) + "].species", in->species[k]);
+      line("inflow.feed[" + std::to_string(k) + "].fraction", in->fractions[k]);
+    }
+    line("inflow.basis", static_cast<double>(in->basis));
+    line("inflow.seed", static_cast<double>(in->seed));
+    line("inflow.first_id", static_cast<double>(in->first_id));
+    line("inflow.lattice_gap", in->lattice_gap);
+  }
+  if (out) {
+    line("outflow.interval_s", out->interval_s);
+    line("outflow.burden_depth_m", out->burden_depth_m);
+    line("outflow.margin_m", out->margin_m);
+  }
+  return s;
 }
 
 BurdenLanding burden_landing(Vec3 r, Vec3 v, const FrameOptions& frame, double H) {

@@ -8,8 +8,8 @@
 
 namespace chutelab::dem {
 
-double Species::mass() const {
-  return density_kg_m3 * std::numbers::pi / 6.0 * diameter_m * diameter_m * diameter_m;
+double Species::volume() const {
+  return std::numbers::pi / 6.0 * diameter_m * diameter_m * diameter_m;
 }
 
 Vec3 FrameOptions::gravity() const {

@@ -22,10 +22,24 @@ Bins make_bins(double lo, double hi, double width) {
   return b;
 }
 
+// Bins across the chute, symmetric about the centreline (a column straddles x = 0 or has it as
+// an edge, as the thesis' centreline profiles do).
+Bins symmetric_bins(double half, double width) {
+  Bins b;
+  b.width = width;
+  b.count = 2 * std::max(1, static_cast<int>(std::ceil(half / width - 1e-9)));
+  b.lo = -0.5 * b.count * width;
+  return b;
+}
+
+// Grids beyond this many cell-species values are a mistake (a cell of a micrometre).
+constexpr double kMaxCellValues = 5e7;
+
 // The cumulative mass of a history at time t (the last entry at or before it; 0 before).
+// Before the first entry, the first (a restarted run's history starts at its restart).
 double cumulative_at(const std::vector<double>& t, const std::vector<double>& m, double at) {
   const auto it = std::upper_bound(t.begin(), t.end(), at + 1e-12);
-  if (it == t.begin()) return 0.0;
+  if (it == t.begin()) return m.empty() ? 0.0 : m.front();
   return m[static_cast<std::size_t>(it - t.begin()) - 1];
 }
 
@@ -41,7 +55,8 @@ std::optional<FieldError> validate(const MeasureOptions& o) {
                                  {"cell_m", o.cell_m},
                                  {"sensor_diameter_m", o.sensor_diameter_m},
                                  {"steady_span_s", o.steady_span_s},
-                                 {"steady_tolerance", o.steady_tolerance}}) {
+                                 {"steady_tolerance", o.steady_tolerance},
+                                 {"landing_bin_m", o.landing_bin_m}}) {
     if (!(v > 0.0 && std::isfinite(v))) return field_error(field, v, "must be finite and > 0");
   }
   if (o.top_count < 1) return field_error("top_count", o.top_count, "must be ≥ 1");
@@ -57,6 +72,15 @@ double ChuteExtent::width_at(double y) const {
   return 2.0 * std::sqrt(std::max(0.0, radius_m * radius_m - h * h));
 }
 
+double ChuteExtent::floor_at(double x) const {
+  double base = 0.0;
+  if (semi_cylindrical) {
+    const double u = std::min(std::abs(x), radius_m);
+    base = radius_m - std::sqrt(radius_m * radius_m - u * u);
+  }
+  return base + rough_diameter_m;
+}
+
 int Bins::index(double v) const {
   const double k = std::floor((v - lo) / width);
   return k >= 0.0 && k < count ? static_cast<int>(k) : -1;
@@ -67,10 +91,21 @@ MeasureAccumulator::MeasureAccumulator(const MeasureOptions& o, const ChuteExten
     : o_(o), chute_(c), species_(species) {
   Measurements& m = m_;
   m.column_z = make_bins(0.0, c.length_m, o.column_dz_m);
-  m.column_x = make_bins(-c.half_width_m, c.half_width_m, o.column_dx_m);
+  m.column_x = symmetric_bins(c.half_width_m, o.column_dx_m);
   m.cell_z = make_bins(0.0, c.length_m, o.cell_m);
-  m.cell_x = make_bins(-c.half_width_m, c.half_width_m, o.cell_m);
+  m.cell_x = symmetric_bins(c.half_width_m, o.cell_m);
   m.cell_y = make_bins(0.0, c.top_m, o.cell_m);
+  const double values = 7.0 * (1.0 + static_cast<double>(species.size())) * m.cell_z.count *
+                        m.cell_y.count * m.cell_x.count;
+  if (values > kMaxCellValues) {
+    throw FieldUserError(field_error("cell_m", o.cell_m,
+                                     "m makes " + format_number(values / 7.0) +
+                                         " cell values; at most " +
+                                         format_number(kMaxCellValues / 7.0)));
+  }
+  if (static_cast<double>(m.column_z.count) * m.column_x.count > 1e7) {
+    throw FieldUserError({"column_dz_m", "makes more than 10^7 columns"});
+  }
   const auto columns = static_cast<std::size_t>(m.column_z.count * m.column_x.count);
   const auto cells = static_cast<std::size_t>(m.cell_z.count) * m.cell_y.count * m.cell_x.count;
   const auto zy = static_cast<std::size_t>(m.cell_z.count * m.cell_y.count);
@@ -107,14 +142,31 @@ void MeasureAccumulator::add(const Snapshot& snap) {
   const auto pos = [&](std::size_t i, int a) { return snap.position[3 * i + a]; };
   const auto vel = [&](std::size_t i, int a) { return snap.velocity[3 * i + a]; };
   // Columns: each mobile particle's column, then per column its mean height and top N.
-  std::vector<std::vector<std::size_t>> in_column(static_cast<std::size_t>(ncx * ncz));
+  std::vector<std::vector<std::size_t>>& in_column = in_column_;
+  in_column.resize(static_cast<std::size_t>(ncx * ncz));
+  for (auto& list : in_column) list.clear();
   // Cells: count, Σv, Σv² per cell, for the whole mixture and per species.
   const auto cells = static_cast<std::size_t>(nz) * ny * nx;
-  std::vector<double> cn(cells, 0.0), cs(3 * cells, 0.0), cq(3 * cells, 0.0);
-  std::vector<double> sn(S * cells, 0.0), ss(3 * S * cells, 0.0), sq(3 * S * cells, 0.0);
+  std::vector<double>&cn = cn_, &cs = cs_, &cq = cq_, &sn = sn_, &ss = ss_, &sq = sq_;
+  cn.assign(cells, 0.0);
+  cs.assign(3 * cells, 0.0);
+  cq.assign(3 * cells, 0.0);
+  sn.assign(S * cells, 0.0);
+  ss.assign(3 * S * cells, 0.0);
+  sq.assign(3 * S * cells, 0.0);
   const double sensor_cell = o_.sensor_diameter_m / 5.0, half = 0.5 * o_.sensor_diameter_m;
-  // Per snapshot: the highest top in each sensor cell, [sensor][column z][5 × 5].
-  std::vector<double> sensor_top(o_.sensor_x_m.size() * static_cast<std::size_t>(ncz) * 25, 0.0);
+  // Per snapshot: the highest top in each sensor cell, [sensor][column z][5 × 5]; an empty
+  // cell reads the floor under it.
+  std::vector<double>& sensor_top = sensor_top_;
+  sensor_top.resize(o_.sensor_x_m.size() * static_cast<std::size_t>(ncz) * 25);
+  for (std::size_t k = 0; k < o_.sensor_x_m.size(); ++k) {
+    for (int b = 0; b < ncz; ++b) {
+      for (int c = 0; c < 25; ++c) {
+        const double x = o_.sensor_x_m[k] - half + (c % 5 + 0.5) * sensor_cell;
+        sensor_top[(k * ncz + b) * 25 + c] = chute_.floor_at(x);
+      }
+    }
+  }
   for (std::size_t i = 0; i < n; ++i) {
     const Species& sp = species_[static_cast<std::size_t>(snap.species[i])];
     if (sp.fixed) continue;
@@ -130,7 +182,7 @@ void MeasureAccumulator::add(const Snapshot& snap) {
         const auto zy = static_cast<std::size_t>(cz * ny + cy);
         sum_vz_zy_[zy] += vel(i, 2);
         n_zy_[zy] += 1.0;
-        volume_zy_[zy] += std::numbers::pi / 6.0 * sp.diameter_m * sp.diameter_m * sp.diameter_m;
+        volume_zy_[zy] += sp.volume();
       }
       if (cx >= 0 && cy >= 0) {
         const std::size_t c = (static_cast<std::size_t>(cz) * ny + cy) * nx + cx;
@@ -163,7 +215,7 @@ void MeasureAccumulator::add(const Snapshot& snap) {
   }
   for (std::size_t k = 0; k < o_.sensor_x_m.size(); ++k) {
     for (int b = 0; b < ncz; ++b) {
-      double sum = 0.0;  // an empty cell reads the base, 0
+      double sum = 0.0;
       for (int c = 0; c < 25; ++c) sum += sensor_top[(k * ncz + b) * 25 + c];
       sensor_sum_[k * ncz + b] += sum / 25.0;
       sensor_n_[k * ncz + b] += 1.0;
@@ -179,8 +231,10 @@ void MeasureAccumulator::add(const Snapshot& snap) {
       d_sum += species_[static_cast<std::size_t>(snap.species[i])].diameter_m;
     }
     const double count = static_cast<double>(list.size());
-    // 2·COM − d/2 per snapshot (§4.5), with the column's mean diameter.
-    sum_com_[c] += 2.0 * y_sum / count - 0.5 * d_sum / count;
+    // 2·COM − d/2 per snapshot (§4.5), with the column's mean diameter, above the floor b:
+    // a layer from b to h has its COM at (b + h)/2 and its top centres at h − d/2.
+    const double floor = chute_.floor_at(m.column_x.centre(static_cast<int>(c) % ncx));
+    sum_com_[c] += 2.0 * y_sum / count - floor - 0.5 * d_sum / count;
     m.column_count[c] += count;
     const std::size_t top = std::min<std::size_t>(list.size(), o_.top_count);
     std::nth_element(list.begin(), list.begin() + static_cast<std::ptrdiff_t>(top - 1), list.end(),
@@ -324,8 +378,50 @@ ChuteExtent read_chute_extent(const H5Reader& in) {
   c.top_m = in.attribute_double("chute", "top_m");
   c.semi_cylindrical = in.attribute_string("chute", "shape") == "semi_cylindrical";
   c.radius_m = c.semi_cylindrical ? c.half_width_m : 0.0;
+  c.rough_diameter_m = in.attribute_double("chute", "rough_diameter_m");
   return c;
 }
+
+namespace {
+
+// The landings of the particles that left past the end within the window (§6.2, Figs. 6.4–6.14:
+// P(r) per species).
+void add_landings(const H5Reader& in, const MeasureOptions& o, std::size_t species,
+                  Measurements& m) {
+  if (!in.exists("chute/exits/landing_radius")) return;
+  const auto t = in.read<double>("chute/exits/time", {kAnyExtent});
+  const auto n = static_cast<std::int64_t>(t.size());
+  const auto s = in.read<std::int32_t>("chute/exits/species", {n});
+  const auto spilled = in.read<std::int32_t>("chute/exits/spilled", {n});
+  const auto r = in.read<double>("chute/exits/landing_radius", {n});
+  std::vector<std::size_t> used;
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    if (t[k] < m.t0 || t[k] > m.t1 || spilled[k] || !std::isfinite(r[k])) continue;
+    used.push_back(k);
+    lo = std::min(lo, r[k]);
+    hi = std::max(hi, r[k]);
+  }
+  m.landing_count.assign(species, 0.0);
+  if (used.empty()) return;
+  const double w = o.landing_bin_m;
+  m.landing = make_bins(std::floor(lo / w) * w, std::floor(hi / w) * w + w, w);
+  m.landing_density.assign(species * static_cast<std::size_t>(m.landing.count), 0.0);
+  for (std::size_t k : used) {
+    const auto sp = static_cast<std::size_t>(s[k]);
+    const int b = std::clamp(m.landing.index(r[k]), 0, m.landing.count - 1);
+    m.landing_density[sp * m.landing.count + b] += 1.0;
+    m.landing_count[sp] += 1.0;
+  }
+  for (std::size_t sp = 0; sp < species; ++sp) {
+    for (int b = 0; b < m.landing.count; ++b) {
+      double& p = m.landing_density[sp * m.landing.count + b];
+      p = m.landing_count[sp] > 0 ? p / (m.landing_count[sp] * w) : kNaN;
+    }
+  }
+}
+
+}  // namespace
 
 Measurements measure_run(const std::filesystem::path& path, const MeasureOptions& o) {
   if (const auto e = validate(o)) throw FieldUserError(*e);
@@ -373,6 +469,7 @@ Measurements measure_run(const std::filesystem::path& path, const MeasureOptions
   };
   m.fed_kg_s = rate(history.fed_t, history.fed_kg);
   m.drained_kg_s = rate(history.drained_t, history.drained_kg);
+  add_landings(in, o, run.species().size(), m);
   return m;
 }
 
@@ -431,6 +528,14 @@ void write_measurements(H5Writer& out, const Measurements& m, const std::string&
                     {"m", "centre-of-mass height per species along the chute (sec. 5.6)"});
   out.write<double>(g + "/species_granular_temperature", m.species_theta, {S, nz},
                     {"m2/s2", "theta per species along the chute, particle weighted"});
+  if (!m.landing_density.empty()) {
+    grid("landing_radius", m.landing);
+    out.write<double>(g + "/landing_density", m.landing_density,
+                      {m.landing_count.size(), static_cast<std::size_t>(m.landing.count)},
+                      {"1/m", "P(r) per species of the landings on the burden (sec. 6.2)"});
+    out.write<double>(g + "/landing_count", m.landing_count, {m.landing_count.size()},
+                      {"1", "particles per species that left past the end in the window"});
+  }
   if (!m.alpha.empty()) {
     out.write<double>(g + "/alpha", m.alpha, {nz},
                       {"1", "m_l theta_l / (m_d theta_d) along the chute, eq. 5.6"});

@@ -3,6 +3,7 @@
 #include <type_traits>
 
 #include "chutelab/core/error.hpp"
+#include "chutelab/dem/work_split.hpp"
 
 namespace chutelab::dem {
 
@@ -46,7 +47,7 @@ void ParticleData::permute(const std::vector<std::size_t>& order, std::size_t wa
   const std::size_t n = size();
   CHUTELAB_ASSERT(order.size() == n);
   // One column per iteration, in parallel: the permutation is most of a sort by cell's time.
-#pragma omp parallel for schedule(dynamic) if (n > 512)
+#pragma omp parallel for schedule(dynamic) if (n > kParallelMin)
   for (int k = 0; k < kColumns; ++k) {
     visit_column(k, walls, [&](auto& column, std::size_t per) {
       if (per == 0) return;

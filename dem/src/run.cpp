@@ -140,6 +140,18 @@ DemRunSummary run_dem(const DemRunOptions& o) {
   }
   std::size_t next_snapshot = 0;
   InflowState fed_before;
+  double drained_before = 0.0;
+  const std::string operations =
+      describe_operations(dem_case.inflow ? &*dem_case.inflow : nullptr,
+                          dem_case.outflow ? &*dem_case.outflow : nullptr);
+  // What a checkpoint records of the chute's operations, now.
+  const auto chute_checkpoint = [&] {
+    ChuteCheckpoint c;
+    c.settings = operations;
+    if (inflow) c.inflow = inflow->state();
+    c.drained_kg = outflow ? outflow->mass_kg() : 0.0;
+    return c;
+  };
   if (o.restart.empty()) {
     system.add_particles(dem_case.particles);
   } else {
@@ -147,12 +159,19 @@ DemRunSummary run_dem(const DemRunOptions& o) {
     Checkpoint c = read_checkpoint(o.restart, system.config());
     next_snapshot = c.next_snapshot;
     system.restore(std::move(c.particles), c.time, c.steps, c.springs);
-    if (inflow && !c.inflow) {
-      fail("restart", "the checkpoint has no inflow state: it is not of this chute case");
-    }
-    if (inflow) {
-      inflow->restore(*c.inflow);
-      fed_before = *c.inflow;
+    if (dem_case.chute) {
+      if (!c.chute || (inflow && !c.chute->inflow)) {
+        fail("restart", "the checkpoint has no feed or drain: it is not of this chute case");
+      }
+      check_same_settings("[inflow] and [outflow]", c.chute->settings, operations, o.restart);
+      if (inflow) {
+        inflow->restore(*c.chute->inflow, system.time());
+        fed_before = *c.chute->inflow;
+      }
+      if (outflow) {
+        outflow->restore(c.chute->drained_kg, system.time());
+        drained_before = c.chute->drained_kg;
+      }
     }
   }
   if (system.step_count() >= total) {
@@ -213,7 +232,6 @@ DemRunSummary run_dem(const DemRunOptions& o) {
     run.write_snapshot(system);
     if (csv) write_trajectory_rows(*csv, system, o.trajectory_ids);
   };
-  const InflowState* feed_state = inflow ? &inflow->state() : nullptr;
   const double start_time = system.time();
   if (o.restart.empty()) snapshot();  // the initial state
 
@@ -251,8 +269,9 @@ DemRunSummary run_dem(const DemRunOptions& o) {
     if (is_snapshot(step)) snapshot();
     if (ckpt_every && step % ckpt_every == 0 && step < total) {
       system.prepare_checkpoint();
+      const ChuteCheckpoint chute = chute_checkpoint();
       write_checkpoint(checkpoint, system, next_snapshot + run.snapshots(), dem_case.text,
-                       feed_state);
+                       dem_case.chute ? &chute : nullptr);
       last_checkpoint = checkpoint;
     }
   }
@@ -260,11 +279,16 @@ DemRunSummary run_dem(const DemRunOptions& o) {
   // It is committed with the other outputs: all of them appear, or none.
   system.prepare_checkpoint();
   H5Writer final_checkpoint(checkpoint);
+  const ChuteCheckpoint chute_now = chute_checkpoint();
   write_checkpoint(final_checkpoint, system, next_snapshot + run.snapshots(), dem_case.text,
-                   feed_state);
+                   dem_case.chute ? &chute_now : nullptr);
   if (dem_case.chute) {
-    run.write_chute(*dem_case.chute, inflow.get(), outflow.get(),
-                    dem_case.outflow.value_or(OutflowOptions{}), system.config().frame);
+    const int rough = dem_case.chute->rough_species;
+    run.write_chute(
+        *dem_case.chute,
+        rough >= 0 ? dem_case.system.species[static_cast<std::size_t>(rough)].diameter_m : 0.0,
+        inflow.get(), outflow.get(), dem_case.outflow.value_or(OutflowOptions{}),
+        system.config().frame);
   }
   progress.finish();
   OutputSet outputs;
@@ -273,8 +297,9 @@ DemRunSummary run_dem(const DemRunOptions& o) {
       [&] {
         run.finish();
         // A chute run is measured from its own snapshots (read back from the unpublished
-        // file), and the measurements join it.
-        if (!dem_case.chute) return;
+        // file), and the measurements join it. A restarted segment shorter than a snapshot
+        // interval has none: `dem measure` can measure the runs together later.
+        if (!dem_case.chute || run.snapshots() == 0) return;
         measured = measure_run(run.h5().unpublished_path(), o.measure);
         run.h5().reopen();
         write_measurements(run.h5(), *measured, "measurements");
@@ -299,7 +324,7 @@ DemRunSummary run_dem(const DemRunOptions& o) {
     s.skipped_sites = inflow->state().skipped - fed_before.skipped;
   }
   if (outflow) {
-    s.drained_kg = outflow->mass_kg();
+    s.drained_kg = outflow->mass_kg() - drained_before;
     for (const ExitRecord& r : outflow->records()) s.spilled += r.spilled ? 1 : 0;
   }
   s.fed_kg_s = simulated > 0 ? s.fed_kg / simulated : 0.0;

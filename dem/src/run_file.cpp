@@ -158,13 +158,15 @@ void RunWriter::publish() {
   xmf_->publish();
 }
 
-void RunWriter::write_chute(const ChuteOptions& chute, const Inflow* inflow, const Outflow* outflow,
+void RunWriter::write_chute(const ChuteOptions& chute, double rough_diameter_m,
+                            const Inflow* inflow, const Outflow* outflow,
                             const OutflowOptions& drain, const FrameOptions& frame) {
   out_.create_group("chute");
   out_.set_attribute("chute", "shape", std::string(enum_to_string(chute.shape)));
   out_.set_attribute("chute", "length_m", chute.length_m);
   out_.set_attribute("chute", "half_width_m", chute.half_width());
-  out_.set_attribute("chute", "top_m", chute.side_wall_base() + chute.side_height_m);
+  out_.set_attribute("chute", "top_m", chute.top());
+  out_.set_attribute("chute", "rough_diameter_m", rough_diameter_m);
   out_.set_attribute("chute", "inclination_rad", frame.inclination_rad);
   out_.set_attribute("chute", "omega_rad_s", frame.omega_rad_s);
   out_.set_attribute("chute", "z_axis_m", frame.z_axis_m);
@@ -228,14 +230,14 @@ void RunWriter::write_chute(const ChuteOptions& chute, const Inflow* inflow, con
 
 void write_checkpoint(const std::filesystem::path& path, const System& system,
                       std::size_t next_snapshot, const std::string& case_text,
-                      const InflowState* inflow) {
+                      const ChuteCheckpoint* chute) {
   H5Writer out(path);
-  write_checkpoint(out, system, next_snapshot, case_text, inflow);
+  write_checkpoint(out, system, next_snapshot, case_text, chute);
   out.commit();
 }
 
 void write_checkpoint(H5Writer& out, const System& system, std::size_t next_snapshot,
-                      const std::string& case_text, const InflowState* inflow) {
+                      const std::string& case_text, const ChuteCheckpoint* chute) {
   out.write_provenance(case_text);
   out.set_attribute("/", "physics", describe_physics(system.config()));
   out.set_attribute("/", "format", std::string(kCheckpointFormat));
@@ -278,37 +280,52 @@ void write_checkpoint(H5Writer& out, const System& system, std::size_t next_snap
   out.set_attribute("/", "step", static_cast<std::int64_t>(system.step_count()));
   out.set_attribute("/", "next_snapshot", static_cast<std::int64_t>(next_snapshot));
   out.set_attribute("/", "dt_s", system.config().dt_s);
-  if (inflow) {
-    out.create_group("inflow");
-    out.set_attribute("inflow", "slabs", static_cast<std::int64_t>(inflow->slabs));
-    out.set_attribute("inflow", "inserted", static_cast<std::int64_t>(inflow->inserted));
-    out.set_attribute("inflow", "skipped", static_cast<std::int64_t>(inflow->skipped));
-    out.set_attribute("inflow", "mass_kg", inflow->mass_kg);
-    out.set_attribute("inflow", "next_id", inflow->next_id);
+  if (!chute) return;
+  out.create_group("chute");
+  out.set_attribute("chute", "settings", chute->settings);
+  out.set_attribute("chute", "drained_kg", chute->drained_kg);
+  if (const auto& f = chute->inflow) {
+    out.create_group("chute/inflow");
+    out.set_attribute("chute/inflow", "slabs", static_cast<std::int64_t>(f->slabs));
+    out.set_attribute("chute/inflow", "inserted", static_cast<std::int64_t>(f->inserted));
+    out.set_attribute("chute/inflow", "skipped", static_cast<std::int64_t>(f->skipped));
+    out.set_attribute("chute/inflow", "mass_kg", f->mass_kg);
+    out.set_attribute("chute/inflow", "next_id", f->next_id);
+  }
+}
+
+void check_same_settings(const std::string& what, const std::string& written,
+                         const std::string& now, const std::string& input) {
+  // Line by line: the first setting that differs is the one the message names.
+  std::istringstream then(written), case_now(now);
+  std::string a, b;
+  while (true) {
+    const bool more_a = static_cast<bool>(std::getline(then, a));
+    const bool more_b = static_cast<bool>(std::getline(case_now, b));
+    if (!more_a && !more_b) return;
+    if (a != b) {
+      throw UserError(
+          "the case's " + what + " differs from the checkpoint's: it was written with " +
+              (more_a ? a : "nothing more") + ", the case has " + (more_b ? b : "nothing more"),
+          input);
+    }
   }
 }
 
 Checkpoint read_checkpoint(const std::filesystem::path& path, const SystemConfig& config) {
   const H5Reader in(path);
-  if (!in.has_attribute("/", "format") || in.attribute_string("/", "format") != kCheckpointFormat) {
+  if (!in.has_attribute("/", "format")) {
     throw UserError("not a chutelab DEM checkpoint", path.string());
+  }
+  if (const std::string f = in.attribute_string("/", "format"); f != kCheckpointFormat) {
+    throw UserError("a checkpoint of another chutelab version ('" + f + "'; this one reads '" +
+                        kCheckpointFormat + "')",
+                    path.string());
   }
   Checkpoint c;
   c.dt_s = in.attribute_double("/", "dt_s");
-  // Line by line: the first setting that differs is the one the message names.
-  std::istringstream then(in.attribute_string("/", "physics")), now(describe_physics(config));
-  std::string a, b;
-  while (true) {
-    const bool more_a = static_cast<bool>(std::getline(then, a));
-    const bool more_b = static_cast<bool>(std::getline(now, b));
-    if (!more_a && !more_b) break;
-    if (a != b) {
-      throw UserError("the case's physics differs from the checkpoint's: it was written with " +
-                          (more_a ? a : "nothing more") + ", the case has " +
-                          (more_b ? b : "nothing more"),
+  check_same_settings("physics", in.attribute_string("/", "physics"), describe_physics(config),
                       path.string());
-    }
-  }
   ParticleData& p = c.particles;
   p.id = in.read<std::int64_t>("particles/id", {kAnyExtent});
   const auto n = static_cast<std::int64_t>(p.id.size());
@@ -337,14 +354,20 @@ Checkpoint read_checkpoint(const std::filesystem::path& path, const SystemConfig
   c.time = in.attribute_double("/", "time");
   c.steps = static_cast<std::uint64_t>(in.attribute_int("/", "step"));
   c.next_snapshot = static_cast<std::size_t>(in.attribute_int("/", "next_snapshot"));
-  if (in.exists("inflow")) {
-    InflowState s;
-    s.slabs = static_cast<std::uint64_t>(in.attribute_int("inflow", "slabs"));
-    s.inserted = static_cast<std::uint64_t>(in.attribute_int("inflow", "inserted"));
-    s.skipped = static_cast<std::uint64_t>(in.attribute_int("inflow", "skipped"));
-    s.mass_kg = in.attribute_double("inflow", "mass_kg");
-    s.next_id = in.attribute_int("inflow", "next_id");
-    c.inflow = s;
+  if (in.exists("chute")) {
+    ChuteCheckpoint chute;
+    chute.settings = in.attribute_string("chute", "settings");
+    chute.drained_kg = in.attribute_double("chute", "drained_kg");
+    if (in.exists("chute/inflow")) {
+      InflowState s;
+      s.slabs = static_cast<std::uint64_t>(in.attribute_int("chute/inflow", "slabs"));
+      s.inserted = static_cast<std::uint64_t>(in.attribute_int("chute/inflow", "inserted"));
+      s.skipped = static_cast<std::uint64_t>(in.attribute_int("chute/inflow", "skipped"));
+      s.mass_kg = in.attribute_double("chute/inflow", "mass_kg");
+      s.next_id = in.attribute_int("chute/inflow", "next_id");
+      chute.inflow = s;
+    }
+    c.chute = chute;
   }
   return c;
 }

@@ -8,15 +8,10 @@
 namespace chutelab::dem {
 namespace {
 
-// The configuration the parts are built from: validated (a UserError naming the field), and
-// with unit plane normals and in-plane axes, as checkpoints record it.
+// The configuration the parts are built from, validated (a UserError naming the field). Walls
+// normalise the planes' axes once, for themselves.
 SystemConfig validated(SystemConfig config) {
   if (const auto error = config.validate()) throw FieldUserError(*error);
-  for (auto& p : config.planes) {
-    const PlaneGeometry g = plane_geometry(p);
-    p.normal = g.normal;
-    p.axis1 = g.axis1;
-  }
   return config;
 }
 

@@ -248,6 +248,34 @@ TEST(DemCli, ChuteRunFeedsDrainsAndRestartsBitForBit) {
   EXPECT_EQ(a.velocity, b.velocity);
 }
 
+TEST(DemCli, MeasureRecomputesAChuteRunsMeasurements) {
+  TempDir dir;
+  write(dir / "chute.toml", kChuteCase);
+  const std::string runfile = (dir / "run.h5").string();
+  ASSERT_EQ(run("dem " + (dir / "chute.toml").string() + " --out " + runfile), 0);
+  {
+    const H5Reader in(runfile);  // the run measured itself
+    EXPECT_TRUE(in.exists("measurements/bed_height"));
+  }
+  std::string err;
+  ASSERT_EQ(run("dem measure " + runfile + " --out " + (dir / "meas.h5").string() +
+                    " --window 0.01,0.03 --column-dx 0.004",
+                &err),
+            0)
+      << err;
+  const H5Reader meas(dir / "meas.h5");
+  // 0.06 m in 5 mm along; 0.024 m in 4 mm across, symmetric about the centreline.
+  EXPECT_EQ(meas.shape("measurements/bed_height"), (std::vector<std::size_t>{12, 6}));
+  EXPECT_NEAR(meas.attribute_double("measurements", "t0_s"), 0.01, 1e-15);
+  EXPECT_EQ(meas.attribute_int("measurements", "snapshots"), 5);  // 10, 15, …, 30 ms
+  EXPECT_EQ(
+      run("dem measure " + runfile + " --out " + (dir / "m2.h5").string() + " --window 1,2", &err),
+      1);
+  EXPECT_NE(err.find("holds no snapshot"), std::string::npos) << err;
+  EXPECT_NE(err.find("(--window)"), std::string::npos) << err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "m2.h5"));
+}
+
 TEST(DemCli, EveryShippedCaseStarts) {
   // cases/: the thesis' runs; each must start and run 2 steps (the issue's --duration 0.005 is
   // scripts/check_cases.sh, which CI runs: 2000 steps of each is a minute in all).

@@ -159,9 +159,16 @@ TEST(Inflow, DeliversTheSetMassRateAndNeverOverlaps) {
   const auto& h = inflow->history();
   const double rate = (h.back().second - h.front().second) / (h.back().first - h.front().first);
   EXPECT_NEAR(rate, o.mass_rate_kg_s, 0.02 * o.mass_rate_kg_s);
-  // The speed the sluice gives is the one that carries that rate through its cross-section.
+  // The speed the sluice gives carries that rate through its cross-section: a slab's mass over
+  // the time it takes to move one cell on.
   const InflowSlab& slab = inflow->slab();
-  EXPECT_NEAR(slab.speed_m_s * T, slab.spacing_m, 1e-12);
+  const double slab_mass = static_cast<double>(slab.sites.size()) * config.species[0].mass();
+  EXPECT_NEAR(slab_mass / (slab.spacing_m / slab.speed_m_s), o.mass_rate_kg_s, 1e-12);
+  EXPECT_NEAR(T, slab.spacing_m / slab.speed_m_s, 1e-15);
+  // Mass is conserved through the chute: what is in it plus what left is what was fed.
+  double inside = 0.0;
+  for (std::size_t i = 0; i < s.particles().size(); ++i) inside += config.species[0].mass();
+  EXPECT_NEAR(inside + outflow->mass_kg(), inflow->state().mass_kg, 1e-12);
   EXPECT_GT(outflow->mass_kg(), 0.0);  // some of it has left at the end
   for (const ExitRecord& r : outflow->records()) EXPECT_FALSE(r.spilled) << r.id;
 }
@@ -300,7 +307,8 @@ TEST(Outflow, RemovesWhatPassedTheEndOrFellOutAndRecordsItsState) {
     if (r.id == 1) {
       EXPECT_FALSE(r.spilled);
       EXPECT_GT(r.position.z, chute.length_m);
-      EXPECT_LT(r.position.z, chute.length_m + 10 * config.dt_s * 1.1);  // within one interval
+      // Removed within one interval of crossing the end at 1 m/s.
+      EXPECT_LT(r.position.z, chute.length_m + 1.0 * 10 * config.dt_s * 1.1);
       EXPECT_NEAR(r.velocity.z, 1.0, 0.01);
     } else {
       EXPECT_EQ(r.id, 3);

@@ -14,9 +14,18 @@ const std::vector<Species> kGlass = {{"glass", 0.003, 2550.0, false}};
 ChuteExtent small_chute() {
   ChuteExtent c;
   c.length_m = 0.06;
-  c.half_width_m = 0.015;
+  c.half_width_m = 0.012;
   c.top_m = 0.03;
   return c;
+}
+
+// 24 columns of 6 mm across 0.14 m, symmetric about x = 0 (measure.cpp's rule, restated).
+Bins symmetric_test_bins(double half, double width) {
+  Bins b;
+  b.width = width;
+  b.count = 2 * static_cast<int>(std::ceil(half / width - 1e-9));
+  b.lo = -0.5 * b.count * width;
+  return b;
 }
 
 void add_particle(Snapshot& s, Vec3 p, Vec3 v, int species = 0) {
@@ -34,10 +43,10 @@ TEST(Measure, BedHeightAndSurfaceOfAHandBuiltPacking) {
   const double d = 0.003, r = 0.5 * d;
   Snapshot s;
   for (int k = 0; k < 5; ++k) {
-    for (int i = 0; i < 10; ++i) {
+    for (int i = 0; i < 8; ++i) {
       for (int j = 0; j < 20; ++j) {
         const Vec3 v = k == 4 ? Vec3{0.1, 0.0, 2.0} : Vec3{0.0, 0.0, 0.3 * k};
-        add_particle(s, {-0.015 + r + i * d, r + k * d, r + j * d}, v);
+        add_particle(s, {-0.012 + r + i * d, r + k * d, r + j * d}, v);
       }
     }
   }
@@ -46,23 +55,52 @@ TEST(Measure, BedHeightAndSurfaceOfAHandBuiltPacking) {
   o.column_dx_m = 0.006;
   o.top_count = 4;
   o.sensor_x_m = {0.0};
+  o.sensor_diameter_m = 0.02;  // inside the 24 mm chute
   MeasureAccumulator acc(o, small_chute(), kGlass);
   acc.add(s);
   acc.add(s);  // two snapshots of the same state average to it
   const Measurements m = acc.finish();
   ASSERT_EQ(m.column_z.count, 10);
-  ASSERT_EQ(m.column_x.count, 5);
+  ASSERT_EQ(m.column_x.count, 4);
   for (std::size_t c = 0; c < m.bed_height.size(); ++c) {
     EXPECT_NEAR(m.bed_height[c], r + 4 * d, 1e-15) << c;
     EXPECT_NEAR(m.column_count[c], 20.0, 1e-12);
     EXPECT_NEAR(m.surface_vx[c], 0.1, 1e-15);
     EXPECT_NEAR(m.surface_vz[c], 2.0, 1e-15);
   }
-  // The sensor's 5 × 5 cells lie on beads where its 28 mm span is inside the chute.
+  // The sensor's 5 × 5 cells lie on beads where its 20 mm span is inside the chute.
   for (int b = 0; b < m.column_z.count; ++b) {
     const double zc = m.column_z.centre(b);
-    if (zc < 0.014 || zc > 0.06 - 0.014) continue;
+    if (zc < 0.01 || zc > 0.06 - 0.01) continue;
     EXPECT_NEAR(m.sensor_height[static_cast<std::size_t>(b)], 5 * d, 1e-15) << zc;
+  }
+}
+
+TEST(Measure, BedHeightAboveTheArcOfTheHalfCylinder) {
+  // On the semi-cylinder a bed rests on the arc, b(x) = R − √(R² − x²): a stack of n beads at
+  // the column's centre has its top centre at b + r + (n − 1)·d, which 2·COM − b − d/2 gives.
+  ChuteExtent c;
+  c.length_m = 0.03;
+  c.half_width_m = c.radius_m = 0.07;
+  c.top_m = 0.14;
+  c.semi_cylindrical = true;
+  MeasureOptions o;
+  o.sensor_x_m = {};
+  MeasureAccumulator acc(o, c, kGlass);
+  Snapshot s;
+  const double d = 0.003, r = 0.5 * d;
+  const Bins columns = symmetric_test_bins(0.07, o.column_dx_m);
+  for (int k = 0; k < columns.count; ++k) {
+    const double x = columns.centre(k), b = c.floor_at(x);
+    EXPECT_NEAR(b, 0.07 - std::sqrt(0.07 * 0.07 - x * x), 1e-15);
+    for (int n = 0; n < 3; ++n) add_particle(s, {x, b + r + n * d, 0.0025}, {});
+  }
+  acc.add(s);
+  const Measurements m = acc.finish();
+  ASSERT_EQ(m.column_x.count, columns.count);
+  for (int k = 0; k < columns.count; ++k) {
+    const double x = m.column_x.centre(k);
+    EXPECT_NEAR(m.bed_height[static_cast<std::size_t>(k)], c.floor_at(x) + r + 2 * d, 1e-12) << x;
   }
 }
 
@@ -111,7 +149,7 @@ TEST(Measure, GranularTemperatureOfCellsWithKnownVelocities) {
 
 TEST(Measure, SteadyWindowStartsWhereTheDrainCarriesTheFeed) {
   // Fed at 1 kg/s from t = 0; the drain starts at 0.4 s and carries 1 kg/s from 0.6 s. Over a
-  // span of 0.2 s the drained mass is within 5 % of the fed from 0.79 s on.
+  // span of 0.2 s the drained mass is within 5 % of the fed from 0.737 s on (below).
   FlowHistory h;
   for (int k = 0; k <= 200; ++k) {
     const double t = 0.01 * k;

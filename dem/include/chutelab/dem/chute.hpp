@@ -52,6 +52,8 @@ struct ChuteOptions {
   double half_width() const {
     return shape == ChuteShape::kRectangular ? 0.5 * width_m : 0.5 * diameter_m;
   }
+  // The top of the side walls.
+  double top() const { return side_wall_base() + side_height_m; }
   // The lowest y of the side walls (the half cylinder's axis for the semi-cylinder).
   double side_wall_base() const {
     return shape == ChuteShape::kRectangular ? 0.0 : 0.5 * diameter_m;
@@ -90,6 +92,7 @@ struct InflowOptions {
 // The first wrong field ("inflow.mass_rate_kg_s", ...).
 std::optional<FieldError> validate(const InflowOptions& inflow);
 
+
 // The lattice slab the sluice feeds, one bcc cell deep (chute frame; species drawn per slab).
 struct InflowSlab {
   std::vector<Vec3> sites;
@@ -120,7 +123,8 @@ class Inflow : public Operation {
 
   const InflowSlab& slab() const { return slab_; }
   const InflowState& state() const { return state_; }
-  void restore(const InflowState& state) { state_ = state; }
+  // A checkpoint's state at time t: the feed continues, its history from there.
+  void restore(const InflowState& state, double t);
   // Fed mass over time: (t, cumulative kg) at each slab.
   const std::vector<std::pair<double, double>>& history() const { return history_; }
 
@@ -140,6 +144,10 @@ struct OutflowOptions {
   double burden_depth_m = 1.6;  // H of §6.2, below the axis' crossing of the base
   double margin_m = 0.05;       // beyond the side walls or below the base: fallen out
 };
+
+// Every setting of a chute's operations, one "field = value" line each, in a fixed order: a
+// restart must have the checkpoint's (either may be null).
+std::string describe_operations(const InflowOptions* inflow, const OutflowOptions* outflow);
 
 struct ExitRecord {
   double time_s;
@@ -166,6 +174,8 @@ class Outflow : public PeriodicOperation {
 
   const std::vector<ExitRecord>& records() const { return records_; }
   double mass_kg() const { return mass_kg_; }
+  // A checkpoint's drained mass at time t (the records of the run before it stay in its file).
+  void restore(double mass_kg, double t);
   // Drained mass over time: (t, cumulative kg) at each removal.
   const std::vector<std::pair<double, double>>& history() const { return history_; }
 

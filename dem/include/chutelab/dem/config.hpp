@@ -20,7 +20,8 @@ struct Species {
   double density_kg_m3 = 2550.0;
   bool fixed = false;  // fixed particles form rough bases: walls of infinite mass
   double radius() const { return 0.5 * diameter_m; }
-  double mass() const;
+  double volume() const;
+  double mass() const { return density_kg_m3 * volume(); }
   double inertia() const { return 0.4 * mass() * radius() * radius(); }  // solid sphere
 };
 

@@ -13,6 +13,7 @@
 //   particle-weighted averages along the chute (§5.5);
 // - per species: the COM height along the chute and the difference of the two (§5.6, §6.4), and
 //   the equipartition ratio α = m_l θ_l / (m_d θ_d), eq. 5.6, light over heavy;
+// - the radial distribution of the landings on the burden surface per species (§6.2);
 // - mass fed and drained over time, and the steady window: the first snapshot from which the
 //   drained rate over the last `steady_span_s` is within `steady_tolerance` of the fed rate
 //   (the thesis' definition, §5.3), to the end; half the run if it never is (reported).
@@ -39,6 +40,7 @@ struct MeasureOptions {
   std::optional<std::pair<double, double>> window;  // given, else found
   double steady_span_s = 0.5;
   double steady_tolerance = 0.05;
+  double landing_bin_m = 0.01;  // the burden's radial distribution (§6.2)
 };
 
 std::optional<FieldError> validate(const MeasureOptions& options);
@@ -48,7 +50,11 @@ struct ChuteExtent {
   double length_m = 0.0, half_width_m = 0.0, top_m = 0.0;
   bool semi_cylindrical = false;
   double radius_m = 0.0;
+  double rough_diameter_m = 0.0;    // the rough beads', 0 if smooth
   double width_at(double y) const;  // inner width at height y
+  // The floor a bed rests on at x: the base (the arc of the half cylinder), or the top of the
+  // rough beads on it.
+  double floor_at(double x) const;
 };
 
 // A grid of n bins of width d from lo.
@@ -80,6 +86,10 @@ struct Measurements {
   int light = -1, heavy = -1;  // the species α compares (two mobile species), else −1
   // Mass fed and drained: rates over the window, kg/s (NaN without a feed or drain).
   double fed_kg_s = 0.0, drained_kg_s = 0.0;
+  // Where the particles that left past the end in the window land on the burden (§6.2): a
+  // probability density per species [s][bin] over radial bins, and the counts per species.
+  Bins landing;
+  std::vector<double> landing_density, landing_count;
 };
 
 // Snapshot measurements accumulated over a window, then averaged.
@@ -95,6 +105,10 @@ class MeasureAccumulator {
   ChuteExtent chute_;
   std::vector<Species> species_;
   Measurements m_;  // grids, and sums in its fields until finish()
+  // Scratch of one snapshot, kept (no allocation per snapshot): per column its particles; per
+  // cell count, Σv, Σv², for the mixture and per species; the sensors' cell tops.
+  std::vector<std::vector<std::size_t>> in_column_;
+  std::vector<double> cn_, cs_, cq_, sn_, ss_, sq_, sensor_top_;
   std::vector<double> sum_com_, sum_top_vx_, sum_top_vy_, sum_top_vz_, top_snapshots_;
   std::vector<double> sensor_sum_, sensor_n_;
   std::vector<double> sum_theta_x_, sum_theta_y_, sum_theta_z_, sum_cells_;

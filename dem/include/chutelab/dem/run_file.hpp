@@ -17,7 +17,8 @@
 namespace chutelab::dem {
 
 inline constexpr const char* kRunFormat = "chutelab-dem-run 2";
-inline constexpr const char* kCheckpointFormat = "chutelab-dem-checkpoint 2";
+// 3: planes record two_sided, and chute runs their operations.
+inline constexpr const char* kCheckpointFormat = "chutelab-dem-checkpoint 3";
 
 class RunWriter {
  public:
@@ -26,8 +27,9 @@ class RunWriter {
   void write_snapshot(const System& system);
   // A chute's feed and drain (group /chute): fed and drained mass over time, and every particle
   // that left, with where it lands on the burden surface (eq. 6.1–6.7). Either may be null.
-  void write_chute(const ChuteOptions& chute, const Inflow* inflow, const Outflow* outflow,
-                   const OutflowOptions& drain, const FrameOptions& frame);
+  // rough_diameter_m: the rough beads' (0 for a smooth chute).
+  void write_chute(const ChuteOptions& chute, double rough_diameter_m, const Inflow* inflow,
+                   const Outflow* outflow, const OutflowOptions& drain, const FrameOptions& frame);
   // The HDF5 file itself (measurements are added after finish(), see H5Writer::reopen).
   H5Writer& h5() { return out_; }
   void finish();   // closes RUN.h5.tmp and writes RUN.xmf.tmp (a full disk: UserError)
@@ -58,6 +60,14 @@ class RunWriter {
 // The sidecar's name: RUN.xmf next to RUN.h5.
 std::filesystem::path xdmf_path(const std::filesystem::path& run_path);
 
+// A chute run's operations in a checkpoint: their settings (a restart must have the same) and
+// where the feed and the drain were.
+struct ChuteCheckpoint {
+  std::string settings;  // describe_operations
+  std::optional<InflowState> inflow;
+  double drained_kg = 0.0;
+};
+
 struct Checkpoint {
   ParticleData particles;
   double time = 0.0;
@@ -65,17 +75,20 @@ struct Checkpoint {
   std::vector<System::PairSpring> springs;
   std::size_t next_snapshot = 0;
   double dt_s = 0.0;
-  std::optional<InflowState> inflow;  // a chute's feed, where it was
+  std::optional<ChuteCheckpoint> chute;
 };
 
 // Writes the full state (after System::prepare_checkpoint) into `out`, with the physics of the
 // configuration (describe_physics) that a restart must match.
 void write_checkpoint(H5Writer& out, const System& system, std::size_t next_snapshot,
-                      const std::string& case_text, const InflowState* inflow = nullptr);
+                      const std::string& case_text, const ChuteCheckpoint* chute = nullptr);
 // The same, committed under its name at once.
 void write_checkpoint(const std::filesystem::path& path, const System& system,
                       std::size_t next_snapshot, const std::string& case_text,
-                      const InflowState* inflow = nullptr);
+                      const ChuteCheckpoint* chute = nullptr);
+// Settings texts of "field = value" lines: a UserError naming the first line that differs.
+void check_same_settings(const std::string& what, const std::string& written,
+                         const std::string& now, const std::string& input);
 // Reads a checkpoint and checks it fits the configuration: every physical setting (species,
 // walls, contacts, periodic box, frame, dt, skin) must be the one it was written with, and a
 // difference is a UserError naming the first setting that differs.

@@ -49,12 +49,13 @@ inline bool plane_contact(const PlaneGeometry& g, Vec3 r, double radius, WallCon
 }
 
 // The half cylinder (axis along z through (0, radius)) touches a sphere in its lower half and
-// z range that reaches past its radius; the normal is radial, away from the axis.
+// z range that reaches past its radius, but not one wholly outside it (a particle that fell out
+// over a side wall must not be drawn back in); the normal is radial, away from the axis.
 inline bool cylinder_contact(const CylinderGeometry& g, Vec3 r, double radius, WallContact& c) {
   if (!(r.z >= g.z_min && r.z <= g.z_max && r.y <= g.radius)) return false;
   const Vec3 radial{r.x, r.y - g.radius, 0.0};
   const double rho = norm(radial);
-  if (!(rho + radius > g.radius && rho > 0.0)) return false;
+  if (!(rho + radius > g.radius && rho < g.radius + radius && rho > 0.0)) return false;
   c = {(1.0 / rho) * radial, rho + radius - g.radius};
   return true;
 }
