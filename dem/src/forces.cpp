@@ -180,9 +180,14 @@ void ContactForces::add_wall_forces(ParticleData& p, const Walls& walls, std::si
       if (sp.x != 0.0 || sp.y != 0.0 || sp.z != 0.0) sp = Vec3{};
     };
     batch.size = 0;
-    // The touching particles of this wall, by the geometry function of walls.hpp.
+    // The touching particles of this wall among its candidates in [lo, hi), by the geometry
+    // function of walls.hpp.
+    const std::vector<std::uint32_t>& cand = wall_candidates_[static_cast<std::size_t>(w)];
+    const auto first = std::lower_bound(cand.begin(), cand.end(), static_cast<std::uint32_t>(lo));
+    const auto last = std::lower_bound(first, cand.end(), static_cast<std::uint32_t>(hi));
     const auto scan = [&](const auto& touches) {
-      for (std::size_t i = lo; i < hi; ++i) {
+      for (auto it = first; it != last; ++it) {
+        const std::size_t i = *it;
         WallContact c;
         if (!fixed[species[i]] && touches(Vec3{x[i], y[i], z[i]}, radius[species[i]], c)) {
           queue(i, c.normal, c.overlap);
@@ -201,6 +206,21 @@ void ContactForces::add_wall_forces(ParticleData& p, const Walls& walls, std::si
       scan([g](Vec3 r, double ri, WallContact& c) { return cylinder_contact(g, r, ri, c); });
     }
     flush();
+  }
+}
+
+void ContactForces::find_wall_candidates(const ParticleData& p, const Walls& walls, double skin_m) {
+  wall_candidates_.resize(walls.size());
+  for (std::size_t w = 0; w < walls.size(); ++w) {
+    std::vector<std::uint32_t>& cand = wall_candidates_[w];
+    cand.clear();
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const int s = p.species[i];
+      if (fixed_[s]) continue;
+      if (walls.may_touch(w, {p.x[i], p.y[i], p.z[i]}, radius_[s], skin_m)) {
+        cand.push_back(static_cast<std::uint32_t>(i));
+      }
+    }
   }
 }
 

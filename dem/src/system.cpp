@@ -133,6 +133,7 @@ void System::restore(ParticleData particles, double time, std::uint64_t steps,
 void System::rebuild_lists() {
   lists_.rebuild(p_, wall_count());
   after_reorder();
+  forces_.find_wall_candidates(p_, walls_, config_.skin_m);
   ++counters_.rebuilds;
 }
 

@@ -16,6 +16,22 @@ PlaneGeometry plane_geometry(const PlaneWall& w) {
   return g;
 }
 
+bool Walls::may_touch(std::size_t w, Vec3 r, double radius, double margin) const {
+  if (w < planes_.size()) {
+    const PlaneGeometry& g = planes_[w];
+    const Vec3 rel = r - g.point;
+    if (!(std::abs(dot(rel, g.normal)) < radius + margin)) return false;
+    return !g.bounded || (std::abs(dot(rel, g.axis1)) <= g.half_length1 + margin &&
+                          std::abs(dot(rel, g.axis2)) <= g.half_length2 + margin);
+  }
+  const CylinderGeometry& g = cylinder(w);
+  if (!(r.z >= g.z_min - margin && r.z <= g.z_max + margin && r.y <= g.radius + margin)) {
+    return false;
+  }
+  const double rho = std::hypot(r.x, r.y - g.radius);
+  return rho + radius > g.radius - margin && rho < g.radius + radius + margin;
+}
+
 Walls::Walls(const SystemConfig& config) {
   for (const PlaneWall& p : config.planes) planes_.push_back(plane_geometry(p));
   for (const HalfCylinderWall& c : config.cylinders) {

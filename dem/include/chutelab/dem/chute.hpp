@@ -92,7 +92,6 @@ struct InflowOptions {
 // The first wrong field ("inflow.mass_rate_kg_s", ...).
 std::optional<FieldError> validate(const InflowOptions& inflow);
 
-
 // The lattice slab the sluice feeds, one bcc cell deep (chute frame; species drawn per slab).
 struct InflowSlab {
   std::vector<Vec3> sites;

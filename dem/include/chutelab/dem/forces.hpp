@@ -35,6 +35,9 @@ class ContactForces {
   // contacts.
   std::uint64_t compute(ParticleData& p, NeighborLists& lists, const Walls& walls, WorkSplit& split,
                         double dt, bool zeroed);
+  // The particles each wall may touch before the next Verlet rebuild (they move less than half
+  // the skin in between): the force pass looks at these alone. After every rebuild.
+  void find_wall_candidates(const ParticleData& p, const Walls& walls, double skin_m);
   // Energy stored in the normal and tangential springs of all contacts, J.
   double elastic_energy(const ParticleData& p, const NeighborLists& lists,
                         const Walls& walls) const;
@@ -62,6 +65,9 @@ class ContactForces {
   std::vector<ForeignForces> foreign_;  // per force chunk
   std::vector<ContactBatch> batches_;   // per thread: touching pairs awaiting the kernel
   std::vector<WallBatch> wall_batches_;
+  // Per wall, ascending particle indices (the chunks take their stretch of it); a particle
+  // outside it has no contact with the wall and a zero spring.
+  std::vector<std::vector<std::uint32_t>> wall_candidates_;
 };
 
 }  // namespace chutelab::dem

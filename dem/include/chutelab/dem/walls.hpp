@@ -72,6 +72,9 @@ class Walls {
     return w < planes_.size() ? plane_contact(planes_[w], r, radius, c)
                               : cylinder_contact(cylinder(w), r, radius, c);
   }
+  // Whether a sphere that moves at most `margin` could touch wall w: every bound of contact()
+  // widened by the margin.
+  bool may_touch(std::size_t w, Vec3 r, double radius, double margin) const;
 
  private:
   std::vector<PlaneGeometry> planes_;
