@@ -331,6 +331,7 @@ Measurements MeasureAccumulator::finish() const {
     const auto l = static_cast<std::size_t>(m.light), d = static_cast<std::size_t>(m.heavy);
     m.alpha.push_back(ratio(species_[l].mass() * m.species_theta[l * nz + z],
                             species_[d].mass() * m.species_theta[d * nz + z]));
+    m.com_difference.push_back(m.species_com[l * nz + z] - m.species_com[d * nz + z]);
   }
   return m;
 }
@@ -541,6 +542,8 @@ void write_measurements(H5Writer& out, const Measurements& m, const std::string&
                       {"1", "m_l theta_l / (m_d theta_d) along the chute, eq. 5.6"});
     out.set_attribute(g + "/alpha", "light_species", static_cast<std::int64_t>(m.light));
     out.set_attribute(g + "/alpha", "heavy_species", static_cast<std::int64_t>(m.heavy));
+    out.write<double>(g + "/com_difference", m.com_difference, {nz},
+                      {"m", "COM height of the light species minus the heavy's (sec. 5.6, 6.4)"});
   }
 }
 

@@ -147,6 +147,30 @@ TEST(Measure, GranularTemperatureOfCellsWithKnownVelocities) {
   EXPECT_TRUE(std::isnan(m.theta[index({0.0025, 0.0025, 0.0025})]));  // an empty cell
 }
 
+TEST(Measure, SegregationAndEquipartitionOfTwoSpecies) {
+  // Light beads on top of heavy ones in one cell's slab: the COM difference is the height
+  // difference of the layers, and α = m_l θ_l / (m_d θ_d) with θ from velocities ± a per axis.
+  const std::vector<Species> two = {{"glass", 0.003, 2700.0, false},
+                                    {"plastic", 0.003, 900.0, false}};
+  MeasureOptions o;
+  o.sensor_x_m = {};
+  MeasureAccumulator acc(o, small_chute(), two);
+  Snapshot s;
+  const double a_heavy = 0.01, a_light = 0.03;
+  for (int k = 0; k < 8; ++k) {
+    const double sx = (k & 1) ? 1.0 : -1.0, sy = (k & 2) ? 1.0 : -1.0, sz = (k & 4) ? 1.0 : -1.0;
+    add_particle(s, {0.0025, 0.0025, 0.0025}, {sx * a_heavy, sy * a_heavy, 1 + sz * a_heavy}, 0);
+    add_particle(s, {0.0025, 0.0125, 0.0025}, {sx * a_light, sy * a_light, 1 + sz * a_light}, 1);
+  }
+  acc.add(s);
+  const Measurements m = acc.finish();
+  ASSERT_EQ(m.light, 1);
+  ASSERT_EQ(m.heavy, 0);
+  EXPECT_NEAR(m.com_difference[0], 0.01, 1e-15);
+  const double alpha = two[1].mass() * a_light * a_light / (two[0].mass() * a_heavy * a_heavy);
+  EXPECT_NEAR(m.alpha[0], alpha, 1e-12 * alpha);  // 3 here: equipartition would be 1
+}
+
 TEST(Measure, SteadyWindowStartsWhereTheDrainCarriesTheFeed) {
   // Fed at 1 kg/s from t = 0; the drain starts at 0.4 s and carries 1 kg/s from 0.6 s. Over a
   // span of 0.2 s the drained mass is within 5 % of the fed from 0.737 s on (below).

@@ -81,8 +81,9 @@ struct Measurements {
   std::vector<double> theta_mean, anisotropy;
   // Depth profiles [z][y] (cell grids):
   std::vector<double> profile_vz, profile_solid_fraction;
-  // Per species [s][z] (cell z grid): COM height and granular temperature; α [z].
-  std::vector<double> species_com, species_theta, alpha;
+  // Per species [s][z] (cell z grid): COM height and granular temperature; with two mobile
+  // species, [z]: α and the COM difference light − heavy (§5.6, §6.4: segregation).
+  std::vector<double> species_com, species_theta, alpha, com_difference;
   int light = -1, heavy = -1;  // the species α compares (two mobile species), else −1
   // Mass fed and drained: rates over the window, kg/s (NaN without a feed or drain).
   double fed_kg_s = 0.0, drained_kg_s = 0.0;
