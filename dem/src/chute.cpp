@@ -301,18 +301,18 @@ void Inflow::apply(System& system) {
     const int s = o_.species[k];
     const Species& sp = config.species[static_cast<std::size_t>(s)];
     // No overlap beyond 1 % of d with what is there.
-    bool free = true;
+    bool clear = true;
     for (std::size_t i : near) {
       const Species& other = config.species[static_cast<std::size_t>(p.species[i])];
       const double allowed =
           sp.radius() + other.radius() - 0.01 * std::min(sp.diameter_m, other.diameter_m);
       const double dx = p.x[i] - site.x, dy = p.y[i] - site.y, dz = p.z[i] - site.z;
       if (dx * dx + dy * dy + dz * dz < allowed * allowed) {
-        free = false;
+        clear = false;
         break;
       }
     }
-    if (!free) {
+    if (!clear) {
       ++state_.skipped;
       continue;
     }

@@ -237,6 +237,8 @@ DemRunSummary run_dem(const DemRunOptions& o) {
 
   const auto start = std::chrono::steady_clock::now();
   const std::uint64_t first_step = system.step_count();
+  // Particle-steps done: summed chunk by chunk, as a fed chute's count grows from nothing.
+  double particle_steps = 0.0;
   Progress progress("dem", total - first_step, "steps");
   char detail[160];
   std::string last_checkpoint = o.restart;
@@ -246,7 +248,10 @@ DemRunSummary run_dem(const DemRunOptions& o) {
     std::uint64_t next = std::min<std::uint64_t>(total, now + 1000);
     next = std::min(next, next_snapshot_after(now));
     if (ckpt_every) next = std::min(next, (now / ckpt_every + 1) * ckpt_every);
+    const auto before = static_cast<double>(system.particles().size());
     system.run(next - now);
+    particle_steps += 0.5 * (before + static_cast<double>(system.particles().size())) *
+                      static_cast<double>(next - now);
     if (const auto id = non_finite_particle(system.particles())) {
       throw UserError(
           "the state turned non-finite by step " + std::to_string(system.step_count()) +
@@ -259,9 +264,7 @@ DemRunSummary run_dem(const DemRunOptions& o) {
     progress.advance(next - now);
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    const double rate = elapsed > 0 ? static_cast<double>(system.step_count() - first_step) *
-                                          static_cast<double>(system.particles().size()) / elapsed
-                                    : 0.0;
+    const double rate = elapsed > 0 ? particle_steps / elapsed : 0.0;
     std::snprintf(detail, sizeof detail, "t = %.4g s, %zu particles, %.3g particle-steps/s",
                   system.time(), system.particles().size(), rate);
     progress.set_detail(detail);
@@ -315,8 +318,7 @@ DemRunSummary run_dem(const DemRunOptions& o) {
   s.particles = system.particles().size();
   s.snapshots = run.snapshots();
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  s.particle_steps_per_s =
-      s.seconds > 0 ? static_cast<double>(s.steps) * s.particles / s.seconds : 0;
+  s.particle_steps_per_s = s.seconds > 0 ? particle_steps / s.seconds : 0;
   const double simulated = system.time() - start_time;
   if (inflow || outflow) s.chute = true;
   if (inflow) {

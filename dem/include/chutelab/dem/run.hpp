@@ -27,7 +27,7 @@ struct DemRunSummary {
   std::size_t particles = 0;
   std::size_t snapshots = 0;
   double seconds = 0.0;
-  double particle_steps_per_s = 0.0;
+  double particle_steps_per_s = 0.0;  // the particles each step had, summed, over the seconds
   // A chute case's feed and drain over this run (kg, kg/s); zero without them.
   bool chute = false;
   double fed_kg = 0.0, drained_kg = 0.0;
