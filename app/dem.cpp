@@ -22,6 +22,7 @@ constexpr FieldInput kDemFlags[] = {
 
 // The same for `dem measure` (measure.hpp's fields).
 constexpr FieldInput kMeasureFlags[] = {
+    {"run_file", "run"},
     {"out", "--out"},
     {"window", "--window"},
     {"column_dz_m", "--column-dz"},

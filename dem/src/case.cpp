@@ -430,6 +430,11 @@ void read_inflow(const CaseSection& root, DemCase& out) {
           "species '" + species[static_cast<std::size_t>(sp)].name + "' is fixed: it cannot be fed",
           f.location("species"));
     }
+    if (std::find(o.species.begin(), o.species.end(), sp) != o.species.end()) {
+      throw UserError("species '" + species[static_cast<std::size_t>(sp)].name +
+                          "' is fed twice: one [[inflow.feed]] per species",
+                      f.location("species"));
+    }
     o.species.push_back(sp);
     o.fractions.push_back(f.number("fraction", Range::closed(0.0, 1.0)));
   }
@@ -765,6 +770,16 @@ DemCase parse_dem_case(const std::string& text, const std::string& source_name) 
   }
   if (const auto problem = initial_state_problem(out.particles, out.system)) {
     throw UserError("initial state: " + *problem, source_name);
+  }
+  for (const ParticleInit& p : out.particles) {
+    const Species& sp = out.system.species[static_cast<std::size_t>(p.species)];
+    if (!out.chute || sp.fixed) continue;
+    if (const auto wall = chute_wall_crossed(*out.chute, p.position, sp.radius())) {
+      throw UserError("initial state: particle " + std::to_string(p.id) +
+                          " reaches into or through the chute's wall '" + *wall +
+                          "' (the chute's inside: |x| < half width, z > 0, above the base)",
+                      source_name);
+    }
   }
   return out;
 }

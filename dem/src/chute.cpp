@@ -106,6 +106,19 @@ std::optional<FieldError> validate(const InflowOptions& o) {
   return std::nullopt;
 }
 
+std::optional<std::string> chute_wall_crossed(const ChuteOptions& c, Vec3 p, double radius) {
+  const double r = 0.99 * radius;  // 1 % of the radius allowed, as for every wall
+  if (p.z < r && p.z > -c.length_m) return "inlet";
+  const bool beside_walls = p.y < c.top() && p.y > c.side_wall_base();
+  const double hw = c.half_width();
+  if ((beside_walls || c.shape == ChuteShape::kRectangular) && std::abs(p.x) > hw - r &&
+      p.y < c.top()) {
+    return p.x > 0 ? "left" : "right";
+  }
+  if (c.divider && std::abs(p.x) < r && p.y < c.top()) return "divider";
+  return std::nullopt;
+}
+
 void add_chute_walls(const ChuteOptions& c, SystemConfig& config) {
   const double L = c.length_m, half_L = 0.5 * L;
   const double y0 = c.side_wall_base(), Hs = c.side_height_m, hw = c.half_width();

@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "chutelab/core/error.hpp"
+#include "chutelab/core/outputs.hpp"
 #include "chutelab/core/progress.hpp"
 
 namespace chutelab::dem {
@@ -76,7 +77,7 @@ double ChuteExtent::floor_at(double x) const {
   double base = 0.0;
   if (semi_cylindrical) {
     const double u = std::min(std::abs(x), radius_m);
-    base = radius_m - std::sqrt(radius_m * radius_m - u * u);
+    base = radius_m - std::sqrt(std::max(0.0, radius_m * radius_m - u * u));
   }
   return base + rough_diameter_m;
 }
@@ -114,7 +115,8 @@ MeasureAccumulator::MeasureAccumulator(const MeasureOptions& o, const ChuteExten
                   &top_snapshots_, &m.bed_height}) {
     v->assign(columns, 0.0);
   }
-  sensor_sum_.assign(o.sensor_x_m.size() * static_cast<std::size_t>(m.column_z.count), 0.0);
+  for (double f : o.sensor_from_left) sensor_x_.push_back(c.half_width_m * (1.0 - 2.0 * f));
+  sensor_sum_.assign(sensor_x_.size() * static_cast<std::size_t>(m.column_z.count), 0.0);
   sensor_n_ = sensor_sum_;
   for (auto* v : {&sum_theta_x_, &sum_theta_y_, &sum_theta_z_, &sum_cells_}) v->assign(cells, 0.0);
   for (auto* v : {&sum_vz_zy_, &n_zy_, &volume_zy_}) v->assign(zy, 0.0);
@@ -158,11 +160,11 @@ void MeasureAccumulator::add(const Snapshot& snap) {
   // Per snapshot: the highest top in each sensor cell, [sensor][column z][5 × 5]; an empty
   // cell reads the floor under it.
   std::vector<double>& sensor_top = sensor_top_;
-  sensor_top.resize(o_.sensor_x_m.size() * static_cast<std::size_t>(ncz) * 25);
-  for (std::size_t k = 0; k < o_.sensor_x_m.size(); ++k) {
+  sensor_top.resize(sensor_x_.size() * static_cast<std::size_t>(ncz) * 25);
+  for (std::size_t k = 0; k < sensor_x_.size(); ++k) {
     for (int b = 0; b < ncz; ++b) {
       for (int c = 0; c < 25; ++c) {
-        const double x = o_.sensor_x_m[k] - half + (c % 5 + 0.5) * sensor_cell;
+        const double x = sensor_x_[k] - half + (c % 5 + 0.5) * sensor_cell;
         sensor_top[(k * ncz + b) * 25 + c] = chute_.floor_at(x);
       }
     }
@@ -198,8 +200,8 @@ void MeasureAccumulator::add(const Snapshot& snap) {
       }
     }
     // Sensors: 5 × 5 cells of the sensor's span, centred on (x_s, each column z).
-    for (std::size_t k = 0; k < o_.sensor_x_m.size(); ++k) {
-      const double u = x - (o_.sensor_x_m[k] - half);
+    for (std::size_t k = 0; k < sensor_x_.size(); ++k) {
+      const double u = x - (sensor_x_[k] - half);
       if (u < 0.0 || u >= o_.sensor_diameter_m) continue;
       const int ix = std::min(4, static_cast<int>(u / sensor_cell));
       const int first = std::max(0, m.column_z.index(z - half));
@@ -213,7 +215,7 @@ void MeasureAccumulator::add(const Snapshot& snap) {
       }
     }
   }
-  for (std::size_t k = 0; k < o_.sensor_x_m.size(); ++k) {
+  for (std::size_t k = 0; k < sensor_x_.size(); ++k) {
     for (int b = 0; b < ncz; ++b) {
       double sum = 0.0;
       for (int c = 0; c < 25; ++c) sum += sensor_top[(k * ncz + b) * 25 + c];
@@ -436,7 +438,6 @@ Measurements measure_run(const std::filesystem::path& path, const MeasureOptions
   std::pair<double, double> window;
   if (o.window) {
     window = *o.window;
-    steady = true;
     if (window.second < t_first || window.first > t_last) {
       char text[160];
       std::snprintf(text, sizeof text,
@@ -444,6 +445,8 @@ Measurements measure_run(const std::filesystem::path& path, const MeasureOptions
                     window.second, t_first, t_last);
       throw FieldUserError({"window", text});
     }
+    // The rates are over the part of the window the run covers.
+    window = {std::max(window.first, t_first), std::min(window.second, t_last)};
   } else {
     window = steady_window(history, t_first, t_last, o, &steady);
   }
@@ -463,6 +466,7 @@ Measurements measure_run(const std::filesystem::path& path, const MeasureOptions
   m.t0 = window.first;
   m.t1 = window.second;
   m.steady = steady;
+  m.window_given = o.window.has_value();
   const double span = window.second - window.first;
   const auto rate = [&](const std::vector<double>& t, const std::vector<double>& kg) {
     if (t.empty() || !(span > 0.0)) return kNaN;
@@ -479,6 +483,7 @@ void write_measurements(H5Writer& out, const Measurements& m, const std::string&
   out.set_attribute(g, "t0_s", m.t0);
   out.set_attribute(g, "t1_s", m.t1);
   out.set_attribute(g, "steady", static_cast<std::int64_t>(m.steady ? 1 : 0));
+  out.set_attribute(g, "window_given", static_cast<std::int64_t>(m.window_given ? 1 : 0));
   out.set_attribute(g, "snapshots", static_cast<std::int64_t>(m.snapshots));
   out.set_attribute(g, "fed_kg_s", m.fed_kg_s);
   out.set_attribute(g, "drained_kg_s", m.drained_kg_s);
@@ -551,8 +556,10 @@ std::string summarize(const Measurements& m) {
   char line[256];
   std::string s;
   std::snprintf(line, sizeof line, "measure: %s window %.3g-%.3g s, %zu snapshots",
-                m.steady ? "steady" : "NOT steady (the second half of the run):", m.t0, m.t1,
-                m.snapshots);
+                m.window_given ? "the given"
+                : m.steady     ? "steady"
+                               : "NOT steady (the second half of the run):",
+                m.t0, m.t1, m.snapshots);
   s += line;
   if (std::isfinite(m.fed_kg_s)) {
     std::snprintf(line, sizeof line, "; fed %.4g kg/s, drained %.4g kg/s", m.fed_kg_s,
@@ -577,6 +584,10 @@ std::string summarize(const Measurements& m) {
 
 void run_measure(const MeasureCommand& c) {
   if (c.out.empty()) throw FieldUserError({"out", "no output file given"});
+  // Never the run itself, or any other input: checked before the work.
+  if (auto e = check_output_files({{c.run_file, "run_file"}}, {{c.out, "out"}})) {
+    throw FieldUserError(*e);
+  }
   const Measurements m = measure_run(c.run_file, c.options);
   H5Writer out(c.out);
   out.write_provenance("measurements of " + c.run_file);

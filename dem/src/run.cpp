@@ -163,7 +163,8 @@ DemRunSummary run_dem(const DemRunOptions& o) {
       if (!c.chute || (inflow && !c.chute->inflow)) {
         fail("restart", "the checkpoint has no feed or drain: it is not of this chute case");
       }
-      check_same_settings("[inflow] and [outflow]", c.chute->settings, operations, o.restart);
+      check_same_settings("[inflow] and [outflow] settings differ", c.chute->settings, operations,
+                          o.restart);
       if (inflow) {
         inflow->restore(*c.chute->inflow, system.time());
         fed_before = *c.chute->inflow;

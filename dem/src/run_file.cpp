@@ -304,10 +304,10 @@ void check_same_settings(const std::string& what, const std::string& written,
     const bool more_b = static_cast<bool>(std::getline(case_now, b));
     if (!more_a && !more_b) return;
     if (a != b) {
-      throw UserError(
-          "the case's " + what + " differs from the checkpoint's: it was written with " +
-              (more_a ? a : "nothing more") + ", the case has " + (more_b ? b : "nothing more"),
-          input);
+      throw UserError("the case's " + what + " from the checkpoint's: it was written with " +
+                          (more_a ? a : "nothing more") + ", the case has " +
+                          (more_b ? b : "nothing more"),
+                      input);
     }
   }
 }
@@ -324,8 +324,8 @@ Checkpoint read_checkpoint(const std::filesystem::path& path, const SystemConfig
   }
   Checkpoint c;
   c.dt_s = in.attribute_double("/", "dt_s");
-  check_same_settings("physics", in.attribute_string("/", "physics"), describe_physics(config),
-                      path.string());
+  check_same_settings("physics differs", in.attribute_string("/", "physics"),
+                      describe_physics(config), path.string());
   ParticleData& p = c.particles;
   p.id = in.read<std::int64_t>("particles/id", {kAnyExtent});
   const auto n = static_cast<std::int64_t>(p.id.size());

@@ -274,6 +274,18 @@ TEST(DemCli, MeasureRecomputesAChuteRunsMeasurements) {
   EXPECT_NE(err.find("holds no snapshot"), std::string::npos) << err;
   EXPECT_NE(err.find("(--window)"), std::string::npos) << err;
   EXPECT_FALSE(std::filesystem::exists(dir / "m2.h5"));
+  // A window past the run is clipped to its snapshots, and says it was given.
+  ASSERT_EQ(run("dem measure " + runfile + " --out " + (dir / "m3.h5").string() +
+                " --window 0.02,5"),
+            0);
+  const H5Reader clipped(dir / "m3.h5");
+  EXPECT_NEAR(clipped.attribute_double("measurements", "t1_s"), 0.03, 1e-12);
+  EXPECT_EQ(clipped.attribute_int("measurements", "window_given"), 1);
+  // Never over its own input.
+  EXPECT_EQ(run("dem measure " + runfile + " --out " + runfile, &err), 1);
+  EXPECT_NE(err.find("(--out)"), std::string::npos) << err;
+  const dem::RunReader still(runfile);
+  EXPECT_GT(still.snapshot_count(), 1u);
 }
 
 TEST(DemCli, EveryShippedCaseStarts) {
@@ -341,6 +353,15 @@ TEST(DemCli, BadCaseFilesAreOneLineErrorsAndLeaveNoOutput) {
        "key 'inflow.sluice_height' = 0.05 is above the side walls"},
       {"inflow without a chute", std::string(kCase) + "\n[inflow]\nmass_rate = 1\n",
        "[inflow] feeds a [chute]"},
+      {"a particle outside the side wall",
+       std::string(kChuteCase) +
+           "\n[[particle]]\nid = 9000000\nspecies = \"glass\"\nposition = [0.02, 0.005, 0.01]\n",
+       "reaches into or through the chute's wall 'left'"},
+      {"a species fed twice",
+       replace(kChuteCase, "sluice_height = 0.015",
+               "sluice_height = 0.015\n[[inflow.feed]]\nspecies = \"glass\"\nfraction = "
+               "0.5\n[[inflow.feed]]\nspecies = \"glass\"\nfraction = 0.5"),
+       "is fed twice"},
   };
   for (const auto& c : cases) {
     write(dir / "bad.toml", c.text);

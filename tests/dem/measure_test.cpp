@@ -54,7 +54,7 @@ TEST(Measure, BedHeightAndSurfaceOfAHandBuiltPacking) {
   o.column_dz_m = 0.006;  // columns of 2 × 2 beads a layer
   o.column_dx_m = 0.006;
   o.top_count = 4;
-  o.sensor_x_m = {0.0};
+  o.sensor_from_left = {0.5};  // on the centreline
   o.sensor_diameter_m = 0.02;  // inside the 24 mm chute
   MeasureAccumulator acc(o, small_chute(), kGlass);
   acc.add(s);
@@ -85,7 +85,7 @@ TEST(Measure, BedHeightAboveTheArcOfTheHalfCylinder) {
   c.top_m = 0.14;
   c.semi_cylindrical = true;
   MeasureOptions o;
-  o.sensor_x_m = {};
+  o.sensor_from_left = {};
   MeasureAccumulator acc(o, c, kGlass);
   Snapshot s;
   const double d = 0.003, r = 0.5 * d;
@@ -153,7 +153,7 @@ TEST(Measure, SegregationAndEquipartitionOfTwoSpecies) {
   const std::vector<Species> two = {{"glass", 0.003, 2700.0, false},
                                     {"plastic", 0.003, 900.0, false}};
   MeasureOptions o;
-  o.sensor_x_m = {};
+  o.sensor_from_left = {};
   MeasureAccumulator acc(o, small_chute(), two);
   Snapshot s;
   const double a_heavy = 0.01, a_light = 0.03;

@@ -63,6 +63,11 @@ struct ChuteOptions {
 // The first wrong field ("chute.width_m", ...), against the species' largest diameter.
 std::optional<FieldError> validate(const ChuteOptions& chute, double max_diameter_m);
 
+// The chute wall a sphere at p reaches into by more than 1 % of its radius, or through (its
+// centre on the wrong side of a thin wall), if any: for the starting state, whose walls are
+// two-sided and cannot tell inside from outside themselves.
+std::optional<std::string> chute_wall_crossed(const ChuteOptions& chute, Vec3 p, double radius);
+
 // Appends the chute's walls to the configuration, named as in the header; the contact
 // parameters for them are the caller's (pair_pw is left to the case reader).
 void add_chute_walls(const ChuteOptions& chute, SystemConfig& config);

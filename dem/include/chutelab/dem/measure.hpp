@@ -34,9 +34,9 @@ struct MeasureOptions {
   int top_count = 6;                 // §3.3: the topmost particles per column
   double cell_m = 0.005;             // cubic cells for temperature and depth profiles (§5.5, 5 mm)
   double sensor_diameter_m = 0.028;  // §3.3, as 5 × 5 cells
-  // Sensor positions across the chute: §3.3's 0.015, 0.045 and 0.065 m of the 0.08 m chute,
-  // read as distances from its left (+x) wall: x = 0.025, −0.005, −0.025 m.
-  std::vector<double> sensor_x_m = {0.025, -0.005, -0.025};
+  // Sensor positions across the chute, as fractions of its width from the left (+x) wall:
+  // §3.3's 0.015, 0.045 and 0.065 m of the 0.08 m chute (x = 0.025, −0.005, −0.025 m there).
+  std::vector<double> sensor_from_left = {0.015 / 0.08, 0.045 / 0.08, 0.065 / 0.08};
   std::optional<std::pair<double, double>> window;  // given, else found
   double steady_span_s = 0.5;
   double steady_tolerance = 0.05;
@@ -67,7 +67,8 @@ struct Bins {
 
 struct Measurements {
   double t0 = 0.0, t1 = 0.0;
-  bool steady = false;  // the window was found steady (or given)
+  bool steady = false;        // the window was found steady
+  bool window_given = false;  // the window was given (clipped to the run's snapshots)
   std::size_t snapshots = 0;
   Bins column_z, column_x, cell_z, cell_x, cell_y;
   // Columns [z][x]:
@@ -108,6 +109,7 @@ class MeasureAccumulator {
   Measurements m_;  // grids, and sums in its fields until finish()
   // Scratch of one snapshot, kept (no allocation per snapshot): per column its particles; per
   // cell count, Σv, Σv², for the mixture and per species; the sensors' cell tops.
+  std::vector<double> sensor_x_;  // the sensors' x, m
   std::vector<std::vector<std::size_t>> in_column_;
   std::vector<double> cn_, cs_, cq_, sn_, ss_, sq_, sensor_top_;
   std::vector<double> sum_com_, sum_top_vx_, sum_top_vy_, sum_top_vz_, top_snapshots_;

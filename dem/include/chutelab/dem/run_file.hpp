@@ -86,7 +86,8 @@ void write_checkpoint(H5Writer& out, const System& system, std::size_t next_snap
 void write_checkpoint(const std::filesystem::path& path, const System& system,
                       std::size_t next_snapshot, const std::string& case_text,
                       const ChuteCheckpoint* chute = nullptr);
-// Settings texts of "field = value" lines: a UserError naming the first line that differs.
+// Settings texts of "field = value" lines: a UserError "the case's <what> from the
+// checkpoint's" naming the first line that differs ("physics differs").
 void check_same_settings(const std::string& what, const std::string& written,
                          const std::string& now, const std::string& input);
 // Reads a checkpoint and checks it fits the configuration: every physical setting (species,
