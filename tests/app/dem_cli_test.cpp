@@ -275,9 +275,8 @@ TEST(DemCli, MeasureRecomputesAChuteRunsMeasurements) {
   EXPECT_NE(err.find("(--window)"), std::string::npos) << err;
   EXPECT_FALSE(std::filesystem::exists(dir / "m2.h5"));
   // A window past the run is clipped to its snapshots, and says it was given.
-  ASSERT_EQ(run("dem measure " + runfile + " --out " + (dir / "m3.h5").string() +
-                " --window 0.02,5"),
-            0);
+  ASSERT_EQ(
+      run("dem measure " + runfile + " --out " + (dir / "m3.h5").string() + " --window 0.02,5"), 0);
   const H5Reader clipped(dir / "m3.h5");
   EXPECT_NEAR(clipped.attribute_double("measurements", "t1_s"), 0.03, 1e-12);
   EXPECT_EQ(clipped.attribute_int("measurements", "window_given"), 1);
