@@ -34,6 +34,7 @@ add_subdirectory(dem)
 add_subdirectory(calib)
 add_subdirectory(ptv)
 add_subdirectory(data_synthetic)
+add_subdirectory(validate)
 add_subdirectory(app)
 add_subdirectory(tools)
 

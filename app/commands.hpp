@@ -15,5 +15,6 @@ Action add_dem_command(CLI::App& sub);
 Action add_synth_command(CLI::App& sub);
 Action add_calib_command(CLI::App& sub);
 Action add_ptv_command(CLI::App& sub);
+Action add_validate_command(CLI::App& sub);
 
 }  // namespace chutelab::app

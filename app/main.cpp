@@ -30,6 +30,8 @@ constexpr CommandEntry kCommands[] = {
      chutelab::app::add_calib_command},
     {"ptv", "3D particle tracking with three calibrated cameras, and its surface fields",
      chutelab::app::add_ptv_command},
+    {"validate", "Measurements against the DEM and each other: a report with figures and metrics",
+     chutelab::app::add_validate_command},
 };
 
 std::string quoted_command_line(int argc, char** argv) {

@@ -582,6 +582,25 @@ std::string summarize(const Measurements& m) {
   return s;
 }
 
+namespace {
+
+// The chute and species of the run, so that a measurements file describes its chute on its own
+// (chutelab validate checks that its inputs describe the same chute).
+void copy_run_description(const H5Reader& in, H5Writer& out) {
+  out.create_group("chute");
+  for (const char* key : {"shape", "length_m", "half_width_m", "top_m", "rough_diameter_m",
+                          "inclination_rad", "omega_rad_s", "z_axis_m"}) {
+    out.set_attribute("chute", key, in.attribute("chute", key));
+  }
+  const auto diameter = in.read<double>("species/diameter", {kAnyExtent});
+  const auto fixed = in.read<std::uint8_t>("species/fixed", {kAnyExtent});
+  out.write<double>("species/diameter", diameter, {diameter.size()},
+                    {"m", "particle diameter per species"});
+  out.write<std::uint8_t>("species/fixed", fixed, {fixed.size()}, {"", "1 for fixed particles"});
+}
+
+}  // namespace
+
 void run_measure(const MeasureCommand& c) {
   if (c.out.empty()) throw FieldUserError({"out", "no output file given"});
   // Never the run itself, or any other input: checked before the work.
@@ -591,6 +610,8 @@ void run_measure(const MeasureCommand& c) {
   const Measurements m = measure_run(c.run_file, c.options);
   H5Writer out(c.out);
   out.write_provenance("measurements of " + c.run_file);
+  out.set_attribute("/", "format", std::string("chutelab-dem-measurements 1"));
+  copy_run_description(H5Reader(c.run_file), out);
   write_measurements(out, m, "measurements");
   out.commit();
   std::fputs(summarize(m).c_str(), stderr);

@@ -1,0 +1,211 @@
+// Readers of validate's inputs, by the layouts of docs/formats.md.
+#include "chutelab/validate/inputs.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+
+#include "chutelab/core/csv.hpp"
+#include "chutelab/core/error.hpp"
+#include "chutelab/core/hdf5.hpp"
+#include "chutelab/dem/measure.hpp"
+
+namespace chutelab::validate {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+Provenance read_provenance(const H5Reader& in, const std::string& kind) {
+  const auto text = [&](const char* key) {
+    return in.has_attribute("/", key) ? in.attribute_string("/", key) : std::string();
+  };
+  return {in.path().string(),       kind,
+          text("chutelab_version"), text("command_line"),
+          text("created_utc"),      text("parameters")};
+}
+
+std::string format_of(const H5Reader& in) {
+  return in.has_attribute("/", "format") ? in.attribute_string("/", "format") : std::string();
+}
+
+void require(const H5Reader& in, const std::string& dataset, const std::string& why) {
+  if (!in.exists(dataset)) {
+    throw UserError("has no dataset " + dataset + " (" + why + ")", in.path().string());
+  }
+}
+
+// A field on axes that may run either way, values (nz, nx) row-major, put on ascending axes.
+ColumnField ascending(std::vector<double> z, std::vector<double> x, std::vector<double> value,
+                      std::vector<double> sigma) {
+  const std::size_t nz = z.size(), nx = x.size();
+  const bool flip_z = nz > 1 && z.front() > z.back(), flip_x = nx > 1 && x.front() > x.back();
+  ColumnField f;
+  f.grid.z = z;
+  f.grid.x = x;
+  if (flip_z) std::reverse(f.grid.z.begin(), f.grid.z.end());
+  if (flip_x) std::reverse(f.grid.x.begin(), f.grid.x.end());
+  f.value.resize(nz * nx);
+  if (!sigma.empty()) f.sigma.resize(nz * nx);
+  for (std::size_t iz = 0; iz < nz; ++iz) {
+    for (std::size_t ix = 0; ix < nx; ++ix) {
+      const std::size_t from = (flip_z ? nz - 1 - iz : iz) * nx + (flip_x ? nx - 1 - ix : ix);
+      f.value[iz * nx + ix] = value[from];
+      if (!sigma.empty()) f.sigma[iz * nx + ix] = sigma[from];
+    }
+  }
+  return f;
+}
+
+// Component k of a (nz, nx, 3) dataset.
+std::vector<double> component(const std::vector<double>& v, int k) {
+  std::vector<double> c(v.size() / 3);
+  for (std::size_t i = 0; i < c.size(); ++i) c[i] = v[3 * i + static_cast<std::size_t>(k)];
+  return c;
+}
+
+// (ny, nx) of PIV, rows across the chute and columns along it, as (nz = nx, nx = ny).
+std::vector<double> transposed(const std::vector<double>& v, std::size_t rows, std::size_t cols) {
+  std::vector<double> t(v.size());
+  for (std::size_t r = 0; r < rows; ++r) {
+    for (std::size_t c = 0; c < cols; ++c) t[c * rows + r] = v[r * cols + c];
+  }
+  return t;
+}
+
+}  // namespace
+
+DemTruth read_dem_truth(const std::string& path) {
+  const H5Reader in(path);
+  const std::string format = format_of(in);
+  if (format.rfind("chutelab-dem-run", 0) != 0 &&
+      format.rfind("chutelab-dem-measurements", 0) != 0) {
+    throw UserError("is not a DEM run or measurements file (format '" + format + "')", path);
+  }
+  if (!in.exists("chute")) {
+    throw UserError("is not a chute run: no /chute group (validation compares chute flows)", path);
+  }
+  require(in, "measurements/bed_height",
+          "a chute run measures itself; or run chutelab dem measure");
+  DemTruth t;
+  t.provenance = read_provenance(in, "DEM");
+  t.chute.length_m = in.attribute_double("chute", "length_m");
+  t.chute.width_m = 2.0 * in.attribute_double("chute", "half_width_m");
+  t.chute.inclination_rad = in.attribute_double("chute", "inclination_rad");
+  t.chute.omega_rad_s = in.attribute_double("chute", "omega_rad_s");
+  t.z_axis_m = in.attribute_double("chute", "z_axis_m");
+  const auto diameter = in.read<double>("species/diameter", {kAnyExtent});
+  const auto fixed = in.read<std::uint8_t>("species/fixed", {kAnyExtent});
+  for (std::size_t s = 0; s < diameter.size(); ++s) {
+    if (s < fixed.size() && !fixed[s]) {
+      t.diameter_m = diameter[s];
+      break;
+    }
+  }
+  const std::string g = "measurements/";
+  t.t0_s = in.attribute_double("measurements", "t0_s");
+  t.t1_s = in.attribute_double("measurements", "t1_s");
+  t.steady = in.attribute_int("measurements", "steady") != 0;
+  const auto z = in.read<double>(g + "column_z", {kAnyExtent});
+  const auto x = in.read<double>(g + "column_x", {kAnyExtent});
+  const auto nz = static_cast<std::int64_t>(z.size()), nx = static_cast<std::int64_t>(x.size());
+  t.bed_height = ascending(z, x, in.read<double>(g + "bed_height", {nz, nx}), {});
+  require(in, g + "surface_velocity", "the surface velocity of the topmost particles");
+  const auto v = in.read<double>(g + "surface_velocity", {nz, nx, 3});
+  t.surface_vx = ascending(z, x, component(v, 0), {});
+  t.surface_vy = ascending(z, x, component(v, 1), {});
+  t.surface_vz = ascending(z, x, component(v, 2), {});
+  require(in, g + "sensor_height", "the sensor-like bed height");
+  const auto sensors = in.read<double>(g + "sensor_height", {3, nz});
+  const double width = *t.chute.width_m;
+  for (std::size_t k = 0; k < 3; ++k) {
+    const double xs = 0.5 * width - dem::MeasureOptions{}.sensor_from_left[k] * width;
+    t.sensor_x_m.push_back(xs);
+    std::vector<double> along(sensors.begin() + static_cast<std::ptrdiff_t>(k * z.size()),
+                              sensors.begin() + static_cast<std::ptrdiff_t>((k + 1) * z.size()));
+    t.sensor_height.push_back(ascending(z, {xs}, along, {}));
+  }
+  return t;
+}
+
+PivSurface read_piv_surface(const std::string& path) {
+  const H5Reader in(path);
+  if (!in.exists("grid/x") || !in.exists("pairs/frame_a")) {
+    throw UserError("is not a PIV result of chutelab piv (no grid/x or pairs/frame_a)", path);
+  }
+  require(in, "velocity/mean_vz",
+          "velocities in the chute frame need chutelab piv --dt, --scale and --origin");
+  PivSurface p;
+  p.provenance = read_provenance(in, "PIV");
+  p.ensemble = in.exists("ensemble/u");
+  p.pairs = in.shape("pairs/frame_a").at(0);
+  const auto z = in.read<double>("velocity/z", {kAnyExtent});
+  const auto x = in.read<double>("velocity/x", {kAnyExtent});
+  const auto nz = static_cast<std::int64_t>(z.size()), nx = static_cast<std::int64_t>(x.size());
+  const auto read_t = [&](const std::string& name) {
+    return transposed(in.read<double>(name, {nx, nz}), x.size(), z.size());
+  };
+  const auto sigma = [&](const std::string& name) {
+    return in.exists(name) ? read_t(name) : std::vector<double>{};
+  };
+  p.vz = ascending(z, x, read_t("velocity/mean_vz"), sigma("velocity/sigma_mean_vz"));
+  p.vx = ascending(z, x, read_t("velocity/mean_vx"), sigma("velocity/sigma_mean_vx"));
+  return p;
+}
+
+PtvSurface read_ptv_surface(const std::string& path) {
+  const H5Reader in(path);
+  const std::string format = format_of(in);
+  if (format.rfind("chutelab-ptv-fields", 0) != 0) {
+    const std::string hint = format.rfind("chutelab-ptv-tracks", 0) == 0
+                                 ? ": a tracks file; run chutelab ptv fields on it"
+                                 : "";
+    throw UserError("is not a PTV fields file (format '" + format + "')" + hint, path);
+  }
+  PtvSurface p;
+  p.provenance = read_provenance(in, "PTV");
+  p.chute.length_m = in.attribute_double("/", "chute_length_m");
+  p.chute.width_m = in.attribute_double("/", "chute_width_m");
+  p.diameter_m = in.attribute_double("/", "bead_diameter_m");
+  require(in, "velocity/mean", "the surface velocity");
+  const auto z = in.read<double>("velocity/z", {kAnyExtent});
+  const auto x = in.read<double>("velocity/x", {kAnyExtent});
+  const auto nz = static_cast<std::int64_t>(z.size()), nx = static_cast<std::int64_t>(x.size());
+  const auto v = in.read<double>("velocity/mean", {nz, nx, 3});
+  const auto s = in.read<double>("velocity/sigma", {nz, nx, 3});
+  p.vx = ascending(z, x, component(v, 0), component(s, 0));
+  p.vy = ascending(z, x, component(v, 1), component(s, 1));
+  p.vz = ascending(z, x, component(v, 2), component(s, 2));
+  require(in, "bed_height/filtered", "the bed height from track density");
+  const auto hz = in.read<double>("bed_height/z", {kAnyExtent});
+  const auto hx = in.read<double>("bed_height/x", {kAnyExtent});
+  const auto mz = static_cast<std::int64_t>(hz.size()), mx = static_cast<std::int64_t>(hx.size());
+  p.bed_height = ascending(hz, hx, in.read<double>("bed_height/filtered", {mz, mx}),
+                           in.read<double>("bed_height/sigma", {mz, mx}));
+  const auto masked = in.read<std::uint8_t>("bed_height/masked", {mz, mx});
+  p.masked_bed_columns = static_cast<std::size_t>(std::count(masked.begin(), masked.end(), 1));
+  return p;
+}
+
+SensorLog read_sensor_log(const std::string& path) {
+  const CsvTable table = read_csv(path, {"t", "z", "x", "height"});
+  // One sensor per (z, x); its readings averaged over the log.
+  std::map<std::pair<double, double>, std::vector<double>> by_sensor;
+  for (std::size_t r = 0; r < table.rows.size(); ++r) {
+    by_sensor[{table.number(r, 1), table.number(r, 2)}].push_back(table.number(r, 3));
+  }
+  SensorLog log;
+  log.provenance = {path, "sensors", "", "", "", ""};
+  for (const auto& [at, h] : by_sensor) {
+    double sum = 0.0, sum2 = 0.0;
+    for (double v : h) sum += v;
+    const double mean = sum / static_cast<double>(h.size());
+    for (double v : h) sum2 += (v - mean) * (v - mean);
+    const double n = static_cast<double>(h.size());
+    const double sigma = h.size() > 1 ? std::sqrt(sum2 / (n - 1.0) / n) : kNaN;
+    log.sensors.push_back({at.first, at.second, mean, sigma, h.size()});
+  }
+  return log;
+}
+
+}  // namespace chutelab::validate
