@@ -35,6 +35,7 @@ add_subdirectory(calib)
 add_subdirectory(ptv)
 add_subdirectory(data_synthetic)
 add_subdirectory(validate)
+add_subdirectory(demo)
 add_subdirectory(app)
 add_subdirectory(tools)
 

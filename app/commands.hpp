@@ -16,5 +16,6 @@ Action add_synth_command(CLI::App& sub);
 Action add_calib_command(CLI::App& sub);
 Action add_ptv_command(CLI::App& sub);
 Action add_validate_command(CLI::App& sub);
+Action add_demo_command(CLI::App& sub);
 
 }  // namespace chutelab::app

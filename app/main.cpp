@@ -32,6 +32,8 @@ constexpr CommandEntry kCommands[] = {
      chutelab::app::add_ptv_command},
     {"validate", "Measurements against the DEM and each other: a report with figures and metrics",
      chutelab::app::add_validate_command},
+    {"demo", "The whole loop on an embedded case: DEM, images, calibration, PIV, PTV, report",
+     chutelab::app::add_demo_command},
 };
 
 std::string quoted_command_line(int argc, char** argv) {

@@ -164,8 +164,9 @@ def page(data, figures):
                "Made by %s.</p>" % (c["length_m"], c["width_m"], c["inclination_deg"],
                                      c["omega_rpm"], c["z_axis_m"], c["diameter_m"] * 1e3,
                                      w["t0_s"], w["t1_s"],
+                                     " (the window given)" if w.get("window_given") else
                                      "" if w["steady"] else
-                                     " (<b>not found steady</b>: the second half of the run, or the window given)",
+                                     " (<b>not found steady</b>: the second half of the run)",
                                      html.escape(data["chutelab_version"])))
     out.append("<h2>Where measurement and model disagree</h2><ul>")
     for cmp in data["comparisons"]:

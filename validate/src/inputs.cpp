@@ -106,6 +106,8 @@ DemTruth read_dem_truth(const std::string& path) {
   t.t0_s = in.attribute_double("measurements", "t0_s");
   t.t1_s = in.attribute_double("measurements", "t1_s");
   t.steady = in.attribute_int("measurements", "steady") != 0;
+  t.window_given = in.has_attribute("measurements", "window_given") &&
+                   in.attribute_int("measurements", "window_given") != 0;
   const auto z = in.read<double>(g + "column_z", {kAnyExtent});
   const auto x = in.read<double>(g + "column_x", {kAnyExtent});
   const auto nz = static_cast<std::int64_t>(z.size()), nx = static_cast<std::int64_t>(x.size());

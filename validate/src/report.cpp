@@ -189,7 +189,10 @@ json report_data(const ValidateInputs& in, const std::vector<Comparison>& compar
                    {"omega_rpm", *dem.chute.omega_rad_s * 60.0 / (2.0 * kPi)},
                    {"z_axis_m", dem.z_axis_m},
                    {"diameter_m", dem.diameter_m}};
-  data["dem_window"] = {{"t0_s", dem.t0_s}, {"t1_s", dem.t1_s}, {"steady", dem.steady}};
+  data["dem_window"] = {{"t0_s", dem.t0_s},
+                        {"t1_s", dem.t1_s},
+                        {"steady", dem.steady},
+                        {"window_given", dem.window_given}};
   data["piv_outside_chute"] = in.piv_outside;
   json inputs = json::array({provenance_json(dem.provenance)});
   if (in.piv) inputs.push_back(provenance_json(in.piv->provenance));
