@@ -21,7 +21,8 @@ done
 packages=(
   cmake ninja-build g++ pkg-config git clang-format
   libopencv-dev libeigen3-dev libceres-dev libfftw3-dev libhdf5-dev hdf5-tools zlib1g-dev
-  libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libtomlplusplus-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libtomlplusplus-dev nlohmann-json3-dev
+  python3-matplotlib chromium
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -1,4 +1,3 @@
-find_package(nlohmann_json REQUIRED)
 
 # The report's figure script, shipped inside the program: validate writes it into each report.
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/scripts/report.py CHUTELAB_REPORT_SCRIPT)

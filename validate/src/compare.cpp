@@ -13,30 +13,40 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// Index i with centres[i] ≤ v < centres[i + 1] and the weight of i + 1, or nullopt outside.
-bool bracket(const std::vector<double>& c, double v, std::size_t& i, double& w) {
-  if (c.size() == 1) {
-    if (std::abs(v - c[0]) > 1e-12) return false;
-    i = 0;
-    w = 0.0;
-    return true;
-  }
-  if (v < c.front() || v > c.back()) return false;
-  i = static_cast<std::size_t>(std::upper_bound(c.begin(), c.end(), v) - c.begin());
-  i = std::min(i == 0 ? 0 : i - 1, c.size() - 2);
-  w = (v - c[i]) / (c[i + 1] - c[i]);
-  return true;
+struct Weight {
+  std::size_t index;
+  double weight;
+};
+
+double spacing(const std::vector<double>& c) {
+  return c.size() > 1 ? (c.back() - c.front()) / static_cast<double>(c.size() - 1) : 0.0;
 }
 
-double bilinear(const ColumnField& f, const std::vector<double>& data, double z, double x) {
-  std::size_t iz, ix;
-  double wz, wx;
-  if (!bracket(f.grid.z, z, iz, wz) || !bracket(f.grid.x, x, ix, wx)) return kNaN;
-  const std::size_t nx = f.grid.x.size();
-  const std::size_t jz = f.grid.z.size() > 1 ? iz + 1 : iz, jx = nx > 1 ? ix + 1 : ix;
-  const auto v = [&](std::size_t a, std::size_t b) { return data[a * nx + b]; };
-  return (1 - wz) * ((1 - wx) * v(iz, ix) + wx * v(iz, jx)) +
-         wz * ((1 - wx) * v(jz, ix) + wx * v(jz, jx));
+// The source columns that make one target column along one axis, with their weights: along an
+// axis where the target is at least as coarse as the source, the source centres inside the
+// target column, equally; where it is finer (or holds no source centre), linear interpolation
+// between the two neighbours of its centre. Empty outside the source.
+std::vector<Weight> axis_weights(const std::vector<double>& src, double centre, double lo,
+                                 double hi, bool coarser) {
+  std::vector<Weight> w;
+  if (coarser) {
+    const auto a = std::lower_bound(src.begin(), src.end(), lo);
+    const auto b = std::lower_bound(src.begin(), src.end(), hi);
+    for (auto it = a; it < b; ++it) w.push_back({static_cast<std::size_t>(it - src.begin()), 1.0});
+    if (!w.empty()) return w;
+  }
+  if (src.size() == 1) {
+    if (std::abs(centre - src[0]) <= 1e-12) w.push_back({0, 1.0});
+    return w;
+  }
+  if (centre < src.front() - 1e-12 || centre > src.back() + 1e-12) return w;
+  std::size_t i =
+      static_cast<std::size_t>(std::upper_bound(src.begin(), src.end(), centre) - src.begin());
+  i = std::min(i == 0 ? 0 : i - 1, src.size() - 2);
+  const double f = std::clamp((centre - src[i]) / (src[i + 1] - src[i]), 0.0, 1.0);
+  w.push_back({i, 1.0 - f});
+  w.push_back({i + 1, f});
+  return w;
 }
 
 std::string range_text(const std::vector<double>& c) {
@@ -59,42 +69,36 @@ std::vector<double> column_edges(const std::vector<double>& c, double single_wid
 ColumnField resample(const ColumnField& source, const ColumnGrid& target) {
   ColumnField out;
   out.grid = target;
-  const std::size_t tz = target.z.size(), tx = target.x.size();
-  const std::size_t sz = source.grid.z.size(), sx = source.grid.x.size();
+  const std::size_t tz = target.z.size(), tx = target.x.size(), sx = source.grid.x.size();
   const bool has_sigma = !source.sigma.empty();
   out.value.assign(tz * tx, kNaN);
   if (has_sigma) out.sigma.assign(tz * tx, kNaN);
   const auto ez = column_edges(target.z, 0.0), ex = column_edges(target.x, 0.0);
-  // The source columns inside each target column, per axis: [first, last).
-  const auto inside = [](const std::vector<double>& src, double lo, double hi) {
-    const auto a = std::lower_bound(src.begin(), src.end(), lo);
-    const auto b = std::lower_bound(src.begin(), src.end(), hi);
-    return std::pair<std::size_t, std::size_t>(a - src.begin(), b - src.begin());
-  };
+  const bool coarser_z = spacing(target.z) >= spacing(source.grid.z) - 1e-12;
+  const bool coarser_x = spacing(target.x) >= spacing(source.grid.x) - 1e-12;
+  std::vector<std::vector<Weight>> wx(tx);
+  for (std::size_t ix = 0; ix < tx; ++ix) {
+    wx[ix] = axis_weights(source.grid.x, target.x[ix], ex[ix], ex[ix + 1], coarser_x);
+  }
   for (std::size_t iz = 0; iz < tz; ++iz) {
-    const auto [z0, z1] = inside(source.grid.z, ez[iz], ez[iz + 1]);
+    const auto wz = axis_weights(source.grid.z, target.z[iz], ez[iz], ez[iz + 1], coarser_z);
     for (std::size_t ix = 0; ix < tx; ++ix) {
-      const auto [x0, x1] = inside(source.grid.x, ex[ix], ex[ix + 1]);
-      const std::size_t t = iz * tx + ix;
-      if (z0 < z1 && x0 < x1) {
-        double sum = 0.0, ssum = 0.0;
-        std::size_t n = 0;
-        for (std::size_t a = z0; a < z1; ++a) {
-          for (std::size_t b = x0; b < x1; ++b) {
-            const double v = source.value[a * sx + b];
-            if (!std::isfinite(v)) continue;
-            sum += v;
-            if (has_sigma) ssum += source.sigma[a * sx + b];
-            ++n;
-          }
+      double all = 0.0, wet = 0.0, sum = 0.0, ssum = 0.0;
+      for (const Weight& a : wz) {
+        for (const Weight& b : wx[ix]) {
+          const double w = a.weight * b.weight;
+          const std::size_t i = a.index * sx + b.index;
+          all += w;
+          if (!std::isfinite(source.value[i])) continue;
+          wet += w;
+          sum += w * source.value[i];
+          if (has_sigma) ssum += w * source.sigma[i];
         }
-        if (n > 0) {
-          out.value[t] = sum / static_cast<double>(n);
-          if (has_sigma) out.sigma[t] = ssum / static_cast<double>(n);
-        }
-      } else if (sz > 0 && sx > 0) {
-        out.value[t] = bilinear(source, source.value, target.z[iz], target.x[ix]);
-        if (has_sigma) out.sigma[t] = bilinear(source, source.sigma, target.z[iz], target.x[ix]);
+      }
+      // Wet when at least half of what it averages is: a column mostly dry stays masked.
+      if (all > 0.0 && wet >= 0.5 * all && wet > 0.0) {
+        out.value[iz * tx + ix] = sum / wet;
+        if (has_sigma) out.sigma[iz * tx + ix] = ssum / wet;
       }
     }
   }

@@ -10,12 +10,14 @@
 
 namespace chutelab::validate {
 
-// The field on the target grid. A target column takes the mean of the source columns whose
-// centres lie inside it (the coarser grid's cell averages the finer's, as the thesis bins its
-// particles); a target column narrower than the source's spacing, holding no source centre,
-// takes the bilinear interpolation of its four neighbours. NaN where that needs a NaN, or
-// outside the source grid. sigma goes the same way (the mean of the columns' σ: they are
-// correlated, so averaging does not shrink it).
+// The field on the target grid, axis by axis: along an axis where the target's columns are at
+// least as wide as the source's, a target column averages the source columns whose centres lie
+// inside it (the coarser grid's cell averages the finer's, as the thesis bins particles); along
+// an axis where they are narrower, it interpolates linearly between the two source columns
+// around its centre. Masked (NaN) source columns are left out; a target column is masked when
+// less than half of what it averages has a value, and outside the source grid. sigma goes the
+// same way (a weighted mean of the columns' σ: they are correlated, so averaging does not
+// shrink it).
 ColumnField resample(const ColumnField& source, const ColumnGrid& target);
 
 // The edges of the columns around ascending centres: midway between, and half a spacing

@@ -1,0 +1,7 @@
+chutelab_add_test(validate_tests
+  SOURCES
+    compare_test.cpp
+    frictionless_particle_test.cpp
+    inputs_test.cpp
+  DEPS chutelab::validate chutelab::core
+)
