@@ -11,8 +11,14 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // §4.7, Fig. 4.8: the sensor's sound scatters off the tops of the particles, PTV tracks their
-// centres: PTV reads about one radius lower.
+// centres: PTV reads about one radius lower. The model's sensor-like height (§3.3) is the
+// highest top in each of its 5 × 5 cells, which lies higher still where the surface is rough.
 constexpr const char* kSensorNote =
+    "Expected: a height sensor sees the tops of the particles and PTV tracks their centres, so "
+    "PTV reads about one radius (d/2) lower (sec. 4.7, Fig. 4.8); the model's sensor-like height "
+    "is the highest particle top in each of 5 x 5 cells (sec. 3.3), higher still over a rough "
+    "surface.";
+constexpr const char* kRigSensorNote =
     "Expected: a height sensor sees the tops of the particles and PTV tracks their centres, so "
     "PTV reads about one radius (d/2) lower (sec. 4.7, Fig. 4.8).";
 
@@ -131,7 +137,7 @@ std::vector<Comparison> compare_inputs(const ValidateInputs& in, const ValidateO
                    "DEM (sensor-like)", "Fig. 4.8", compare_points(vs_dem), ""});
     if (in.ptv) {
       out.push_back({"sensors_ptv", "bed height at the rig's sensors", "m", "PTV (track density)",
-                     "sensors", "Fig. 4.8", compare_points(vs_ptv), kSensorNote});
+                     "sensors", "Fig. 4.8", compare_points(vs_ptv), kRigSensorNote});
     }
   }
   return out;
