@@ -106,14 +106,25 @@ def figure_cross_section(data, out_dir):
 
 
 def figure_depthwise(data, out_dir):
-    fig, ax = plt.subplots(figsize=(5.5, 3.2))
-    for s in data["depthwise"]:
-        plot_series(ax, s, 1e3, "z")
-    ax.axhline(0.0, color="gray", linewidth=0.5)
-    ax.set_xlabel("z along the chute (m)")
-    ax.set_ylabel("cross-section averaged\ndepthwise velocity vy (mm/s)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    panels = data["depthwise"]
+    fig, axes = plt.subplots(1, len(panels), figsize=(3.6 * len(panels), 3.0), sharey=True)
+    for ax, panel in zip(axes, panels):
+        for s in panel["series"]:
+            style = dict(STYLE.get(s["source"], {}))
+            y = values(s["value"], 1e3)
+            ax.plot(s["z"], y, label=s["label"], **style)
+            sig = s.get("sigma") or []
+            if sig and any(v is not None for v in sig):
+                sd = values(sig, 1e3)
+                ax.fill_between(s["z"], [a - 2 * b for a, b in zip(y, sd)],
+                                [a + 2 * b for a, b in zip(y, sd)],
+                                color=style.get("color", "gray"), alpha=0.2, linewidth=0)
+        ax.axhline(0.0, color="gray", linewidth=0.5)
+        ax.set_title("x = %.3f m" % panel["x"])
+        ax.set_xlabel("z along the chute (m)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    axes[0].set_ylabel("depthwise surface velocity vy (mm/s)")
     return save(fig, "depthwise_velocity_along.png", out_dir)
 
 
@@ -250,8 +261,9 @@ def main():
          "masked), with the single frictionless particle of eq. 2.5 started on the rotation axis "
          "at the observed speed, as in Fig. 2.8.", figure_cross_section(data, out_dir)),
         ("depthwise_velocity_along.png",
-         "Depthwise (normal to the base) surface velocity along the chute from PTV, the one "
-         "method that measures it (&sect;4.6), against the DEM's topmost particles.",
+         "Depthwise (normal to the base) surface velocity along the chute at the left, centre "
+         "and right of the chute, as in Fig. 4.15: PTV, the one method that measures it "
+         "(&sect;4.6), against the DEM's topmost particles (bands: &plusmn;2&sigma;).",
          figure_depthwise(data, out_dir)),
         ("maps.png",
          "Maps of bed height and streamwise surface velocity over the chute, as the PIV vector "

@@ -137,6 +137,24 @@ json along_json(const std::string& label, const std::vector<double>& z,
   return {{"label", label}, {"z", z}, {"value", numbers(v)}, {"sigma", numbers(s)}};
 }
 
+// Along the chute at the column nearest x.
+json along_at_x_json(const std::string& label, const ColumnField& f, double x) {
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < f.grid.x.size(); ++i) {
+    if (std::abs(f.grid.x[i] - x) < std::abs(f.grid.x[best] - x)) best = i;
+  }
+  std::vector<double> v, s;
+  for (std::size_t iz = 0; iz < f.grid.z.size(); ++iz) {
+    v.push_back(f.at(iz, best));
+    if (!f.sigma.empty()) s.push_back(f.sigma[iz * f.grid.x.size() + best]);
+  }
+  char name[96];
+  std::snprintf(name, sizeof name, "%s (x = %.3f m)", label.c_str(), f.grid.x[best]);
+  json j = along_json(name, f.grid.z, v, s);
+  j["source"] = label;
+  return j;
+}
+
 std::vector<double> cross_section_sigma(const ColumnField& f) {
   if (f.sigma.empty()) return {};
   ColumnField s = f;
@@ -278,11 +296,14 @@ json report_data(const ValidateInputs& in, const std::vector<Comparison>& compar
                                                           : in.ptv ? "PTV"
                                                                    : "DEM")}};
 
-  json depth =
-      json::array({along_json("DEM", dem.surface_vy.grid.z, cross_section_mean(dem.surface_vy))});
-  if (in.ptv) {
-    depth.push_back(along_json("PTV", in.ptv->vy.grid.z, cross_section_mean(in.ptv->vy),
-                               cross_section_sigma(in.ptv->vy)));
+  // Fig. 4.15: along the chute at the left, centre and right (0.02, 0.04 and 0.06 m from the
+  // left wall of the 0.08 m chute), at the nearest column of each field.
+  json depth = json::array();
+  for (double from_left : {0.25, 0.5, 0.75}) {
+    const double x = 0.5 * *dem.chute.width_m - from_left * *dem.chute.width_m;
+    json series = json::array({along_at_x_json("DEM", dem.surface_vy, x)});
+    if (in.ptv) series.push_back(along_at_x_json("PTV", in.ptv->vy, x));
+    depth.push_back({{"x", x}, {"series", series}});
   }
   data["depthwise"] = depth;
   return data;
