@@ -32,10 +32,7 @@ Action add_demo_command(CLI::App& sub) {
       std::printf("  %-62s %s\n", t.name.c_str(), format_duration(t.seconds).c_str());
     }
     std::printf("Headline (measured against the DEM's truth):\n");
-    for (const auto& c : s.comparisons) {
-      if (c.id != "surface_vz_piv_dem" && c.id != "surface_vz_ptv_dem" &&
-          c.id != "bed_height_ptv_dem" && c.id != "surface_vz_piv_ptv")
-        continue;
+    for (const auto& c : s.headline) {
       const bool mm = c.unit == "m";
       const double k = mm ? 1e3 : 1.0;
       std::printf("  %-28s %-20s vs %-18s bias %+.3g, RMS %.3g %s over %zu columns\n",

@@ -1,6 +1,8 @@
 // chutelab piv: PIV of one image pair or a sequence (issue #3; docs in README "chutelab piv").
 #include <iostream>
 #include <memory>
+#include <numbers>
+#include <optional>
 
 #include "chutelab/core/enum_names.hpp"
 #include "chutelab/core/error.hpp"
@@ -28,6 +30,7 @@ struct PivFlags {
   std::int64_t max_pairs = 0;
   std::vector<double> limits;
   std::vector<double> origin;
+  std::optional<double> inclination_deg, rotation_rpm;
   bool no_deform = false;
   bool no_median = false;
   bool no_local_fit = false;
@@ -113,6 +116,8 @@ piv::PivRunOptions to_run_options(PivFlags f) {
     o.units.origin_x_px = f.origin[0];
     o.units.origin_y_px = f.origin[1];
   }
+  if (f.inclination_deg) o.units.inclination_rad = *f.inclination_deg * std::numbers::pi / 180.0;
+  if (f.rotation_rpm) o.units.omega_rad_s = *f.rotation_rpm * std::numbers::pi / 30.0;
   o.piv.deform = !f.no_deform;
   o.piv.validation.median.enabled = !f.no_median;
   o.piv.validation.median.local_fit = !f.no_local_fit;
@@ -188,6 +193,11 @@ Action add_piv_command(CLI::App& sub) {
       ->delimiter(',');
   sub.add_option("--downstream", f->downstream, "Flow direction in the image: right or left")
       ->capture_default_str();
+  sub.add_option("--inclination", f->inclination_deg,
+                 "The chute's inclination (deg), recorded for chutelab validate");
+  sub.add_option("--rotation", f->rotation_rpm,
+                 "The chute's rotation (rpm, > 0 counter-clockwise from above), recorded for "
+                 "chutelab validate");
   sub.add_option("--out", o.out_h5, "Result file (HDF5, layout in docs/formats.md)");
   sub.add_option("--csv", o.out_csv, "CSV x,y,u,v,flag of the pair, or of the sequence's mean");
   sub.add_option("--uncertainty", f->uncertainty,

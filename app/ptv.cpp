@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <numbers>
+#include <optional>
 
 #include "chutelab/core/field_error.hpp"
 #include "chutelab/core/run_context.hpp"
@@ -58,6 +60,7 @@ struct PtvFlags {
   bool no_recover = false;
   ptv::FieldsRunOptions fields;
   std::string columns = "250x9", cells = "250x16x200";
+  std::optional<double> inclination_deg, rotation_rpm;
 };
 
 }  // namespace
@@ -144,6 +147,10 @@ Action add_ptv_command(CLI::App& sub) {
       ->capture_default_str();
   fields->add_option("--chute-width", fo.fields.chute_width_m, "Chute width (m), centred on x = 0")
       ->capture_default_str();
+  fields->add_option("--inclination", f->inclination_deg,
+                     "The chute's inclination (deg), recorded for chutelab validate");
+  fields->add_option("--rotation", f->rotation_rpm,
+                     "The chute's rotation (rpm), recorded for chutelab validate");
   fields->add_option("--max-height", fo.fields.max_height_m, "Top of the bed-height cells (m)")
       ->capture_default_str();
   fields
@@ -166,6 +173,9 @@ Action add_ptv_command(CLI::App& sub) {
           parse_extents<2>(f->columns, "--columns", "columns along x across (ZxX)", "250x9");
       o.fields.cells = parse_extents<3>(f->cells, "--cells",
                                         "cells along x across x in height (ZxXxY)", "250x16x200");
+      if (f->inclination_deg)
+        o.fields.inclination_rad = *f->inclination_deg * std::numbers::pi / 180;
+      if (f->rotation_rpm) o.fields.omega_rad_s = *f->rotation_rpm * std::numbers::pi / 30.0;
       ptv::SurfaceFields s;
       with_field_inputs(kFieldsFlags, [&] { s = ptv::run_ptv_fields(o); });
       if (!run_context().quiet) {

@@ -295,6 +295,7 @@ Measurements MeasureAccumulator::finish() const {
   for (std::size_t k = 0; k < sensor_sum_.size(); ++k) {
     m.sensor_height.push_back(ratio(sensor_sum_[k], sensor_n_[k]));
   }
+  m.sensor_x = sensor_x_;
   const int nx = m.cell_x.count, ny = m.cell_y.count, nz = m.cell_z.count;
   for (std::size_t c = 0; c < sum_cells_.size(); ++c) {
     const double N = sum_cells_[c];
@@ -511,6 +512,8 @@ void write_measurements(H5Writer& out, const Measurements& m, const std::string&
                     {"m/s", "mean of the topmost particles per column (sec. 3.3), co-rotating"});
   out.write<double>(g + "/sensor_height", m.sensor_height, {m.sensor_height.size() / cz, cz},
                     {"m", "sensor-like bed height (sec. 3.3), [sensor][column_z]"});
+  out.write<double>(g + "/sensor_x", m.sensor_x, {m.sensor_x.size()},
+                    {"m", "x of each sensor's centre"});
   out.write<double>(g + "/granular_temperature", m.theta, {nz, ny, nx},
                     {"m2/s2", "theta per cell, eq. 5.5, [cell_z][cell_y][cell_x]"});
   std::vector<double> components;
@@ -587,6 +590,12 @@ namespace {
 // The chute and species of the run, so that a measurements file describes its chute on its own
 // (chutelab validate checks that its inputs describe the same chute).
 void copy_run_description(const H5Reader& in, H5Writer& out) {
+  // And what made the run, beside what made these measurements.
+  for (const char* key : {"chutelab_version", "command_line", "created_utc", "parameters"}) {
+    if (in.has_attribute("/", key)) {
+      out.set_attribute("/", std::string("run_") + key, in.attribute("/", key));
+    }
+  }
   out.create_group("chute");
   for (const char* key : {"shape", "length_m", "half_width_m", "top_m", "rough_diameter_m",
                           "inclination_rad", "omega_rad_s", "z_axis_m"}) {

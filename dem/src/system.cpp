@@ -158,7 +158,7 @@ void System::finish_step() {
 
 // A step's first half kick and drift (with the open step's second half kick first), the lists
 // when needed, and the forces at the new positions.
-double System::start_step(bool finish_previous) {
+void System::start_step(bool finish_previous) {
   split_.reset(p_.size());
   const double moved = std::sqrt(
       integrator_.advance(p_, lists_, split_.thread_bounds(p_.size()), finish_previous, true));
@@ -176,7 +176,6 @@ double System::start_step(bool finish_previous) {
     ++counters_.near_rebuilds;
   }
   counters_.contacts = forces_.compute(p_, lists_, walls_, split_, config_.dt_s, true);  // zeroed
-  return moved;
 }
 
 void System::apply_operations() {

@@ -5,8 +5,11 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <numbers>
+#include <span>
 
 #include "chutelab/calib/run.hpp"
+#include "chutelab/core/atomic_file.hpp"
 #include "chutelab/core/camera_io.hpp"
 #include "chutelab/core/error.hpp"
 #include "chutelab/core/hdf5.hpp"
@@ -21,6 +24,10 @@ namespace chutelab::demo {
 namespace {
 
 namespace fs = std::filesystem;
+
+// The case's inclination and rotation (30°, 16 rpm), which PIV and PTV record for validate.
+constexpr double kInclination = 30.0 * std::numbers::pi / 180.0;
+constexpr double kOmega = 16.0 * std::numbers::pi / 30.0;
 
 // The chute of ch. 3 (Table 3.1: 0.08 m wide, 0.045 m walls, glass of 3 mm, kn = 1000 N/m,
 // en = 0.96, et = 0.33, mu = 0.1 and 0.22 on the walls) at 30° and 16 rpm, the rotation whose
@@ -161,10 +168,7 @@ max_offset = 0.5e-3
 }
 
 void write_text(const fs::path& path, const std::string& text) {
-  std::ofstream out(path);
-  out << text;
-  out.close();
-  if (!out) throw UserError("could not be written (disk full?)", path.string());
+  write_bytes_atomically(path, std::span<const char>(text.data(), text.size()));
 }
 
 // The apparent centre of a lit tracer sits this far above its centre for the renderer's
@@ -234,6 +238,7 @@ DemoSummary run_demo(const DemoOptions& o) {
   if (auto e = check_output_folder({o.out_dir, "out_dir"}, {o.replace, "replace"})) {
     throw FieldUserError(*e);
   }
+  validate::check_figure_tools(o.python);  // the report comes last: know now that it can
   const auto start = std::chrono::steady_clock::now();
   const DemoCase c = demo_case(o.quick);
   StagedFolder folder(o.out_dir, o.replace);
@@ -319,6 +324,8 @@ DemoSummary run_demo(const DemoOptions& o) {
     const int nz = static_cast<int>(std::lround(c.chute_length_m / 0.01));
     f.fields.columns = {nz, 5};
     f.fields.cells = {nz, 8, 200};
+    f.fields.inclination_rad = kInclination;
+    f.fields.omega_rad_s = kOmega;
     ptv::run_ptv_fields(f);
   });
   stages.run("synth piv: the PIV camera's double frames of the DEM", [&] {
@@ -335,6 +342,8 @@ DemoSummary run_demo(const DemoOptions& o) {
     v.out_h5 = p("piv/piv.h5");
     units = piv_units(dir / "piv/images/truth.h5", median_bed_height(dir / "dem/run.h5"), 1.2e-3);
     v.units = units;
+    v.units.inclination_rad = kInclination;
+    v.units.omega_rad_s = kOmega;
     v.piv.dry_mask.mode = piv::DryMask::pair;
     piv::run_piv(v);
   });
@@ -348,6 +357,12 @@ DemoSummary run_demo(const DemoOptions& o) {
     v.python = o.python;
     const auto s = validate::run_validate(v);
     summary.comparisons = s.comparisons;
+    for (const auto& cmp : s.comparisons) {
+      for (const char* id : {"surface_vz_piv_dem", "surface_vz_ptv_dem", "bed_height_ptv_dem",
+                             "surface_vz_piv_ptv"}) {
+        if (cmp.id == id) summary.headline.push_back(cmp);
+      }
+    }
   });
 
   // The same chain as commands, for a researcher to re-run or change one step.
@@ -364,9 +379,9 @@ chutelab synth calib cases/ptv_rig.toml --out calib/views
 chutelab calib calib/views/manifest.toml --out calib/calib.h5
 chutelab synth ptv cases/ptv_rig.toml --from dem/run.h5 --out ptv/images
 chutelab ptv --calib calib/calib.h5 --cam upstream='ptv/images/upstream/*.png' --cam middle='ptv/images/middle/*.png' --cam downstream='ptv/images/downstream/*.png' --fps 2000 --height-offset %.6g --out ptv/tracks.h5
-chutelab ptv fields ptv/tracks.h5 --out ptv/fields.h5 --chute-length %.6g --columns %dx5 --cells %dx8x200
+chutelab ptv fields ptv/tracks.h5 --out ptv/fields.h5 --chute-length %.6g --columns %dx5 --cells %dx8x200 --inclination 30 --rotation 16
 chutelab synth piv cases/piv_camera.toml --from dem/piv_frames.h5 --out piv/images
-chutelab piv --sequence piv/images --dt 1.2e-3 --scale %.8g --origin %.6f,%.6f --downstream %s --dry-mask pair --out piv/piv.h5
+chutelab piv --sequence piv/images --dt 1.2e-3 --scale %.8g --origin %.6f,%.6f --downstream %s --dry-mask pair --inclination 30 --rotation 16 --out piv/piv.h5
 chutelab validate --dem dem/measurements.h5 --piv piv/piv.h5 --ptv ptv/fields.h5 --out report
 )",
                 t_end, c.spinup_s, t_end, t_end, apparent_height_offset(0.5 * d), c.chute_length_m,

@@ -251,6 +251,10 @@ void write_piv_h5(H5Writer& out, const SequenceResult& result, const PhysicalUni
     out.set_attribute("velocity", "origin_x_px", units.origin_x_px);
     out.set_attribute("velocity", "origin_y_px", units.origin_y_px);
     out.set_attribute("velocity", "downstream", std::string(enum_to_string(units.downstream)));
+    if (units.inclination_rad) {
+      out.set_attribute("velocity", "inclination_rad", *units.inclination_rad);
+    }
+    if (units.omega_rad_s) out.set_attribute("velocity", "omega_rad_s", *units.omega_rad_s);
   }
 }
 

@@ -241,6 +241,8 @@ void write_fields(H5Writer& out, const SurfaceFields& f, const FieldOptions& o) 
   out.set_attribute("bed_height", "max_height_m", o.max_height_m);
   out.set_attribute("/", "chute_length_m", o.chute_length_m);
   out.set_attribute("/", "chute_width_m", o.chute_width_m);
+  if (o.inclination_rad) out.set_attribute("/", "inclination_rad", *o.inclination_rad);
+  if (o.omega_rad_s) out.set_attribute("/", "omega_rad_s", *o.omega_rad_s);
   out.set_attribute("/", "bead_diameter_m", o.bead_diameter_m);
 }
 

@@ -3,6 +3,7 @@
 // a browser with every figure loaded.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <regex>
 
@@ -45,14 +46,37 @@ TEST(Demo, QuickRunsTheWholeLoopAndItsReportRenders) {
   const auto& bed = m.at("bed_height_ptv_dem");
   EXPECT_LE(bed["rms"].get<double>(), 1.5e-3);
   EXPECT_GE(bed["compared"].get<int>(), 100);
-  const auto& ptv = m.at("surface_vz_ptv_dem");
-  EXPECT_LE(std::abs(ptv["bias"].get<double>()), 0.02 * ptv["reference_mean"].get<double>());
+  // Issue #12 states it along the centreline: the mean difference and its RMS.
+  const auto& ptv = m.at("centreline_vz_ptv_dem");
+  const double ptv_mean = ptv["reference_mean"].get<double>();
+  EXPECT_LE(std::abs(ptv["bias"].get<double>()), 0.02 * ptv_mean);
+  EXPECT_LE(ptv["rms"].get<double>(), 0.02 * ptv_mean);
+  EXPECT_GE(ptv["compared"].get<int>(), 30);
   // PIV: the time-averaged surface velocity within the same 2 % of the truth, and of PTV.
   const auto& piv = m.at("surface_vz_piv_dem");
   EXPECT_LE(std::abs(piv["bias"].get<double>()), 0.02 * piv["reference_mean"].get<double>());
   EXPECT_GE(piv["compared"].get<int>(), 300);
   const auto& both = m.at("surface_vz_piv_ptv");
   EXPECT_LE(std::abs(both["bias"].get<double>()), 0.02 * both["reference_mean"].get<double>());
+
+  // The Coriolis force of the 16 rpm chute pushes the bed to the right wall (−x, DESIGN.md):
+  // at z = 0.4 m the right half is deeper than the left, in the model and as PTV sees it.
+  const auto data = nlohmann::json::parse(read_text(report / "report_data.json"));
+  for (const auto& panel : data["profiles"]["bed_height"]) {
+    if (std::abs(panel["z"].get<double>() - 0.4) > 1e-9) continue;
+    ASSERT_EQ(panel["series"].size(), 2u);
+    for (const auto& s : panel["series"]) {
+      double right = 0.0, left = 0.0;
+      int nr = 0, nl = 0;
+      for (std::size_t i = 0; i < s["x"].size(); ++i) {
+        const double x = s["x"][i].get<double>();
+        const double h = s["value"][i].is_null() ? 0.0 : s["value"][i].get<double>();  // dry: 0
+        (x < 0 ? right : left) += h;
+        ++(x < 0 ? nr : nl);
+      }
+      EXPECT_GT(right / nr, left / nl + 0.003) << s["label"];
+    }
+  }
 
   // Headless Chromium renders the page; the page marks how many of its images loaded.
   const auto shot = dir / "shot.png";

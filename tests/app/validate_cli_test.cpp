@@ -4,6 +4,7 @@
 #include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <numbers>
 
 #include "../core/test_dir.hpp"
 #include "../validate/fake_inputs.hpp"
@@ -51,8 +52,8 @@ TEST(ValidateCli, WritesAReportWithTheKnownDifferences) {
   EXPECT_NEAR(by_id.at("surface_vz_piv_dem")["bias"].get<double>(), 0.03, 1e-12);
   EXPECT_NEAR(by_id.at("surface_vz_ptv_dem")["bias"].get<double>(), -0.02, 1e-12);
   EXPECT_NEAR(by_id.at("bed_height_ptv_dem")["bias"].get<double>(), -0.0005, 1e-12);
-  // One sensor at 7.1 mm over a 6 mm bed: +1.1 mm.
-  EXPECT_NEAR(by_id.at("sensors_dem")["bias"].get<double>(), 0.0011, 1e-12);
+  // One sensor reading 7.1 mm where the model's sensor-like height (the tops) is 7.5 mm.
+  EXPECT_NEAR(by_id.at("sensors_dem")["bias"].get<double>(), -0.0004, 1e-12);
   EXPECT_EQ(by_id.at("sensors_dem")["compared"].get<int>(), 1);
   EXPECT_EQ(metrics["inputs"].size(), 4u);
   const std::string page = read_text(dir / "report/index.html");
@@ -98,10 +99,41 @@ TEST(ValidateCli, RefusesInputsThatDoNotFit) {
   expect_refused(dir, "--dem " + (dir / "bare.h5").string() + " --piv " + in.piv,
                  "has no dataset measurements/bed_height");
   expect_refused(dir, "--dem " + in.dem, "no measurement given");
+  // A PIV run that recorded another inclination.
+  testing::write_fake_piv((dir / "steep.h5").string(), 0.05, 0.45,
+                          [](double, double) { return 1.0; }, [](double, double) { return 0.0; },
+                          0.01, 40.0 * std::numbers::pi / 180.0);
+  expect_refused(dir, "--dem " + in.dem + " --piv " + (dir / "steep.h5").string(),
+                 "inclination 40 deg against 30 deg");
   expect_refused(dir, "--dem " + in.dem + " --ptv " + in.dem, "is not a PTV fields file");
   std::ofstream(dir / "outside.csv") << "t,z,x,height\n0,0.3,0.06,0.007\n";
   expect_refused(dir, "--dem " + in.dem + " --sensors " + (dir / "outside.csv").string(),
                  "outside the DEM's chute");
+}
+
+// The figures' interpreter is checked before any work; a figure script that fails leaves
+// neither the report nor its temporary folder.
+TEST(ValidateCli, AFigureScriptThatFailsLeavesNoReport) {
+  TempDir dir;
+  const Inputs in(dir);
+  const std::string args = " validate --dem " + in.dem + " --piv " + in.piv + " --out " +
+                           (dir / "r").string() + " 2>" + (dir / "err.txt").string();
+  const auto run = [&](const std::string& python) {
+    const std::string cmd = "CHUTELAB_PYTHON=" + python + " " + CHUTELAB_EXE + " --quiet" + args;
+    const int status = std::system(cmd.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  };
+  EXPECT_EQ(run("/bin/false"), 1);
+  EXPECT_NE(read_text(dir / "err.txt").find("python3-matplotlib"), std::string::npos);
+  // Passes the check, then fails drawing.
+  std::ofstream(dir / "python") << "#!/bin/sh\ncase \"$1\" in -c) exit 0;; esac\n"
+                                   "echo 'drawing failed' >&2\nexit 3\n";
+  std::filesystem::permissions(dir / "python", std::filesystem::perms::owner_all);
+  EXPECT_EQ(run((dir / "python").string()), 1);
+  EXPECT_NE(read_text(dir / "err.txt").find("drawing failed"), std::string::npos)
+      << read_text(dir / "err.txt");
+  EXPECT_FALSE(std::filesystem::exists(dir / "r"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "r.tmp"));
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #pragma once
 // Small hand-made inputs of chutelab validate in the layouts of docs/formats.md, with fields
 // given as functions of (z, x), so that a test knows every answer.
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -53,7 +54,8 @@ inline void write_fake_dem(const std::string& path, const FakeChute& c, const Fi
   out.write<double>("species/diameter", {0.003}, {1}, {"m", ""});
   out.write<std::uint8_t>("species/fixed", {0}, {1}, {"", ""});
   const auto z = fake_centres(0.0, c.length, 0.005),
-             x = fake_centres(-0.5 * c.width, 0.5 * c.width, 0.006 + 1e-9);
+             x = fake_centres(-0.042, 0.042,
+                              0.006);  // 14 columns symmetric about 0, as dem measure
   const std::string g = "measurements";
   out.create_group(g);
   out.set_attribute(g, "t0_s", 0.8);
@@ -65,17 +67,19 @@ inline void write_fake_dem(const std::string& path, const FakeChute& c, const Fi
   out.write<double>(g + "/bed_height", fake_sample(z, x, bed), {z.size(), x.size()}, {"m", ""});
   out.write<double>(g + "/surface_velocity", fake_sample(z, x, vz, 3, 2), {z.size(), x.size(), 3},
                     {"m/s", ""});
+  // The sensor-like height reads the particles' tops: the bed height plus d/2 here.
   std::vector<double> sensors;
   for (double xs : {0.025, -0.005, -0.025}) {
-    for (double a : z) sensors.push_back(bed(a, xs));
+    for (double a : z) sensors.push_back(bed(a, xs) + 0.0015);
   }
   out.write<double>(g + "/sensor_height", sensors, {3, z.size()}, {"m", ""});
+  out.write<double>(g + "/sensor_x", {0.025, -0.005, -0.025}, {3}, {"m", ""});
   out.commit();
 }
 
 // A `ptv fields` file: 10 mm × 16 mm velocity columns and 10 mm × 10 mm bed-height columns.
 inline void write_fake_ptv(const std::string& path, double length, double width, const Field& bed,
-                           const Field& vz, double sigma) {
+                           const Field& vz, double sigma, double column_width = 0.016) {
   H5Writer out(path);
   out.write_provenance("fake PTV fields");
   out.set_attribute("/", "format", std::string("chutelab-ptv-fields 1"));
@@ -83,7 +87,7 @@ inline void write_fake_ptv(const std::string& path, double length, double width,
   out.set_attribute("/", "chute_width_m", width);
   out.set_attribute("/", "bead_diameter_m", 0.003);
   const auto z = fake_centres(0.0, length, 0.01),
-             x = fake_centres(-0.5 * width, 0.5 * width, 0.016);
+             x = fake_centres(-0.5 * width, 0.5 * width, column_width);
   out.write<double>("velocity/z", z, {z.size()}, {"m", ""});
   out.write<double>("velocity/x", x, {x.size()}, {"m", ""});
   out.write<double>("velocity/mean", fake_sample(z, x, vz, 3, 2), {z.size(), x.size(), 3},
@@ -108,7 +112,7 @@ inline void write_fake_ptv(const std::string& path, double length, double width,
 // A `piv --sequence` result with velocities: columns along the chute (velocity/z, 7 mm), rows
 // across it (velocity/x, 7 mm) running from +x down to −x as the image rows do.
 inline void write_fake_piv(const std::string& path, double z0, double z1, const Field& vz,
-                           const Field& vx, double sigma) {
+                           const Field& vx, double sigma, double inclination_rad = -1.0) {
   H5Writer out(path);
   out.write_provenance("fake PIV");
   const auto z = fake_centres(z0, z1, 0.007);
@@ -132,6 +136,7 @@ inline void write_fake_piv(const std::string& path, double z0, double z1, const 
                     {x.size(), z.size()}, {"m/s", ""});
   out.write<double>("velocity/sigma_mean_vx", std::vector<double>(mz.size(), sigma),
                     {x.size(), z.size()}, {"m/s", ""});
+  if (inclination_rad >= 0.0) out.set_attribute("velocity", "inclination_rad", inclination_rad);
   out.commit();
 }
 

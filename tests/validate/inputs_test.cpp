@@ -48,7 +48,7 @@ TEST(Inputs, DemTruthAndItsSensorLines) {
   EXPECT_NEAR(t.sensor_x_m[0], 0.025, 1e-12);
   EXPECT_NEAR(t.sensor_x_m[1], -0.005, 1e-12);
   EXPECT_NEAR(t.sensor_x_m[2], -0.025, 1e-12);
-  EXPECT_DOUBLE_EQ(t.sensor_height[2].at(4, 0), bed(t.bed_height.grid.z[4], -0.025));
+  EXPECT_DOUBLE_EQ(t.sensor_height[2].at(4, 0), bed(t.bed_height.grid.z[4], -0.025) + 0.0015);
   EXPECT_DOUBLE_EQ(t.surface_vz.at(3, 2), 1.5);
 }
 
@@ -62,7 +62,12 @@ TEST(Inputs, WrongFilesAreRefusedByName) {
   } catch (const UserError& e) {
     EXPECT_NE(e.problem().find("is not a PTV fields file"), std::string::npos) << e.problem();
   }
-  EXPECT_THROW(read_dem_truth((dir / "nothing.h5").string()), UserError);
+  try {
+    read_dem_truth((dir / "nothing.h5").string());
+    FAIL();
+  } catch (const UserError& e) {
+    EXPECT_EQ(e.input(), (dir / "nothing.h5").string());
+  }
   {
     H5Writer out((dir / "piv_px.h5").string());  // a PIV run without --dt and --scale
     out.write<double>("grid/x", {1.0}, {1}, {"px", ""});
@@ -128,6 +133,33 @@ TEST(CompareInputs, KnownOffsetsAndMaskedColumns) {
   // The model's dry columns are counted where PTV sees a bed, never compared.
   EXPECT_GT(bed.measured_only, 0u);
   EXPECT_EQ(bed.reference_only, 0u);
+  EXPECT_NEAR(find("centreline_vz_ptv_dem").bias, -0.02, 1e-12);
+  EXPECT_GT(find("centreline_vz_ptv_dem").compared, 40u);
+}
+
+// PTV fields on one column across the whole chute (ptv fields --columns 50x1): the model's
+// columns are averaged onto it.
+TEST(CompareInputs, OneColumnAcrossTheChute) {
+  TempDir dir;
+  testing::write_fake_dem((dir / "m.h5").string(), {}, [](double, double) { return 0.006; },
+                          [](double z, double x) { return 1.5 + z + x; });
+  testing::write_fake_ptv((dir / "f.h5").string(), 0.5, 0.08, [](double, double) { return 0.006; },
+                          [](double z, double) { return 1.48 + z; }, 0.02, 0.08);
+  ValidateInputs in{read_dem_truth((dir / "m.h5").string()),
+                    {},
+                    0,
+                    read_ptv_surface((dir / "f.h5").string()),
+                    {}};
+  ASSERT_EQ(in.ptv->vz.grid.x.size(), 1u);
+  for (const auto& c : compare_inputs(in, ValidateOptions{})) {
+    if (c.id != "surface_vz_ptv_dem") continue;
+    EXPECT_EQ(c.metrics.compared, 50u);
+    // The model's 5 mm columns pair up inside each 10 mm PTV column, so their mean is at its
+    // centre, and its x columns lie symmetric about 0: exactly −0.02.
+    EXPECT_NEAR(c.metrics.bias, -0.02, 1e-12);
+    return;
+  }
+  FAIL() << "no PTV comparison";
 }
 
 }  // namespace

@@ -243,12 +243,17 @@ def main():
         data = json.load(f)
     figures = [
         ("surface_velocity_profiles.png",
-         "Streamwise surface velocity across the width at the chute positions of Figs. 3.12-3.15 "
+         "Streamwise surface velocity across the width at the chute positions of Figs. 3.12, 3.13 "
          "and 4.13 (DEM: topmost particles; PIV and PTV time averages; bands: &plusmn;2&sigma;).",
          figure_profiles(data, "velocity", "streamwise surface velocity (m/s)", 1.0,
                          "surface_velocity_profiles.png", out_dir)),
+        ("spanwise_velocity_profiles.png",
+         "Spanwise surface velocity across the width (vx, positive towards the left wall) at "
+         "the same positions, as in Figs. 3.14, 3.15 and 4.14 (bands: &plusmn;2&sigma;).",
+         figure_profiles(data, "spanwise", "spanwise surface velocity (m/s)", 1.0,
+                         "spanwise_velocity_profiles.png", out_dir)),
         ("bed_height_profiles.png",
-         "Bed height across the width, as in Fig. 4.14 (DEM: 2&middot;COM &minus; d/2; PTV: track "
+         "Bed height across the width (DEM: 2&middot;COM &minus; d/2; PTV: track "
          "density, filtered along the chute; bands: &plusmn;2&sigma;).",
          figure_profiles(data, "bed_height", "bed height (mm)", 1e3, "bed_height_profiles.png",
                          out_dir)),
@@ -258,8 +263,9 @@ def main():
          "when given).", figure_along(data, out_dir)),
         ("streamwise_velocity_along.png",
          "Cross-section averaged streamwise surface velocity along the chute (dry columns "
-         "masked), with the single frictionless particle of eq. 2.5 started on the rotation axis "
-         "at the observed speed, as in Fig. 2.8.", figure_cross_section(data, out_dir)),
+         "masked), with the single frictionless particle of eq. 2.5 started at the observed speed "
+         "on the rotation axis, or at the first measured column downstream of it (the legend "
+         "says where), as in Fig. 2.8.", figure_cross_section(data, out_dir)),
         ("depthwise_velocity_along.png",
          "Depthwise (normal to the base) surface velocity along the chute at the left, centre "
          "and right of the chute, as in Fig. 4.15: PTV, the one method that measures it "

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <numbers>
 
 #include "chutelab/core/error.hpp"
 
@@ -17,10 +18,6 @@ struct Weight {
   std::size_t index;
   double weight;
 };
-
-double spacing(const std::vector<double>& c) {
-  return c.size() > 1 ? (c.back() - c.front()) / static_cast<double>(c.size() - 1) : 0.0;
-}
 
 // The source columns that make one target column along one axis, with their weights: along an
 // axis where the target is at least as coarse as the source, the source centres inside the
@@ -58,8 +55,9 @@ std::string range_text(const std::vector<double>& c) {
 }  // namespace
 
 std::vector<double> column_edges(const std::vector<double>& c, double single_width) {
-  std::vector<double> e(c.size() + 1);
+  if (c.empty()) return {};
   if (c.size() == 1) return {c[0] - 0.5 * single_width, c[0] + 0.5 * single_width};
+  std::vector<double> e(c.size() + 1);
   for (std::size_t i = 1; i < c.size(); ++i) e[i] = 0.5 * (c[i - 1] + c[i]);
   e.front() = c.front() - 0.5 * (c[1] - c[0]);
   e.back() = c.back() + 0.5 * (c.back() - c[c.size() - 2]);
@@ -73,9 +71,10 @@ ColumnField resample(const ColumnField& source, const ColumnGrid& target) {
   const bool has_sigma = !source.sigma.empty();
   out.value.assign(tz * tx, kNaN);
   if (has_sigma) out.sigma.assign(tz * tx, kNaN);
-  const auto ez = column_edges(target.z, 0.0), ex = column_edges(target.x, 0.0);
-  const bool coarser_z = spacing(target.z) >= spacing(source.grid.z) - 1e-12;
-  const bool coarser_x = spacing(target.x) >= spacing(source.grid.x) - 1e-12;
+  if (target.size() == 0) return out;
+  const auto ez = column_edges(target.z, target.dz), ex = column_edges(target.x, target.dx);
+  const bool coarser_z = target.dz >= source.grid.dz - 1e-12;
+  const bool coarser_x = target.dx >= source.grid.dx - 1e-12;
   std::vector<std::vector<Weight>> wx(tx);
   for (std::size_t ix = 0; ix < tx; ++ix) {
     wx[ix] = axis_weights(source.grid.x, target.x[ix], ex[ix], ex[ix + 1], coarser_x);
@@ -147,6 +146,8 @@ std::size_t crop_to_chute(ColumnField& f, double length, double width) {
   const auto kz = keep(f.grid.z, 0.0, length), kx = keep(f.grid.x, -0.5 * width, 0.5 * width);
   const std::size_t before = f.value.size(), nx = f.grid.x.size();
   ColumnField c;
+  c.grid.dz = f.grid.dz;
+  c.grid.dx = f.grid.dx;
   for (std::size_t i : kz) c.grid.z.push_back(f.grid.z[i]);
   for (std::size_t i : kx) c.grid.x.push_back(f.grid.x[i]);
   for (std::size_t iz : kz) {
@@ -263,7 +264,7 @@ void require_same_chute(const ChuteDescription& a, const std::string& a_name,
                   a_name.c_str(), what, *q * scale, unit, *p * scale, unit);
     throw UserError(std::string(s) + " (" + b_name + ")", b_path);
   };
-  constexpr double kDeg = 180.0 / 3.14159265358979323846;
+  constexpr double kDeg = 180.0 / std::numbers::pi;
   check(a.length_m, b.length_m, 1e-3, 1.0, "length", "m");
   check(a.width_m, b.width_m, 1e-3, 1.0, "width", "m");
   check(a.inclination_rad, b.inclination_rad, 0.1 / kDeg, kDeg, "inclination", "deg");

@@ -22,30 +22,28 @@ constexpr const char* kRigSensorNote =
     "Expected: a height sensor sees the tops of the particles and PTV tracks their centres, so "
     "PTV reads about one radius (d/2) lower (sec. 4.7, Fig. 4.8).";
 
-double mean_spacing(const std::vector<double>& c) {
-  return c.size() > 1 ? (c.back() - c.front()) / static_cast<double>(c.size() - 1) : 0.0;
-}
-
-// The coarser grid by cell area: the common grid, so that each of its columns averages the
+// The coarser grid by column area: the common grid, so that each of its columns averages the
 // finer one's.
 const ColumnGrid& coarser(const ColumnGrid& a, const ColumnGrid& b) {
-  const double area_a = mean_spacing(a.z) * mean_spacing(a.x);
-  const double area_b = mean_spacing(b.z) * mean_spacing(b.x);
-  return area_a >= area_b ? a : b;
+  return a.dz * a.dx >= b.dz * b.dx ? a : b;
 }
 
 // The columns of `grid` whose centres lie within the other's columns: outside another camera's
 // view is not a masked region, and is left out rather than counted.
 ColumnGrid within(const ColumnGrid& grid, const ColumnGrid& other) {
-  const auto keep = [](const std::vector<double>& c, const std::vector<double>& o) {
-    const auto e = column_edges(o, 0.0);
+  const auto keep = [](const std::vector<double>& c, const std::vector<double>& o, double w) {
+    const auto e = column_edges(o, w);
     std::vector<double> k;
+    if (e.empty()) return k;
     for (double v : c) {
       if (v >= e.front() - 1e-12 && v <= e.back() + 1e-12) k.push_back(v);
     }
     return k;
   };
-  return {keep(grid.z, other.z), keep(grid.x, other.x)};
+  ColumnGrid g = grid;
+  g.z = keep(grid.z, other.z, other.dz);
+  g.x = keep(grid.x, other.x, other.dx);
+  return g;
 }
 
 Comparison on_common_grid(std::string id, std::string quantity, std::string unit,
@@ -77,6 +75,62 @@ ColumnField footprint_line(const ColumnField& field, const ColumnField& line, do
   return f;
 }
 
+// The mean over the strip |x| ≤ half_width, per z: one column on the centreline.
+ColumnField centreline_strip(const ColumnField& f, double half_width) {
+  ColumnField c;
+  c.grid.z = f.grid.z;
+  c.grid.x = {0.0};
+  c.grid.dz = f.grid.dz;
+  c.grid.dx = 2.0 * half_width;
+  const std::size_t nx = f.grid.x.size();
+  for (std::size_t iz = 0; iz < f.grid.z.size(); ++iz) {
+    double sum = 0.0, ssum = 0.0;
+    std::size_t n = 0;
+    for (std::size_t ix = 0; ix < nx; ++ix) {
+      const double v = f.value[iz * nx + ix];
+      if (std::abs(f.grid.x[ix]) > half_width + 1e-12 || !std::isfinite(v)) continue;
+      sum += v;
+      if (!f.sigma.empty()) ssum += f.sigma[iz * nx + ix];
+      ++n;
+    }
+    c.value.push_back(n ? sum / static_cast<double>(n) : kNaN);
+    if (!f.sigma.empty()) c.sigma.push_back(n ? ssum / static_cast<double>(n) : kNaN);
+  }
+  return c;
+}
+
+// Along the centreline (issue #12's bound is stated there): both fields averaged over the
+// strip as wide as the wider of their columns, then compared along z.
+Comparison on_centreline(std::string id, const ColumnField& measured, std::string measured_name,
+                         const ColumnField& reference, std::string reference_name,
+                         std::string figure) {
+  const double half = 0.5 * std::max(measured.grid.dx, reference.grid.dx);
+  return on_common_grid(std::move(id), "streamwise surface velocity on the centreline", "m/s",
+                        centreline_strip(measured, half), std::move(measured_name),
+                        centreline_strip(reference, half), std::move(reference_name),
+                        std::move(figure));
+}
+
+// The model's sensor-like height at (z, x): its sensor line within half a footprint of x,
+// interpolated along z; NaN without such a line or outside it.
+double sensor_line_at(const DemTruth& dem, double z, double x, double side) {
+  std::size_t best = dem.sensor_x_m.size();
+  for (std::size_t k = 0; k < dem.sensor_x_m.size(); ++k) {
+    if (std::abs(dem.sensor_x_m[k] - x) <= 0.5 * side &&
+        (best == dem.sensor_x_m.size() ||
+         std::abs(dem.sensor_x_m[k] - x) < std::abs(dem.sensor_x_m[best] - x))) {
+      best = k;
+    }
+  }
+  if (best == dem.sensor_x_m.size()) return kNaN;
+  const ColumnField& line = dem.sensor_height[best];
+  ColumnGrid at;
+  at.z = {z};
+  at.x = line.grid.x;
+  at.dx = line.grid.dx;
+  return resample(line, at).value[0];
+}
+
 }  // namespace
 
 std::vector<Comparison> compare_inputs(const ValidateInputs& in, const ValidateOptions& o) {
@@ -84,20 +138,24 @@ std::vector<Comparison> compare_inputs(const ValidateInputs& in, const ValidateO
   const DemTruth& dem = in.dem;
   if (in.piv) {
     out.push_back(on_common_grid("surface_vz_piv_dem", "streamwise surface velocity", "m/s",
-                                 in.piv->vz, "PIV", dem.surface_vz, "DEM", "Figs. 3.12-3.15"));
+                                 in.piv->vz, "PIV", dem.surface_vz, "DEM", "Figs. 3.12, 3.13"));
     out.push_back(on_common_grid("surface_vx_piv_dem", "spanwise surface velocity", "m/s",
-                                 in.piv->vx, "PIV", dem.surface_vx, "DEM", "Figs. 3.12-3.15"));
+                                 in.piv->vx, "PIV", dem.surface_vx, "DEM", "Figs. 3.14, 3.15"));
+    out.push_back(on_centreline("centreline_vz_piv_dem", in.piv->vz, "PIV", dem.surface_vz, "DEM",
+                                "Figs. 3.12, 3.13"));
   }
   if (in.ptv) {
     out.push_back(on_common_grid("surface_vz_ptv_dem", "streamwise surface velocity", "m/s",
                                  in.ptv->vz, "PTV", dem.surface_vz, "DEM", "Fig. 4.13"));
     out.push_back(on_common_grid("surface_vx_ptv_dem", "spanwise surface velocity", "m/s",
-                                 in.ptv->vx, "PTV", dem.surface_vx, "DEM", "Fig. 4.13"));
+                                 in.ptv->vx, "PTV", dem.surface_vx, "DEM", "Fig. 4.14"));
+    out.push_back(on_centreline("centreline_vz_ptv_dem", in.ptv->vz, "PTV", dem.surface_vz, "DEM",
+                                "Fig. 4.13"));
     out.push_back(on_common_grid("surface_vy_ptv_dem", "depthwise surface velocity", "m/s",
-                                 in.ptv->vy, "PTV", dem.surface_vy, "DEM", "sec. 4.6"));
+                                 in.ptv->vy, "PTV", dem.surface_vy, "DEM", "Fig. 4.15"));
     out.push_back(on_common_grid("bed_height_ptv_dem", "bed height", "m", in.ptv->bed_height,
                                  "PTV (track density)", dem.bed_height, "DEM (2 COM - d/2)",
-                                 "Figs. 4.12, 4.14"));
+                                 "Figs. 4.11, 4.12"));
     for (std::size_t k = 0; k < dem.sensor_height.size(); ++k) {
       const ColumnField line =
           footprint_line(in.ptv->bed_height, dem.sensor_height[k], o.sensor_side_m);
@@ -125,8 +183,8 @@ std::vector<Comparison> compare_inputs(const ValidateInputs& in, const ValidateO
     // The rig's sensors against the same footprint of the model's and the PTV bed height.
     std::vector<PointPair> vs_dem, vs_ptv;
     for (const SensorReading& s : in.sensors->sensors) {
-      vs_dem.push_back({s.mean_m, footprint_mean(dem.bed_height, s.z_m, s.x_m, o.sensor_side_m),
-                        s.sigma_m, kNaN, s.z_m, s.x_m});
+      vs_dem.push_back({s.mean_m, sensor_line_at(dem, s.z_m, s.x_m, o.sensor_side_m), s.sigma_m,
+                        kNaN, s.z_m, s.x_m});
       if (in.ptv) {
         const ColumnField& h = in.ptv->bed_height;
         vs_ptv.push_back({footprint_mean(h, s.z_m, s.x_m, o.sensor_side_m), s.mean_m, kNaN,

@@ -29,15 +29,22 @@ std::string format_of(const H5Reader& in) {
   return in.has_attribute("/", "format") ? in.attribute_string("/", "format") : std::string();
 }
 
+std::optional<double> optional_attribute(const H5Reader& in, const std::string& object,
+                                         const std::string& key) {
+  if (!in.has_attribute(object, key)) return std::nullopt;
+  return in.attribute_double(object, key);
+}
+
 void require(const H5Reader& in, const std::string& dataset, const std::string& why) {
   if (!in.exists(dataset)) {
     throw UserError("has no dataset " + dataset + " (" + why + ")", in.path().string());
   }
 }
 
-// A field on axes that may run either way, values (nz, nx) row-major, put on ascending axes.
+// A field on axes that may run either way, values (nz, nx) row-major, put on ascending axes;
+// a single column along an axis is as wide as `single_dz`, `single_dx`.
 ColumnField ascending(std::vector<double> z, std::vector<double> x, std::vector<double> value,
-                      std::vector<double> sigma) {
+                      std::vector<double> sigma, double single_dz = 0.0, double single_dx = 0.0) {
   const std::size_t nz = z.size(), nx = x.size();
   const bool flip_z = nz > 1 && z.front() > z.back(), flip_x = nx > 1 && x.front() > x.back();
   ColumnField f;
@@ -45,6 +52,8 @@ ColumnField ascending(std::vector<double> z, std::vector<double> x, std::vector<
   f.grid.x = x;
   if (flip_z) std::reverse(f.grid.z.begin(), f.grid.z.end());
   if (flip_x) std::reverse(f.grid.x.begin(), f.grid.x.end());
+  f.grid.dz = column_width(f.grid.z, single_dz);
+  f.grid.dx = column_width(f.grid.x, single_dx);
   f.value.resize(nz * nx);
   if (!sigma.empty()) f.sigma.resize(nz * nx);
   for (std::size_t iz = 0; iz < nz; ++iz) {
@@ -75,6 +84,10 @@ std::vector<double> transposed(const std::vector<double>& v, std::size_t rows, s
 
 }  // namespace
 
+double column_width(const std::vector<double>& c, double single) {
+  return c.size() > 1 ? (c.back() - c.front()) / static_cast<double>(c.size() - 1) : single;
+}
+
 DemTruth read_dem_truth(const std::string& path) {
   const H5Reader in(path);
   const std::string format = format_of(in);
@@ -89,6 +102,13 @@ DemTruth read_dem_truth(const std::string& path) {
           "a chute run measures itself; or run chutelab dem measure");
   DemTruth t;
   t.provenance = read_provenance(in, "DEM");
+  if (in.has_attribute("/", "run_parameters")) {  // a dem measure file: the run's own
+    t.provenance.kind = "DEM (measured by: " + t.provenance.command_line + ")";
+    t.provenance.version = in.attribute_string("/", "run_chutelab_version");
+    t.provenance.command_line = in.attribute_string("/", "run_command_line");
+    t.provenance.created_utc = in.attribute_string("/", "run_created_utc");
+    t.provenance.parameters = in.attribute_string("/", "run_parameters");
+  }
   t.chute.length_m = in.attribute_double("chute", "length_m");
   t.chute.width_m = 2.0 * in.attribute_double("chute", "half_width_m");
   t.chute.inclination_rad = in.attribute_double("chute", "inclination_rad");
@@ -118,14 +138,24 @@ DemTruth read_dem_truth(const std::string& path) {
   t.surface_vy = ascending(z, x, component(v, 1), {});
   t.surface_vz = ascending(z, x, component(v, 2), {});
   require(in, g + "sensor_height", "the sensor-like bed height");
-  const auto sensors = in.read<double>(g + "sensor_height", {3, nz});
+  // The positions the run was measured at (older files: the defaults of dem measure).
   const double width = *t.chute.width_m;
-  for (std::size_t k = 0; k < 3; ++k) {
-    const double xs = 0.5 * width - dem::MeasureOptions{}.sensor_from_left[k] * width;
+  std::vector<double> xs_all;
+  if (in.exists(g + "sensor_x")) {
+    xs_all = in.read<double>(g + "sensor_x", {kAnyExtent});
+  } else {
+    for (double f : dem::MeasureOptions{}.sensor_from_left)
+      xs_all.push_back(0.5 * width - f * width);
+  }
+  const auto sensors =
+      in.read<double>(g + "sensor_height", {static_cast<std::int64_t>(xs_all.size()), nz});
+  const double sensor_side = dem::MeasureOptions{}.sensor_diameter_m;
+  for (std::size_t k = 0; k < xs_all.size(); ++k) {
+    const double xs = xs_all[k];
     t.sensor_x_m.push_back(xs);
     std::vector<double> along(sensors.begin() + static_cast<std::ptrdiff_t>(k * z.size()),
                               sensors.begin() + static_cast<std::ptrdiff_t>((k + 1) * z.size()));
-    t.sensor_height.push_back(ascending(z, {xs}, along, {}));
+    t.sensor_height.push_back(ascending(z, {xs}, along, {}, 0.0, sensor_side));
   }
   return t;
 }
@@ -139,6 +169,8 @@ PivSurface read_piv_surface(const std::string& path) {
           "velocities in the chute frame need chutelab piv --dt, --scale and --origin");
   PivSurface p;
   p.provenance = read_provenance(in, "PIV");
+  p.chute.inclination_rad = optional_attribute(in, "velocity", "inclination_rad");
+  p.chute.omega_rad_s = optional_attribute(in, "velocity", "omega_rad_s");
   p.ensemble = in.exists("ensemble/u");
   p.pairs = in.shape("pairs/frame_a").at(0);
   const auto z = in.read<double>("velocity/z", {kAnyExtent});
@@ -150,8 +182,12 @@ PivSurface read_piv_surface(const std::string& path) {
   const auto sigma = [&](const std::string& name) {
     return in.exists(name) ? read_t(name) : std::vector<double>{};
   };
-  p.vz = ascending(z, x, read_t("velocity/mean_vz"), sigma("velocity/sigma_mean_vz"));
-  p.vx = ascending(z, x, read_t("velocity/mean_vx"), sigma("velocity/sigma_mean_vx"));
+  // A single row or column of windows is as wide as the other axis' spacing (square windows).
+  const double dz = column_width(z, 0.0), dx = column_width(x, 0.0);
+  const double wz = z.size() > 1 ? std::abs(dz) : std::abs(dx);
+  const double wx = x.size() > 1 ? std::abs(dx) : std::abs(dz);
+  p.vz = ascending(z, x, read_t("velocity/mean_vz"), sigma("velocity/sigma_mean_vz"), wz, wx);
+  p.vx = ascending(z, x, read_t("velocity/mean_vx"), sigma("velocity/sigma_mean_vx"), wz, wx);
   return p;
 }
 
@@ -168,6 +204,8 @@ PtvSurface read_ptv_surface(const std::string& path) {
   p.provenance = read_provenance(in, "PTV");
   p.chute.length_m = in.attribute_double("/", "chute_length_m");
   p.chute.width_m = in.attribute_double("/", "chute_width_m");
+  p.chute.inclination_rad = optional_attribute(in, "/", "inclination_rad");
+  p.chute.omega_rad_s = optional_attribute(in, "/", "omega_rad_s");
   p.diameter_m = in.attribute_double("/", "bead_diameter_m");
   require(in, "velocity/mean", "the surface velocity");
   const auto z = in.read<double>("velocity/z", {kAnyExtent});
@@ -175,15 +213,19 @@ PtvSurface read_ptv_surface(const std::string& path) {
   const auto nz = static_cast<std::int64_t>(z.size()), nx = static_cast<std::int64_t>(x.size());
   const auto v = in.read<double>("velocity/mean", {nz, nx, 3});
   const auto s = in.read<double>("velocity/sigma", {nz, nx, 3});
-  p.vx = ascending(z, x, component(v, 0), component(s, 0));
-  p.vy = ascending(z, x, component(v, 1), component(s, 1));
-  p.vz = ascending(z, x, component(v, 2), component(s, 2));
+  // The columns tile the chute: z ∈ [0, length], x ∈ [−width/2, width/2].
+  const double L = *p.chute.length_m, W = *p.chute.width_m;
+  const double cz = L / static_cast<double>(z.size()), cx = W / static_cast<double>(x.size());
+  p.vx = ascending(z, x, component(v, 0), component(s, 0), cz, cx);
+  p.vy = ascending(z, x, component(v, 1), component(s, 1), cz, cx);
+  p.vz = ascending(z, x, component(v, 2), component(s, 2), cz, cx);
   require(in, "bed_height/filtered", "the bed height from track density");
   const auto hz = in.read<double>("bed_height/z", {kAnyExtent});
   const auto hx = in.read<double>("bed_height/x", {kAnyExtent});
   const auto mz = static_cast<std::int64_t>(hz.size()), mx = static_cast<std::int64_t>(hx.size());
   p.bed_height = ascending(hz, hx, in.read<double>("bed_height/filtered", {mz, mx}),
-                           in.read<double>("bed_height/sigma", {mz, mx}));
+                           in.read<double>("bed_height/sigma", {mz, mx}),
+                           L / static_cast<double>(hz.size()), W / static_cast<double>(hx.size()));
   const auto masked = in.read<std::uint8_t>("bed_height/masked", {mz, mx});
   p.masked_bed_columns = static_cast<std::size_t>(std::count(masked.begin(), masked.end(), 1));
   return p;

@@ -4,6 +4,7 @@
 #include <fcntl.h>
 #include <spawn.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cerrno>
 #include <cmath>
@@ -12,8 +13,10 @@
 #include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <sstream>
 
+#include "chutelab/core/atomic_file.hpp"
 #include "chutelab/core/error.hpp"
 #include "chutelab/core/outputs.hpp"
 #include "chutelab/core/version.hpp"
@@ -27,7 +30,7 @@ namespace {
 
 using nlohmann::json;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kPi = 3.14159265358979323846;
+constexpr double kPi = std::numbers::pi;
 
 // NaN and ±inf as JSON null (the script draws gaps there).
 json number(double v) {
@@ -189,9 +192,15 @@ json frictionless_json(const DemTruth& dem, const ColumnField& observed, const c
     o.length_m = *dem.chute.length_m;
     const ParticlePath p = frictionless_particle(o);
     char label[128];
-    std::snprintf(label, sizeof label, "single frictionless particle, %.0f rpm (eq. 2.5)",
-                  omega * 60.0 / (2.0 * kPi));
-    paths.push_back({{"label", label}, {"z", p.z}, {"value", p.vz}, {"start_from", source}});
+    std::snprintf(label, sizeof label,
+                  "single frictionless particle, %.0f rpm (eq. 2.5), from z = %.3f m at %.2f m/s",
+                  omega * 60.0 / (2.0 * kPi), o.start_z_m, o.start_speed_m_s);
+    paths.push_back({{"label", label},
+                     {"z", p.z},
+                     {"value", p.vz},
+                     {"start_from", source},
+                     {"start_z_m", o.start_z_m},
+                     {"start_speed_m_s", o.start_speed_m_s}});
   }
   return paths;
 }
@@ -213,8 +222,19 @@ json report_data(const ValidateInputs& in, const std::vector<Comparison>& compar
                         {"window_given", dem.window_given}};
   data["piv_outside_chute"] = in.piv_outside;
   json inputs = json::array({provenance_json(dem.provenance)});
-  if (in.piv) inputs.push_back(provenance_json(in.piv->provenance));
-  if (in.ptv) inputs.push_back(provenance_json(in.ptv->provenance));
+  if (in.piv) {
+    json p = provenance_json(in.piv->provenance);
+    p["pairs"] = in.piv->pairs;
+    p["ensemble"] = in.piv->ensemble;
+    p["columns_outside_chute"] = in.piv_outside;
+    inputs.push_back(p);
+  }
+  if (in.ptv) {
+    json p = provenance_json(in.ptv->provenance);
+    p["masked_bed_height_columns"] = in.ptv->masked_bed_columns;
+    p["bed_height_columns"] = in.ptv->bed_height.value.size();
+    inputs.push_back(p);
+  }
   if (in.sensors) inputs.push_back(provenance_json(in.sensors->provenance));
   data["inputs"] = inputs;
   json cs = json::array();
@@ -239,8 +259,15 @@ json report_data(const ValidateInputs& in, const std::vector<Comparison>& compar
   data["maps"] = maps;
 
   json velocity = json::array(), height = json::array();
+  json spanwise = json::array();
   for (double z : o.profile_z_m) {
-    json v = json::array(), h = json::array();
+    json v = json::array(), h = json::array(), u = json::array();
+    for (json p : {profile_json("DEM", dem.surface_vx, z),
+                   in.piv ? profile_json("PIV", in.piv->vx, z) : json(nullptr),
+                   in.ptv ? profile_json("PTV", in.ptv->vx, z) : json(nullptr)}) {
+      if (!p.is_null()) u.push_back(p);
+    }
+    spanwise.push_back({{"z", z}, {"series", u}});
     for (json p : {profile_json("DEM", dem.surface_vz, z),
                    in.piv ? profile_json("PIV", in.piv->vz, z) : json(nullptr),
                    in.ptv ? profile_json("PTV", in.ptv->vz, z) : json(nullptr)}) {
@@ -253,7 +280,7 @@ json report_data(const ValidateInputs& in, const std::vector<Comparison>& compar
     velocity.push_back({{"z", z}, {"series", v}});
     height.push_back({{"z", z}, {"series", h}});
   }
-  data["profiles"] = {{"velocity", velocity}, {"bed_height", height}};
+  data["profiles"] = {{"velocity", velocity}, {"spanwise", spanwise}, {"bed_height", height}};
 
   json sensors = json::array();
   for (std::size_t k = 0; k < dem.sensor_height.size(); ++k) {
@@ -310,10 +337,7 @@ json report_data(const ValidateInputs& in, const std::vector<Comparison>& compar
 }
 
 void write_text(const std::filesystem::path& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary);
-  out << text;
-  out.close();
-  if (!out) throw UserError("could not be written (disk full?)", path.string());
+  write_bytes_atomically(path, std::span<const char>(text.data(), text.size()));
 }
 
 std::string last_line(const std::filesystem::path& log) {
@@ -325,40 +349,61 @@ std::string last_line(const std::filesystem::path& log) {
   return last;
 }
 
-// The shipped figure script, in the report folder: python3 report.py (it writes the PNGs and
-// index.html there). Its output goes to report.log, which stays beside the report.
-void run_figure_script(const std::string& python, const std::filesystem::path& dir) {
-  const std::string script = (dir / "report.py").string(), log = (dir / "report.log").string();
+// Runs `python ARGS…` (found on PATH if not a path) with stdin from /dev/null and its output
+// in `log`; returns its exit status, −1 if it died by a signal. A program that cannot be
+// started is a UserError naming it.
+int run_python(const std::string& python, const std::vector<std::string>& args,
+               const std::filesystem::path& log) {
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_adddup2(&actions, 1, 2);
   posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
-  std::vector<std::string> args = {python, script, dir.string()};
+  std::vector<std::string> all = {python};
+  all.insert(all.end(), args.begin(), args.end());
   std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
+  for (auto& a : all) argv.push_back(a.data());
   argv.push_back(nullptr);
   pid_t pid = 0;
-  const int err = posix_spawn(&pid, python.c_str(), &actions, nullptr, argv.data(), environ);
+  const int err = posix_spawnp(&pid, python.c_str(), &actions, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
   if (err != 0) {
     throw UserError("cannot be run (" + std::string(std::strerror(err)) +
-                        "): install Debian's python3-matplotlib, or set CHUTELAB_PYTHON",
+                        "): the report's figures need Debian's python3 with python3-matplotlib, "
+                        "or CHUTELAB_PYTHON naming such an interpreter",
                     python);
   }
   int status = 0;
-  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  pid_t done;
+  while ((done = waitpid(pid, &status, 0)) < 0 && errno == EINTR) {
   }
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    std::string why = last_line(log);
-    if (why.find("No module named 'matplotlib'") != std::string::npos) {
-      why = "matplotlib is missing: install Debian's python3-matplotlib, or set CHUTELAB_PYTHON";
-    }
-    throw UserError("the report's figure script failed: " + why, python);
+  if (done != pid) throw InternalError("lost the figure script's process");
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// The shipped figure script, in the report folder: python3 report.py DIR (it writes the PNGs
+// and index.html there). Its output goes to report.log.
+void run_figure_script(const std::string& python, const std::filesystem::path& dir) {
+  const auto log = dir / "report.log";
+  if (run_python(python, {(dir / "report.py").string(), dir.string()}, log) != 0) {
+    throw UserError("the report's figure script failed: " + last_line(log), python);
   }
 }
 
 }  // namespace
+
+void check_figure_tools(const std::string& python) {
+  const auto log = std::filesystem::temp_directory_path() /
+                   ("chutelab_matplotlib_check_" + std::to_string(::getpid()) + ".log");
+  const int status = run_python(python, {"-c", "import matplotlib, matplotlib.pyplot"}, log);
+  const std::string why = last_line(log);
+  std::filesystem::remove(log);
+  if (status != 0) {
+    throw UserError("cannot draw the report's figures (" + why +
+                        "): install Debian's python3-matplotlib, or set CHUTELAB_PYTHON",
+                    python);
+  }
+}
 
 std::optional<FieldError> ValidateOptions::validate() const {
   if (dem.empty()) return FieldError{"dem", "no DEM run given: the model is the reference"};
@@ -368,6 +413,13 @@ std::optional<FieldError> ValidateOptions::validate() const {
   if (out_dir.empty()) return FieldError{"out_dir", "no report folder given"};
   if (!(sensor_side_m > 0.0 && sensor_side_m < 1.0)) {
     return field_error("sensor_side_m", sensor_side_m, "m is outside (0, 1) m");
+  }
+  if (profile_z_m.empty()) return FieldError{"profile_z_m", "no profile position given"};
+  for (std::size_t i = 0; i < profile_z_m.size(); ++i) {
+    if (!(profile_z_m[i] >= 0.0 && profile_z_m[i] < 100.0)) {
+      return field_error("profile_z_m[" + std::to_string(i) + "]", profile_z_m[i],
+                         "m is outside [0, 100) m");
+    }
   }
   return std::nullopt;
 }
@@ -382,10 +434,13 @@ ValidateSummary run_validate(const ValidateOptions& o) {
     throw FieldUserError(*e);
   }
 
+  check_figure_tools(o.python);  // before any work: the figures come last
+
   ValidateInputs in{read_dem_truth(o.dem), {}, 0, {}, {}};
   const std::string dem_name = "DEM run " + o.dem;
   if (!o.piv.empty()) {
     in.piv = read_piv_surface(o.piv);
+    require_same_chute(in.dem.chute, dem_name, in.piv->chute, "PIV", o.piv);
     require_overlap(in.piv->vz.grid, "PIV", o.piv, in.dem.surface_vz.grid, "DEM");
     in.piv_outside = crop_to_chute(in.piv->vz, *in.dem.chute.length_m, *in.dem.chute.width_m);
     crop_to_chute(in.piv->vx, *in.dem.chute.length_m, *in.dem.chute.width_m);
@@ -398,6 +453,9 @@ ValidateSummary run_validate(const ValidateOptions& o) {
     in.ptv = read_ptv_surface(o.ptv);
     require_same_chute(in.dem.chute, dem_name, in.ptv->chute, "PTV fields", o.ptv);
     require_overlap(in.ptv->vz.grid, "PTV velocity", o.ptv, in.dem.surface_vz.grid, "DEM");
+    require_overlap(in.ptv->bed_height.grid, "PTV bed-height", o.ptv, in.dem.bed_height.grid,
+                    "DEM");
+    if (in.piv) require_overlap(in.ptv->vz.grid, "PTV velocity", o.ptv, in.piv->vz.grid, "PIV");
   }
   if (!o.sensors.empty()) {
     in.sensors = read_sensor_log(o.sensors);

@@ -76,6 +76,7 @@ struct Measurements {
   std::vector<double> surface_vx, surface_vy, surface_vz;  // m/s
   // Sensors [s][z] on the column z grid:
   std::vector<double> sensor_height;
+  std::vector<double> sensor_x;  // each sensor's x, m
   // Cells [z][y][x]:
   std::vector<double> theta_x, theta_y, theta_z, theta, cell_count;
   // Along the chute [z] (cell z grid), particle weighted:

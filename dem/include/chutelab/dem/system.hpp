@@ -113,11 +113,11 @@ class System {
  private:
   std::size_t wall_count() const { return walls_.size(); }
   void rebuild_lists();
-  void prepare_forces();                    // lists and forces of the current state
-  double start_step(bool finish_previous);  // the largest displacement since the lists
-  void finish_step();                       // the second half kick of the open step
-  void apply_operations();                  // those due at the current step count
-  void after_reorder();                     // the particle order changed
+  void prepare_forces();                  // lists and forces of the current state
+  void start_step(bool finish_previous);  // half kick, drift, lists when due, forces
+  void finish_step();                     // the second half kick of the open step
+  void apply_operations();                // those due at the current step count
+  void after_reorder();                   // the particle order changed
   void refresh_index() const;
 
   SystemConfig config_;

@@ -36,6 +36,7 @@ struct StageTime {
 struct DemoSummary {
   std::string report;  // OUT/report/index.html
   std::vector<validate::Comparison> comparisons;
+  std::vector<validate::Comparison> headline;  // PIV and PTV against the model, and each other
   std::vector<StageTime> stages;
   double seconds = 0.0;
 };

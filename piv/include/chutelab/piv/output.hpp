@@ -2,6 +2,7 @@
 // PIV result files: the HDF5 layout of docs/formats.md and the CSV `x,y,u,v,flag` (px).
 
 #include <filesystem>
+#include <optional>
 #include <span>
 #include <string>
 
@@ -24,6 +25,9 @@ struct PhysicalUnits {
   double origin_x_px = 0.0;  // pixel where chute z = 0 …
   double origin_y_px = 0.0;  // … and x = 0 (the centreline)
   Downstream downstream = Downstream::right;
+  // The chute's, when given: recorded with the velocities so that chutelab validate can refuse
+  // a model of another chute.
+  std::optional<double> inclination_rad, omega_rad_s;
   bool enabled() const { return dt_s > 0.0 && m_per_px > 0.0; }
 
   // Chute (z, x) of an image point, m.

@@ -20,8 +20,10 @@
 namespace chutelab::ptv {
 
 struct FieldOptions {
-  double chute_length_m = 1.0;             // the grids span z ∈ [0, length] (§4.2)
-  double chute_width_m = 0.08;             // and x ∈ [−width/2, width/2]
+  double chute_length_m = 1.0;  // the grids span z ∈ [0, length] (§4.2)
+  double chute_width_m = 0.08;  // and x ∈ [−width/2, width/2]
+  // The chute's inclination and rotation, when given: recorded for chutelab validate.
+  std::optional<double> inclination_rad, omega_rad_s;
   std::array<int, 2> columns{250, 9};      // velocity columns along z, across x
   std::array<int, 3> cells{250, 16, 200};  // bed-height cells along z, across x, in height
   double max_height_m = 0.02;              // the cells span heights [0, this]

@@ -10,11 +10,16 @@
 
 namespace chutelab::validate {
 
-// Column centres in chute coordinates (m), both ascending: z along the chute, x across it.
+// Column centres in chute coordinates (m), both ascending: z along the chute, x across it, and
+// the columns' widths (m), which a single column along an axis cannot tell from its centres.
 struct ColumnGrid {
   std::vector<double> z, x;
+  double dz = 0.0, dx = 0.0;
   std::size_t size() const { return z.size() * x.size(); }
 };
+
+// The spacing of ascending centres, or `single` for one centre.
+double column_width(const std::vector<double>& centres, double single);
 
 // One scalar per column, row-major (z, x); NaN where the input has no value (dry, masked, or
 // too few samples). `sigma` is the input's own standard uncertainty, empty if it carries none.
@@ -54,7 +59,8 @@ struct DemTruth {
 // `chutelab piv --out` with --dt and --scale: the mean surface velocity in the chute frame.
 struct PivSurface {
   Provenance provenance;
-  ColumnField vz, vx;  // sigma: the uncertainty of the mean (velocity/sigma_mean_*)
+  ChuteDescription chute;  // inclination and rotation, when piv was given them
+  ColumnField vz, vx;      // sigma: the uncertainty of the mean (velocity/sigma_mean_*)
   std::size_t pairs = 0;
   bool ensemble = false;
 };

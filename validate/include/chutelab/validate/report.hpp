@@ -61,6 +61,10 @@ struct ValidateInputs {
 };
 std::vector<Comparison> compare_inputs(const ValidateInputs& in, const ValidateOptions& options);
 
+// The figures' interpreter runs and imports matplotlib, else a UserError naming it (checked
+// before any work; chutelab demo checks it too).
+void check_figure_tools(const std::string& python);
+
 // Reads, checks (same chute, overlapping grids), compares and writes the report.
 ValidateSummary run_validate(const ValidateOptions& options);
 
