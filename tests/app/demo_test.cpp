@@ -46,11 +46,12 @@ TEST(Demo, QuickRunsTheWholeLoopAndItsReportRenders) {
   const auto& bed = m.at("bed_height_ptv_dem");
   EXPECT_LE(bed["rms"].get<double>(), 1.5e-3);
   EXPECT_GE(bed["compared"].get<int>(), 100);
-  // Issue #12 states it along the centreline: the mean difference and its RMS.
+  // Issue #12 states it along the centreline, for the mean. Column by column the differences
+  // must stay within what PTV claims: an RMS within twice its mean standard error.
   const auto& ptv = m.at("centreline_vz_ptv_dem");
   const double ptv_mean = ptv["reference_mean"].get<double>();
   EXPECT_LE(std::abs(ptv["bias"].get<double>()), 0.02 * ptv_mean);
-  EXPECT_LE(ptv["rms"].get<double>(), 0.02 * ptv_mean);
+  EXPECT_LE(ptv["rms"].get<double>(), 2.0 * ptv["mean_sigma"].get<double>());
   EXPECT_GE(ptv["compared"].get<int>(), 30);
   // PIV: the time-averaged surface velocity within the same 2 % of the truth, and of PTV.
   const auto& piv = m.at("surface_vz_piv_dem");
