@@ -21,7 +21,8 @@ Action add_demo_command(CLI::App& sub) {
   auto o = std::make_shared<demo::DemoOptions>();
   sub.add_option("--out", o->out_dir, "Folder for everything the demo makes (report/ inside)")
       ->capture_default_str();
-  sub.add_flag("--quick", o->quick, "A shorter chute and run: about a minute, for the tests");
+  sub.add_flag("--quick", o->quick,
+               "A shorter chute and run: about 40 s on 2 cores (the tests run it)");
   sub.add_flag("--force", o->replace, "Replace the folder if it is not empty");
   return [o] {
     if (const char* python = std::getenv("CHUTELAB_PYTHON")) o->python = python;
@@ -35,7 +36,7 @@ Action add_demo_command(CLI::App& sub) {
     for (const auto& c : s.headline) {
       const bool mm = c.unit == "m";
       const double k = mm ? 1e3 : 1.0;
-      std::printf("  %-28s %-20s vs %-18s bias %+.3g, RMS %.3g %s over %zu columns\n",
+      std::printf("  %-46s %-20s vs %-20s bias %+.3g, RMS %.3g %s over %zu columns\n",
                   c.quantity.c_str(), c.measured.c_str(), c.reference.c_str(), c.metrics.bias * k,
                   c.metrics.rms * k, mm ? "mm" : c.unit.c_str(), c.metrics.compared);
     }

@@ -28,7 +28,8 @@ Action add_validate_command(CLI::App& sub) {
   auto o = std::make_shared<validate::ValidateOptions>();
   sub.add_option("--dem", o->dem, "DEM chute run (RUN.h5) or its measurements (dem measure)")
       ->required();
-  sub.add_option("--piv", o->piv, "PIV result with velocities in the chute frame (--dt, --scale)");
+  sub.add_option("--piv", o->piv,
+                 "PIV result with velocities in the chute frame (piv --dt, --scale, --origin)");
   sub.add_option("--ptv", o->ptv, "PTV surface fields (ptv fields)");
   sub.add_option("--sensors", o->sensors, "The rig's height sensors: CSV t,z,x,height (s, m)");
   sub.add_option("--out", o->out_dir, "Report folder: index.html, metrics.json, figures")
@@ -40,16 +41,15 @@ Action add_validate_command(CLI::App& sub) {
     if (const char* python = std::getenv("CHUTELAB_PYTHON")) o->python = python;
     validate::ValidateSummary s;
     with_field_inputs(kValidateFlags, [&] { s = validate::run_validate(*o); });
-    if (run_context().quiet) return;
+    // The results are the command's output: on stdout, whatever --quiet says of progress.
     for (const auto& c : s.comparisons) {
       const bool metres = c.unit == "m";
       const double k = metres ? 1e3 : 1.0;
-      std::fprintf(stderr,
-                   "validate: %-40s %-20s vs %-18s bias %+8.3g RMS %8.3g %s (%zu columns)\n",
-                   c.quantity.c_str(), c.measured.c_str(), c.reference.c_str(), c.metrics.bias * k,
-                   c.metrics.rms * k, metres ? "mm" : c.unit.c_str(), c.metrics.compared);
+      std::printf("%-46s %-20s vs %-20s bias %+9.3g, RMS %8.3g %s over %zu\n", c.quantity.c_str(),
+                  c.measured.c_str(), c.reference.c_str(), c.metrics.bias * k, c.metrics.rms * k,
+                  metres ? "mm" : c.unit.c_str(), c.metrics.compared);
     }
-    std::fprintf(stderr, "validate: report %s (%zu figures)\n", s.report.c_str(), s.figures);
+    std::printf("Report: %s (%zu figures)\n", s.report.c_str(), s.figures);
   };
 }
 

@@ -96,7 +96,7 @@ std::optional<FieldError> check_output_folder(const NamedPath& folder, const Rep
     if (!replace.enabled && !fs::is_empty(p, ec)) {
       return FieldError{replace.field,
                         name +
-                            " is not empty (an earlier run's frames would mix with these); "
+                            " is not empty (an earlier run's files would mix with these); "
                             "give a new folder, or ask for it to be replaced"};
     }
   }

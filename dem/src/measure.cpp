@@ -9,6 +9,7 @@
 #include "chutelab/core/error.hpp"
 #include "chutelab/core/outputs.hpp"
 #include "chutelab/core/progress.hpp"
+#include "chutelab/core/run_context.hpp"
 
 namespace chutelab::dem {
 namespace {
@@ -623,7 +624,7 @@ void run_measure(const MeasureCommand& c) {
   copy_run_description(H5Reader(c.run_file), out);
   write_measurements(out, m, "measurements");
   out.commit();
-  std::fputs(summarize(m).c_str(), stderr);
+  if (!run_context().quiet) std::fputs(summarize(m).c_str(), stderr);
 }
 
 }  // namespace chutelab::dem

@@ -34,7 +34,7 @@ constexpr double kOmega = 16.0 * std::numbers::pi / 30.0;
 // Coriolis shift §3.5 shows best. dt = 1e-5 s is tc/2 of this contact (tc = 2.1e-5 s), against
 // the thesis' 2.5e-6 s: four times fewer steps, still resolving each contact in ≥ 2 steps
 // (the PTV self-test bed, examples/dem_ptv_bed.toml, runs at the same dt).
-std::string dem_case(const DemoCase& c, const std::string& output) {
+std::string dem_case(const DemoCase& c, double duration_s, const std::string& output) {
   char s[4096];
   std::snprintf(s, sizeof s, R"(# chutelab demo: %s
 # The chute of ch. 3 (Table 3.1) at 30 deg and 16 rpm; dt = 1e-5 s (tc/2) instead of 2.5e-6 s.
@@ -84,7 +84,7 @@ en = 0.96
 et = 0.33
 mu = 0.22
 )",
-                c.description, c.spinup_s, output.c_str(), c.chute_length_m, c.mass_rate_kg_s);
+                c.description, duration_s, output.c_str(), c.chute_length_m, c.mass_rate_kg_s);
   return s;
 }
 
@@ -204,6 +204,29 @@ double median_bed_height(const fs::path& run) {
   return h[h.size() / 2];
 }
 
+// The process's working folder for a scope (the demo is the whole process), restored on the
+// way out, by an error too.
+class WorkingDirectory {
+ public:
+  explicit WorkingDirectory(const fs::path& dir) : previous_(fs::current_path()) {
+    fs::current_path(dir);
+  }
+  ~WorkingDirectory() {
+    std::error_code ec;
+    if (!restored_) fs::current_path(previous_, ec);
+  }
+  WorkingDirectory(const WorkingDirectory&) = delete;
+  WorkingDirectory& operator=(const WorkingDirectory&) = delete;
+  void restore() {
+    fs::current_path(previous_);
+    restored_ = true;
+  }
+
+ private:
+  fs::path previous_;
+  bool restored_ = false;
+};
+
 class Stages {
  public:
   explicit Stages(std::size_t total) : total_(total) {}
@@ -241,7 +264,7 @@ DemoSummary run_demo(const DemoOptions& o) {
   validate::check_figure_tools(o.python);  // the report comes last: know now that it can
   const auto start = std::chrono::steady_clock::now();
   const DemoCase c = demo_case(o.quick);
-  StagedFolder folder(o.out_dir, o.replace);
+  StagedFolder folder(fs::absolute(o.out_dir), o.replace);
   const fs::path dir = folder.path();
   for (const char* sub : {"cases", "dem", "calib", "ptv", "piv"}) fs::create_directories(dir / sub);
   const double t_end = c.spinup_s + c.record_s;
@@ -253,15 +276,19 @@ DemoSummary run_demo(const DemoOptions& o) {
                 "[output]\nsnapshot_interval = %.6g\ndouble_frame_dt = 1.2e-3   # the PIV "
                 "camera's double frames (2.2)\ncheckpoint_interval = 100",
                 c.piv_pair_interval_s);
-  write_text(dir / "cases/dem_spinup.toml",
-             dem_case(c, "[output]\nsnapshot_interval = 0.05\ncheckpoint_interval = 100"));
-  write_text(dir / "cases/dem_record_ptv.toml", dem_case(c, out_ptv));
-  write_text(dir / "cases/dem_record_piv.toml", dem_case(c, out_piv));
+  write_text(
+      dir / "cases/dem_spinup.toml",
+      dem_case(c, c.spinup_s, "[output]\nsnapshot_interval = 0.05\ncheckpoint_interval = 100"));
+  write_text(dir / "cases/dem_record_ptv.toml", dem_case(c, t_end, out_ptv));
+  write_text(dir / "cases/dem_record_piv.toml", dem_case(c, t_end, out_piv));
   write_text(dir / "cases/piv_camera.toml", piv_camera_case(c));
   write_text(dir / "cases/ptv_rig.toml", ptv_rig_case());
 
   Stages stages(9);
-  const auto p = [&](const char* rel) { return (dir / rel).string(); };
+  // Every stage works in the folder, on relative paths: the files record where their inputs
+  // are, and those names stay true after the folder is renamed into place.
+  WorkingDirectory here(dir);
+  const auto p = [](const char* rel) { return std::string(rel); };
   stages.run("DEM: fill the rotating chute", [&] {
     dem::DemRunOptions d;
     d.case_path = p("cases/dem_spinup.toml");
@@ -269,7 +296,7 @@ DemoSummary run_demo(const DemoOptions& o) {
     d.checkpoint = p("dem/spinup.checkpoint.h5");
     dem::run_dem(d);
   });
-  stages.run("DEM: record at the PTV cameras' 2000 fps (the truth)", [&] {
+  stages.run("DEM: record at the PTV cameras' 2000 fps, and measure it (the truth)", [&] {
     dem::DemRunOptions d;
     d.case_path = p("cases/dem_record_ptv.toml");
     d.restart = p("dem/spinup.checkpoint.h5");
@@ -278,6 +305,9 @@ DemoSummary run_demo(const DemoOptions& o) {
     d.checkpoint = p("dem/run.checkpoint.h5");
     d.measure.window = std::pair{c.spinup_s, t_end};
     dem::run_dem(d);
+    dem::MeasureCommand m{"dem/run.h5", "dem/measurements.h5", {}};
+    m.options.window = d.measure.window;
+    dem::run_measure(m);
   });
   stages.run("DEM: the same interval as the PIV camera's double frames", [&] {
     dem::DemRunOptions d;
@@ -310,7 +340,7 @@ DemoSummary run_demo(const DemoOptions& o) {
     ptv::PtvRunOptions t;
     t.calibration = p("calib/calib.h5");
     for (const char* cam : {"upstream", "middle", "downstream"}) {
-      t.cameras.push_back({cam, (dir / "ptv/images" / cam / "*.png").string()});
+      t.cameras.push_back({cam, (fs::path("ptv/images") / cam / "*.png").string()});
     }
     t.out_h5 = p("ptv/tracks.h5");
     t.ptv.fps = 2000.0;
@@ -340,7 +370,7 @@ DemoSummary run_demo(const DemoOptions& o) {
     piv::PivRunOptions v;
     v.sequence = p("piv/images");
     v.out_h5 = p("piv/piv.h5");
-    units = piv_units(dir / "piv/images/truth.h5", median_bed_height(dir / "dem/run.h5"), 1.2e-3);
+    units = piv_units("piv/images/truth.h5", median_bed_height("dem/run.h5"), 1.2e-3);
     v.units = units;
     v.units.inclination_rad = kInclination;
     v.units.omega_rad_s = kOmega;
@@ -350,7 +380,7 @@ DemoSummary run_demo(const DemoOptions& o) {
   DemoSummary summary;
   stages.run("validate: the report", [&] {
     validate::ValidateOptions v;
-    v.dem = p("dem/run.h5");
+    v.dem = p("dem/measurements.h5");
     v.piv = p("piv/piv.h5");
     v.ptv = p("ptv/fields.h5");
     v.out_dir = p("report");
@@ -358,8 +388,8 @@ DemoSummary run_demo(const DemoOptions& o) {
     const auto s = validate::run_validate(v);
     summary.comparisons = s.comparisons;
     for (const auto& cmp : s.comparisons) {
-      for (const char* id : {"surface_vz_piv_dem", "surface_vz_ptv_dem", "bed_height_ptv_dem",
-                             "surface_vz_piv_ptv"}) {
+      for (const char* id : {"surface_vz_piv_dem", "centreline_vz_piv_dem", "surface_vz_ptv_dem",
+                             "centreline_vz_ptv_dem", "bed_height_ptv_dem", "surface_vz_piv_ptv"}) {
         if (cmp.id == id) summary.headline.push_back(cmp);
       }
     }
@@ -389,8 +419,9 @@ chutelab validate --dem dem/measurements.h5 --piv piv/piv.h5 --ptv ptv/fields.h5
                 static_cast<int>(std::lround(c.chute_length_m / 0.01)), units.m_per_px,
                 units.origin_x_px, units.origin_y_px,
                 units.downstream == piv::Downstream::right ? "right" : "left");
-  write_text(dir / "commands.sh", cmd);
-  fs::permissions(dir / "commands.sh", fs::perms::owner_exec, fs::perm_options::add);
+  write_text("commands.sh", cmd);
+  fs::permissions("commands.sh", fs::perms::owner_exec, fs::perm_options::add);
+  here.restore();
 
   folder.publish();
   summary.report = (fs::path(o.out_dir) / "report" / "index.html").string();

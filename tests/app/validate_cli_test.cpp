@@ -97,7 +97,7 @@ TEST(ValidateCli, RefusesInputsThatDoNotFit) {
     out.commit();
   }
   expect_refused(dir, "--dem " + (dir / "bare.h5").string() + " --piv " + in.piv,
-                 "has no dataset measurements/bed_height");
+                 "no dataset measurements/bed_height");
   expect_refused(dir, "--dem " + in.dem, "no measurement given");
   // A PIV run that recorded another inclination.
   testing::write_fake_piv((dir / "steep.h5").string(), 0.05, 0.45,
@@ -105,7 +105,8 @@ TEST(ValidateCli, RefusesInputsThatDoNotFit) {
                           0.01, 40.0 * std::numbers::pi / 180.0);
   expect_refused(dir, "--dem " + in.dem + " --piv " + (dir / "steep.h5").string(),
                  "inclination 40 deg against 30 deg");
-  expect_refused(dir, "--dem " + in.dem + " --ptv " + in.dem, "is not a PTV fields file");
+  expect_refused(dir, "--dem " + in.dem + " --ptv " + in.piv,
+                 "not a PTV fields file of chutelab ptv fields, but a PIV result");
   std::ofstream(dir / "outside.csv") << "t,z,x,height\n0,0.3,0.06,0.007\n";
   expect_refused(dir, "--dem " + in.dem + " --sensors " + (dir / "outside.csv").string(),
                  "outside the DEM's chute");

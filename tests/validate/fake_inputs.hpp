@@ -62,6 +62,8 @@ inline void write_fake_dem(const std::string& path, const FakeChute& c, const Fi
   out.set_attribute(g, "t1_s", 0.83);
   out.set_attribute(g, "steady", std::int64_t{1});
   out.set_attribute(g, "window_given", std::int64_t{0});
+  out.set_attribute(g, "fed_kg_s", 1.0);
+  out.set_attribute(g, "drained_kg_s", 1.0);
   out.write<double>(g + "/column_z", z, {z.size()}, {"m", ""});
   out.write<double>(g + "/column_x", x, {x.size()}, {"m", ""});
   out.write<double>(g + "/bed_height", fake_sample(z, x, bed), {z.size(), x.size()}, {"m", ""});

@@ -60,7 +60,9 @@ TEST(Inputs, WrongFilesAreRefusedByName) {
     read_ptv_surface((dir / "m.h5").string());
     FAIL();
   } catch (const UserError& e) {
-    EXPECT_NE(e.problem().find("is not a PTV fields file"), std::string::npos) << e.problem();
+    EXPECT_NE(e.problem().find("not a PTV fields file of chutelab ptv fields, but a DEM file"),
+              std::string::npos)
+        << e.problem();
   }
   try {
     read_dem_truth((dir / "nothing.h5").string());

@@ -54,21 +54,35 @@ def save(fig, name, out_dir):
         return base64.b64encode(f.read()).decode("ascii")
 
 
+def shared_legend(fig, axes):
+    """One legend for the figure, naming every series of every panel once."""
+    seen = {}
+    for ax in axes:
+        for handle, label in zip(*ax.get_legend_handles_labels()):
+            seen.setdefault(label, handle)
+    if seen:
+        fig.legend(list(seen.values()), list(seen.keys()), loc="upper center",
+                   ncol=len(seen), fontsize=8, bbox_to_anchor=(0.5, 1.08))
+
+
 def figure_profiles(data, key, ylabel, scale, name, out_dir):
     panels = data["profiles"][key]
-    fig, axes = plt.subplots(1, len(panels), figsize=(3.2 * len(panels), 3.0), sharey=True)
-    axes = axes if len(panels) > 1 else [axes]
+    half = data["chute"]["width_m"] / 2
+    fig, axes = plt.subplots(1, len(panels), figsize=(3.2 * len(panels), 3.0), sharey=True,
+                             squeeze=False)
+    axes = list(axes[0])
     for ax, panel in zip(axes, panels):
         for s in panel["series"]:
             plot_series(ax, s, scale)
         ax.set_title("z = %.1f m" % panel["z"])
         ax.set_xlabel("x across the chute (m)")
+        ax.set_xlim(-half, half)
         if not panel["series"]:
-            ax.text(0.5, 0.5, "outside the chute\nor every view", ha="center",
-                    va="center", transform=ax.transAxes)
+            ax.text(0.5, 0.5, "no measurement\nat this z", ha="center", va="center",
+                    transform=ax.transAxes)
         ax.grid(alpha=0.3)
     axes[0].set_ylabel(ylabel)
-    axes[0].legend(fontsize=7)
+    shared_legend(fig, axes)
     return save(fig, name, out_dir)
 
 
@@ -87,7 +101,7 @@ def figure_along(data, out_dir):
         ax.set_xlabel("z along the chute (m)")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("bed height (mm)")
-    axes[0].legend(fontsize=7)
+    shared_legend(fig, axes)
     return save(fig, "bed_height_along.png", out_dir)
 
 
@@ -97,11 +111,12 @@ def figure_cross_section(data, out_dir):
         plot_series(ax, s, 1.0, "z")
     for k, p in enumerate(data["cross_section"]["particle"]):
         ax.plot(p["z"], p["value"], linestyle="none", marker="x" if k == 0 else "+",
-                color="gray", markevery=max(1, len(p["z"]) // 25), label=p["label"])
+                color="dimgray" if k == 0 else "darkgray",
+                markevery=max(1, len(p["z"]) // 25), label=p["label"])
     ax.set_xlabel("z along the chute (m)")
     ax.set_ylabel("cross-section averaged\nstreamwise surface velocity (m/s)")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=2)
     return save(fig, "streamwise_velocity_along.png", out_dir)
 
 
@@ -130,8 +145,16 @@ def figure_depthwise(data, out_dir):
 
 def figure_maps(data, out_dir):
     maps = data["maps"]
-    fig, axes = plt.subplots(len(maps), 1, figsize=(8.0, 1.5 * len(maps) + 0.6), sharex=True)
-    axes = axes if len(maps) > 1 else [axes]
+    # One colour scale per quantity, so that the model's map and a measurement's compare.
+    limits = {}
+    for m in maps:
+        v = [x for x in m["values"] if x is not None]
+        if v:
+            lo, hi = limits.get(m["unit"], (min(v), max(v)))
+            limits[m["unit"]] = (min(lo, min(v)), max(hi, max(v)))
+    fig, axes = plt.subplots(len(maps), 1, figsize=(8.0, 1.9 * len(maps) + 0.6), sharex=True,
+                             squeeze=False)
+    axes = list(axes[:, 0])
     for ax, m in zip(axes, maps):
         nz, nx = len(m["z"]), len(m["x"])
         scale = 1e3 if m["unit"] == "m" else 1.0
@@ -144,12 +167,14 @@ def figure_maps(data, out_dir):
         dz = (m["z"][-1] - m["z"][0]) / max(1, nz - 1)
         dx = (m["x"][-1] - m["x"][0]) / max(1, nx - 1) if nx > 1 else 0.01
         extent = [m["z"][0] - dz / 2, m["z"][-1] + dz / 2, m["x"][0] - dx / 2, m["x"][-1] + dx / 2]
+        lo, hi = limits.get(m["unit"], (0.0, 1.0))
         im = ax.imshow(grid, origin="lower", aspect="auto", extent=extent, cmap="cividis",
-                       interpolation="nearest")
+                       interpolation="nearest", vmin=lo * scale, vmax=hi * scale)
         fig.colorbar(im, ax=ax, label=unit, pad=0.01)
         ax.set_title(m["label"] + " (blank: no value)", fontsize=9)
         ax.set_ylabel("x (m)")
     axes[-1].set_xlabel("z along the chute (m)")
+    fig.tight_layout()
     return save(fig, "maps.png", out_dir)
 
 
@@ -175,7 +200,10 @@ def page(data, figures):
                "Made by %s.</p>" % (c["length_m"], c["width_m"], c["inclination_deg"],
                                      c["omega_rpm"], c["z_axis_m"], c["diameter_m"] * 1e3,
                                      w["t0_s"], w["t1_s"],
-                                     " (the window given)" if w.get("window_given") else
+                                     (" (the window given, not tested for steadiness: fed %.3g kg/s, "
+                                      "drained %.3g kg/s over it)" % (w["fed_kg_s"] or math.nan,
+                                                                    w["drained_kg_s"] or math.nan))
+                                     if w.get("window_given") else
                                      "" if w["steady"] else
                                      " (<b>not found steady</b>: the second half of the run)",
                                      html.escape(data["chutelab_version"])))
@@ -186,8 +214,8 @@ def page(data, figures):
             or (m["within_2sigma"] is None and m["reference_mean"] and m["rms"] is not None
                 and abs(m["rms"] / m["reference_mean"]) > 0.1)
         out.append("<li%s>%s</li>" % (" class='bad'" if bad else "", html.escape(cmp["verdict"])))
-    out.append("</ul><p>Red: the difference exceeds the stated uncertainty (fewer than 90 %% of "
-               "the columns within 2&sigma;), or, without an uncertainty, its RMS exceeds 10 %% of "
+    out.append("</ul><p>Red: the difference exceeds the stated uncertainty (fewer than 90 % of "
+               "the columns within 2&sigma;), or, without an uncertainty, its RMS exceeds 10 % of "
                "the mean. The DEM's surface is its six topmost particles per 5 &times; 6 mm column "
                "(&sect;3.3) and its bed height 2&middot;COM &minus; d/2 (&sect;4.5); PIV sees the "
                "top of the bed, PTV the tracers at every depth it can see.</p>")
@@ -253,7 +281,8 @@ def main():
          figure_profiles(data, "spanwise", "spanwise surface velocity (m/s)", 1.0,
                          "spanwise_velocity_profiles.png", out_dir)),
         ("bed_height_profiles.png",
-         "Bed height across the width (DEM: 2&middot;COM &minus; d/2; PTV: track "
+         "Bed height across the width, the cross-sections of the surface plots of Figs. 2.6 "
+         "and 4.11 (DEM: 2&middot;COM &minus; d/2; PTV: track "
          "density, filtered along the chute; bands: &plusmn;2&sigma;).",
          figure_profiles(data, "bed_height", "bed height (mm)", 1e3, "bed_height_profiles.png",
                          out_dir)),
@@ -265,15 +294,17 @@ def main():
          "Cross-section averaged streamwise surface velocity along the chute (dry columns "
          "masked), with the single frictionless particle of eq. 2.5 started at the observed speed "
          "on the rotation axis, or at the first measured column downstream of it (the legend "
-         "says where), as in Fig. 2.8.", figure_cross_section(data, out_dir)),
+         "says where), and followed until it reaches a side wall or the chute's end, as in "
+         "Fig. 2.8.", figure_cross_section(data, out_dir)),
         ("depthwise_velocity_along.png",
          "Depthwise (normal to the base) surface velocity along the chute at the left, centre "
          "and right of the chute, as in Fig. 4.15: PTV, the one method that measures it "
          "(&sect;4.6), against the DEM's topmost particles (bands: &plusmn;2&sigma;).",
          figure_depthwise(data, out_dir)),
         ("maps.png",
-         "Maps of bed height and streamwise surface velocity over the chute, as the PIV vector "
-         "plots of Fig. 2.7 and the PTV fields of &sect;4.5 (cividis: readable in gray).",
+         "Maps of bed height and streamwise surface velocity over the chute, as the surface plots "
+         "of Figs. 2.6 and 4.11 and the PIV vector plots of Fig. 2.7; one colour scale per "
+         "quantity (cividis: readable in gray).",
          figure_maps(data, out_dir)),
     ]
     with open(os.path.join(out_dir, "index.html"), "w") as f:

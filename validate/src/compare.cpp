@@ -268,7 +268,7 @@ void require_same_chute(const ChuteDescription& a, const std::string& a_name,
   check(a.length_m, b.length_m, 1e-3, 1.0, "length", "m");
   check(a.width_m, b.width_m, 1e-3, 1.0, "width", "m");
   check(a.inclination_rad, b.inclination_rad, 0.1 / kDeg, kDeg, "inclination", "deg");
-  check(a.omega_rad_s, b.omega_rad_s, 0.01, 1.0, "rotation", "rad/s");
+  check(a.omega_rad_s, b.omega_rad_s, 0.01, 30.0 / std::numbers::pi, "rotation", "rpm");
 }
 
 }  // namespace chutelab::validate

@@ -15,12 +15,12 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // highest top in each of its 5 × 5 cells, which lies higher still where the surface is rough.
 constexpr const char* kSensorNote =
     "Expected: a height sensor sees the tops of the particles and PTV tracks their centres, so "
-    "PTV reads about one radius (d/2) lower (sec. 4.7, Fig. 4.8); the model's sensor-like height "
-    "is the highest particle top in each of 5 x 5 cells (sec. 3.3), higher still over a rough "
+    "PTV reads about one radius (d/2) lower (§4.7, Fig. 4.8); the model's sensor-like height "
+    "is the highest particle top in each of 5 × 5 cells (§3.3), higher still over a rough "
     "surface.";
 constexpr const char* kRigSensorNote =
     "Expected: a height sensor sees the tops of the particles and PTV tracks their centres, so "
-    "PTV reads about one radius (d/2) lower (sec. 4.7, Fig. 4.8).";
+    "PTV reads about one radius (d/2) lower (§4.7, Fig. 4.8).";
 
 // The coarser grid by column area: the common grid, so that each of its columns averages the
 // finer one's.
@@ -154,7 +154,7 @@ std::vector<Comparison> compare_inputs(const ValidateInputs& in, const ValidateO
     out.push_back(on_common_grid("surface_vy_ptv_dem", "depthwise surface velocity", "m/s",
                                  in.ptv->vy, "PTV", dem.surface_vy, "DEM", "Fig. 4.15"));
     out.push_back(on_common_grid("bed_height_ptv_dem", "bed height", "m", in.ptv->bed_height,
-                                 "PTV (track density)", dem.bed_height, "DEM (2 COM - d/2)",
+                                 "PTV (track density)", dem.bed_height, "DEM (2·COM − d/2)",
                                  "Figs. 4.11, 4.12"));
     for (std::size_t k = 0; k < dem.sensor_height.size(); ++k) {
       const ColumnField line =
@@ -175,9 +175,9 @@ std::vector<Comparison> compare_inputs(const ValidateInputs& in, const ValidateO
   }
   if (in.piv && in.ptv) {
     out.push_back(on_common_grid("surface_vz_piv_ptv", "streamwise surface velocity", "m/s",
-                                 in.piv->vz, "PIV", in.ptv->vz, "PTV", "sec. 4.6"));
+                                 in.piv->vz, "PIV", in.ptv->vz, "PTV", "§4.6"));
     out.push_back(on_common_grid("surface_vx_piv_ptv", "spanwise surface velocity", "m/s",
-                                 in.piv->vx, "PIV", in.ptv->vx, "PTV", "sec. 4.6"));
+                                 in.piv->vx, "PIV", in.ptv->vx, "PTV", "§4.6"));
   }
   if (in.sensors) {
     // The rig's sensors against the same footprint of the model's and the PTV bed height.

@@ -29,6 +29,20 @@ std::string format_of(const H5Reader& in) {
   return in.has_attribute("/", "format") ? in.attribute_string("/", "format") : std::string();
 }
 
+// What a file of the wrong kind is, for the message: "a PIV result: give it to --piv" would
+// name a flag, so the kind and its command are named instead.
+std::string kind_of(const H5Reader& in) {
+  const std::string f = format_of(in);
+  if (f.rfind("chutelab-ptv-fields", 0) == 0) return "a PTV fields file (ptv fields)";
+  if (f.rfind("chutelab-ptv-tracks", 0) == 0)
+    return "a PTV tracks file: run chutelab ptv fields on it";
+  if (f.rfind("chutelab-dem", 0) == 0) return "a DEM file";
+  if (in.exists("grid/x") && in.exists("pairs/frame_a")) return "a PIV result (chutelab piv)";
+  if (f.rfind("chutelab-synth", 0) == 0) return "a synthetic truth file";
+  if (f.rfind("chutelab-calibration", 0) == 0 || in.exists("cameras")) return "a calibration";
+  return f.empty() ? "no chutelab format" : "format '" + f + "'";
+}
+
 std::optional<double> optional_attribute(const H5Reader& in, const std::string& object,
                                          const std::string& key) {
   if (!in.has_attribute(object, key)) return std::nullopt;
@@ -37,7 +51,7 @@ std::optional<double> optional_attribute(const H5Reader& in, const std::string& 
 
 void require(const H5Reader& in, const std::string& dataset, const std::string& why) {
   if (!in.exists(dataset)) {
-    throw UserError("has no dataset " + dataset + " (" + why + ")", in.path().string());
+    throw UserError("no dataset " + dataset + " in this file (" + why + ")", in.path().string());
   }
 }
 
@@ -93,10 +107,10 @@ DemTruth read_dem_truth(const std::string& path) {
   const std::string format = format_of(in);
   if (format.rfind("chutelab-dem-run", 0) != 0 &&
       format.rfind("chutelab-dem-measurements", 0) != 0) {
-    throw UserError("is not a DEM run or measurements file (format '" + format + "')", path);
+    throw UserError("not a DEM chute run or dem measure file, but " + kind_of(in), path);
   }
   if (!in.exists("chute")) {
-    throw UserError("is not a chute run: no /chute group (validation compares chute flows)", path);
+    throw UserError("not a chute run: no /chute group (validation compares chute flows)", path);
   }
   require(in, "measurements/bed_height",
           "a chute run measures itself; or run chutelab dem measure");
@@ -126,6 +140,8 @@ DemTruth read_dem_truth(const std::string& path) {
   t.t0_s = in.attribute_double("measurements", "t0_s");
   t.t1_s = in.attribute_double("measurements", "t1_s");
   t.steady = in.attribute_int("measurements", "steady") != 0;
+  t.fed_kg_s = in.attribute_double("measurements", "fed_kg_s");
+  t.drained_kg_s = in.attribute_double("measurements", "drained_kg_s");
   t.window_given = in.has_attribute("measurements", "window_given") &&
                    in.attribute_int("measurements", "window_given") != 0;
   const auto z = in.read<double>(g + "column_z", {kAnyExtent});
@@ -163,7 +179,7 @@ DemTruth read_dem_truth(const std::string& path) {
 PivSurface read_piv_surface(const std::string& path) {
   const H5Reader in(path);
   if (!in.exists("grid/x") || !in.exists("pairs/frame_a")) {
-    throw UserError("is not a PIV result of chutelab piv (no grid/x or pairs/frame_a)", path);
+    throw UserError("not a PIV result of chutelab piv, but " + kind_of(in), path);
   }
   require(in, "velocity/mean_vz",
           "velocities in the chute frame need chutelab piv --dt, --scale and --origin");
@@ -195,10 +211,7 @@ PtvSurface read_ptv_surface(const std::string& path) {
   const H5Reader in(path);
   const std::string format = format_of(in);
   if (format.rfind("chutelab-ptv-fields", 0) != 0) {
-    const std::string hint = format.rfind("chutelab-ptv-tracks", 0) == 0
-                                 ? ": a tracks file; run chutelab ptv fields on it"
-                                 : "";
-    throw UserError("is not a PTV fields file (format '" + format + "')" + hint, path);
+    throw UserError("not a PTV fields file of chutelab ptv fields, but " + kind_of(in), path);
   }
   PtvSurface p;
   p.provenance = read_provenance(in, "PTV");
@@ -236,7 +249,13 @@ SensorLog read_sensor_log(const std::string& path) {
   // One sensor per (z, x); its readings averaged over the log.
   std::map<std::pair<double, double>, std::vector<double>> by_sensor;
   for (std::size_t r = 0; r < table.rows.size(); ++r) {
-    by_sensor[{table.number(r, 1), table.number(r, 2)}].push_back(table.number(r, 3));
+    const double h = table.number(r, 3);
+    if (!(h >= 0.0 && h < 0.5)) {  // a chute's bed is centimetres deep: mm given as m?
+      throw UserError("line " + std::to_string(table.lines[r]) + ": height " + table.rows[r][3] +
+                          " is outside [0, 0.5) m (heights are in metres)",
+                      path);
+    }
+    by_sensor[{table.number(r, 1), table.number(r, 2)}].push_back(h);
   }
   SensorLog log;
   log.provenance = {path, "sensors", "", "", "", ""};

@@ -65,46 +65,53 @@ json metrics_json(const Metrics& m) {
           {"within_2sigma", number(m.within_2sigma)}};
 }
 
+std::string format(const char* pattern, auto... values) {
+  char s[256];
+  std::snprintf(s, sizeof s, pattern, values...);
+  return s;
+}
+
+std::string columns(std::size_t n) {
+  return std::to_string(n) + (n == 1 ? " column" : " columns");
+}
+
 // One sentence a person reads: agreement within the uncertainty, or where they part.
 std::string verdict(const Comparison& c) {
   const Metrics& m = c.metrics;
-  char s[512];
   if (m.compared == 0) {
-    std::snprintf(s, sizeof s, "%s and %s have no column in common: nothing compared.",
-                  c.measured.c_str(), c.reference.c_str());
-    return s;
+    return c.measured + " and " + c.reference + " have no column in common: nothing compared.";
   }
-  const double scale = c.unit == "m" ? 1e3 : 1.0;
+  const double k = c.unit == "m" ? 1e3 : 1.0;
   const char* unit = c.unit == "m" ? "mm" : c.unit.c_str();
-  const double relative =
-      std::abs(m.reference_mean) > 0 ? m.rms / std::abs(m.reference_mean) : kNaN;
-  std::string agreement;
-  if (std::isfinite(m.within_2sigma)) {
-    char a[160];
-    std::snprintf(a, sizeof a, "%.0f %% of the columns agree within 2 sigma (mean sigma %.3g %s)",
-                  100.0 * m.within_2sigma, m.mean_sigma * scale, unit);
-    agreement = m.within_2sigma >= 0.9
-                    ? std::string("they agree: ") + a
-                    : std::string("they differ beyond the uncertainty: only ") + a;
-  } else {
-    agreement = "neither input carries an uncertainty";
+  std::string out = c.measured + " against " + c.reference + ", " + c.quantity + ": " +
+                    format("bias %+.3g %s, RMS %.3g %s", m.bias * k, unit, m.rms * k, unit);
+  // Relative to the mean only where the mean is the larger: not for a spanwise or depthwise
+  // velocity about zero.
+  if (std::abs(m.reference_mean) > m.rms) {
+    out += format(" (%.1f %% of the mean)", 100.0 * m.rms / std::abs(m.reference_mean));
   }
-  std::snprintf(s, sizeof s,
-                "%s against %s, %s: bias %+.3g %s, RMS %.3g %s (%.1f %% of the mean), largest "
-                "%.3g %s at z = %.3f m, x = %.3f m, over %zu columns; %s.%s%s",
-                c.measured.c_str(), c.reference.c_str(), c.quantity.c_str(), m.bias * scale, unit,
-                m.rms * scale, unit, 100.0 * relative, m.max_abs * scale, unit, m.max_z, m.max_x,
-                m.compared, agreement.c_str(),
-                m.reference_only ? (" " + std::to_string(m.reference_only) + " columns have a " +
-                                    c.reference + " value but no " + c.measured +
-                                    " value (masked or dry), reported, not compared.")
-                                       .c_str()
-                                 : "",
-                m.measured_only ? (" " + std::to_string(m.measured_only) + " columns have a " +
-                                   c.measured + " value but no " + c.reference + " value.")
-                                      .c_str()
-                                : "");
-  return s;
+  out += format(", largest %.3g %s at z = %.3f m, x = %.3f m, over ", m.max_abs * k, unit, m.max_z,
+                m.max_x) +
+         columns(m.compared) + "; ";
+  if (std::isfinite(m.within_2sigma)) {
+    const std::string share = format("%.0f %% of the columns agree within 2σ (mean σ %.3g %s)",
+                                     100.0 * m.within_2sigma, m.mean_sigma * k, unit);
+    out += m.within_2sigma >= 0.9 ? "they agree: " + share
+                                  : "they differ beyond the uncertainty: only " + share;
+  } else {
+    out += "neither input carries an uncertainty";
+  }
+  out += ".";
+  if (m.reference_only) {
+    out += " " + columns(m.reference_only) + " with a " + c.reference + " value but no " +
+           c.measured + " value (masked or dry): reported, not compared.";
+  }
+  if (m.measured_only) {
+    out += " " + columns(m.measured_only) + " with a " + c.measured + " value but no " +
+           c.reference + " value.";
+  }
+  if (!c.note.empty()) out += " " + c.note;
+  return out;
 }
 
 json map_json(const std::string& label, const std::string& unit, const ColumnField& f) {
@@ -219,6 +226,8 @@ json report_data(const ValidateInputs& in, const std::vector<Comparison>& compar
   data["dem_window"] = {{"t0_s", dem.t0_s},
                         {"t1_s", dem.t1_s},
                         {"steady", dem.steady},
+                        {"fed_kg_s", number(dem.fed_kg_s)},
+                        {"drained_kg_s", number(dem.drained_kg_s)},
                         {"window_given", dem.window_given}};
   data["piv_outside_chute"] = in.piv_outside;
   json inputs = json::array({provenance_json(dem.provenance)});
@@ -246,7 +255,7 @@ json report_data(const ValidateInputs& in, const std::vector<Comparison>& compar
                   {"reference", c.reference},
                   {"figure", c.figure},
                   {"metrics", metrics_json(c.metrics)},
-                  {"verdict", verdict(c) + (c.note.empty() ? "" : " " + c.note)}});
+                  {"verdict", verdict(c)}});
   }
   data["comparisons"] = cs;
 
@@ -261,6 +270,7 @@ json report_data(const ValidateInputs& in, const std::vector<Comparison>& compar
   json velocity = json::array(), height = json::array();
   json spanwise = json::array();
   for (double z : o.profile_z_m) {
+    if (z > *dem.chute.length_m) continue;  // beyond the chute: no panel
     json v = json::array(), h = json::array(), u = json::array();
     for (json p : {profile_json("DEM", dem.surface_vx, z),
                    in.piv ? profile_json("PIV", in.piv->vx, z) : json(nullptr),

@@ -50,7 +50,8 @@ struct DemTruth {
   double t0_s = 0.0, t1_s = 0.0;
   bool steady = false;
   bool window_given = false;  // the window was given (dem measure --window), not found
-  ColumnField bed_height;     // 2·COM − d/2 (§4.5)
+  double fed_kg_s = 0.0, drained_kg_s = 0.0;       // over the window (NaN: not a fed chute)
+  ColumnField bed_height;                          // 2·COM − d/2 (§4.5)
   ColumnField surface_vx, surface_vy, surface_vz;  // topmost particles per column (§3.3)
   std::vector<double> sensor_x_m;                  // the three sensor positions across the chute
   std::vector<ColumnField> sensor_height;          // per sensor: one column of x, along z
