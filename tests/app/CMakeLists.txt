@@ -6,8 +6,9 @@ target_compile_definitions(app_tests PRIVATE CHUTELAB_EXE="$<TARGET_FILE:chutela
   CHUTELAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(app_tests chutelab)
 
-# The whole loop, `chutelab demo --quick`, and its report in headless Chromium (issue #13).
+# The whole loop, `chutelab demo --quick`, and its report in headless Chromium (issue #13). It
+# takes about a minute in Release and four to five under the sanitizers, beside other tests.
 chutelab_add_test(demo_tests SOURCES demo_test.cpp DEPS chutelab::core nlohmann_json::nlohmann_json
-                  LABELS e2e)
+                  LABELS e2e TIMEOUT 1500)
 target_compile_definitions(demo_tests PRIVATE CHUTELAB_EXE="$<TARGET_FILE:chutelab>")
 add_dependencies(demo_tests chutelab)
