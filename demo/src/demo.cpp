@@ -31,13 +31,14 @@ constexpr double kOmega = 16.0 * std::numbers::pi / 30.0;
 
 // The chute of ch. 3 (Table 3.1: 0.08 m wide, 0.045 m walls, glass of 3 mm, kn = 1000 N/m,
 // en = 0.96, et = 0.33, mu = 0.1 and 0.22 on the walls) at 30° and 16 rpm, the rotation whose
-// Coriolis shift §3.5 shows best. dt = 1e-5 s is tc/2 of this contact (tc = 2.1e-5 s), against
-// the thesis' 2.5e-6 s: four times fewer steps, still resolving each contact in ≥ 2 steps
-// (the PTV self-test bed, examples/dem_ptv_bed.toml, runs at the same dt).
+// Coriolis shift §3.5 shows best. Two beads collide for tc = π√(m/(2 kn)) = 4.2e-4 s (a bead
+// and a wall for 6.0e-4 s), so dt = 1e-5 s resolves a contact in 42 steps, against the thesis'
+// 2.5e-6 s (170 steps): four times fewer steps (the PTV self-test bed,
+// examples/dem_ptv_bed.toml, runs at the same dt).
 std::string dem_case(const DemoCase& c, double duration_s, const std::string& output) {
   char s[4096];
   std::snprintf(s, sizeof s, R"(# chutelab demo: %s
-# The chute of ch. 3 (Table 3.1) at 30 deg and 16 rpm; dt = 1e-5 s (tc/2) instead of 2.5e-6 s.
+# The chute of ch. 3 (Table 3.1) at 30 deg and 16 rpm; dt = 1e-5 s (tc/42) instead of 2.5e-6 s.
 [dem]
 dt = 1.0e-5
 duration = %.6g
