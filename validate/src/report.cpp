@@ -42,6 +42,11 @@ json numbers(const std::vector<double>& v) {
   return a;
 }
 
+// Degrees and rpm from radians, to 1e-9: 30, not 29.999999999999996.
+double rounded(double v) {
+  return std::round(v * 1e9) / 1e9;
+}
+
 json provenance_json(const Provenance& p) {
   return {{"kind", p.kind},
           {"path", p.path},
@@ -188,7 +193,9 @@ json frictionless_json(const DemTruth& dem, const ColumnField& observed, const c
   }
   json paths = json::array();
   if (start == z.size()) return paths;
-  for (double omega : {*dem.chute.omega_rad_s, 0.0}) {
+  std::vector<double> rates = {*dem.chute.omega_rad_s};
+  if (rates[0] != 0.0) rates.push_back(0.0);  // a rotating chute: the still one for reference
+  for (double omega : rates) {
     FrictionlessParticleOptions o;
     o.inclination_rad = *dem.chute.inclination_rad;
     o.omega_rad_s = omega;
@@ -219,8 +226,8 @@ json report_data(const ValidateInputs& in, const std::vector<Comparison>& compar
   data["chutelab_version"] = version_string();
   data["chute"] = {{"length_m", *dem.chute.length_m},
                    {"width_m", *dem.chute.width_m},
-                   {"inclination_deg", *dem.chute.inclination_rad * 180.0 / kPi},
-                   {"omega_rpm", *dem.chute.omega_rad_s * 60.0 / (2.0 * kPi)},
+                   {"inclination_deg", rounded(*dem.chute.inclination_rad * 180.0 / kPi)},
+                   {"omega_rpm", rounded(*dem.chute.omega_rad_s * 60.0 / (2.0 * kPi))},
                    {"z_axis_m", dem.z_axis_m},
                    {"diameter_m", dem.diameter_m}};
   data["dem_window"] = {{"t0_s", dem.t0_s},
