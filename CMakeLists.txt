@@ -15,7 +15,11 @@ list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(ChutelabTargets)
 
 # Dependencies: all Debian packages (scripts/setup.sh installs them).
+# imgcodecs for the tests and tools only: the program reads images through the libraries below.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(TIFF REQUIRED)
+find_package(PNG REQUIRED)
+find_package(JPEG REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)

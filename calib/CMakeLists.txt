@@ -11,7 +11,7 @@ chutelab_add_library(calib
   PUBLIC_DEPS
     chutelab::core
   PRIVATE_DEPS
-    Ceres::ceres opencv_core opencv_imgproc opencv_imgcodecs
+    Ceres::ceres opencv_core opencv_imgproc
 )
 # At -O2 (the sanitizer build) GCC 12 also reports -Wuninitialized inside its AVX-512 headers for
 # Eigen's dynamic-size QR and SVD, the same false positive (GCC bug 105593); only the fits here

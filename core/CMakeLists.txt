@@ -9,6 +9,7 @@ configure_file(src/version.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/version.cpp @ONLY)
 chutelab_add_library(core
   SOURCES
     src/atomic_file.cpp
+    src/bmp_codec.cpp
     src/calibration_manifest.cpp
     src/camera.cpp
     src/camera_io.cpp
@@ -25,8 +26,11 @@ chutelab_add_library(core
     src/hdf5.cpp
     src/image.cpp
     src/image_io.cpp
+    src/jpeg_codec.cpp
+    src/png_codec.cpp
     src/progress.cpp
     src/run_context.cpp
+    src/tiff_codec.cpp
     src/triangulation.cpp
     ${CMAKE_CURRENT_BINARY_DIR}/version.cpp
   PUBLIC_DEPS
@@ -34,6 +38,6 @@ chutelab_add_library(core
     tomlplusplus::tomlplusplus
     OpenMP::OpenMP_CXX
   PRIVATE_DEPS
-    opencv_core opencv_imgproc opencv_imgcodecs
+    opencv_core opencv_imgproc TIFF::TIFF PNG::PNG JPEG::JPEG
     hdf5::hdf5 ZLIB::ZLIB
 )

@@ -4,8 +4,9 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include "chutelab/core/image_io.hpp"
 
 namespace chutelab::calib {
 
@@ -104,9 +105,14 @@ std::vector<unsigned char> residual_figure_png(const CalibratedCamera& camera,
   cv::drawMarker(figure, {x + 8, 34}, {0, 0, 0}, cv::MARKER_TILTED_CROSS, 8, 1, cv::LINE_AA);
   cv::putText(figure, "outlier", {x + 18, 38}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {0, 0, 0}, 1,
               cv::LINE_AA);
-  std::vector<unsigned char> png;
-  cv::imencode(".png", figure, png);
-  return png;
+  Image rgb(figure.cols, figure.rows, 3, PixelType::u8);
+  for (int y = 0; y < figure.rows; ++y) {
+    for (int x = 0; x < figure.cols; ++x) {
+      const cv::Vec3b bgr = figure.at<cv::Vec3b>(y, x);
+      for (int c = 0; c < 3; ++c) rgb.at<std::uint8_t>(x, y, c) = bgr[2 - c];
+    }
+  }
+  return encode_png(rgb, "residual figure");
 }
 
 }  // namespace chutelab::calib

@@ -8,24 +8,12 @@
 #include <cctype>
 #include <cstring>
 #include <fstream>
-#include <opencv2/core.hpp>
-#include <opencv2/core/utils/logger.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "chutelab/core/atomic_file.hpp"
+#include "image_codecs.hpp"
 
 namespace chutelab {
 namespace {
-
-// OpenCV prints its own warnings for unreadable files; we report those as one-line UserErrors.
-void quiet_opencv() {
-  static const bool once = [] {
-    cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
-    return true;
-  }();
-  (void)once;
-}
 
 std::string lower_extension(const std::filesystem::path& path) {
   std::string ext = path.extension().string();
@@ -39,70 +27,9 @@ bool is_image_extension(const std::string& ext) {
          ext == ".jpeg";
 }
 
-bool is_tiff(const std::filesystem::path& path) {
+bool has_tiff_extension(const std::filesystem::path& path) {
   const auto ext = lower_extension(path);
   return ext == ".tif" || ext == ".tiff";
-}
-
-Image image_from_mat(const cv::Mat& input, const std::string& name) {
-  if (input.empty()) throw UserError("empty image", name);
-  cv::Mat mat = input;
-  if (mat.channels() == 4) {
-    cv::cvtColor(mat, mat, cv::COLOR_BGRA2BGR);
-  } else if (mat.channels() != 1 && mat.channels() != 3) {
-    throw UserError("unsupported number of channels " + std::to_string(mat.channels()), name);
-  }
-  PixelType type{};
-  switch (mat.depth()) {
-    case CV_8U:
-      type = PixelType::u8;
-      break;
-    case CV_16U:
-      type = PixelType::u16;
-      break;
-    case CV_32F:
-      type = PixelType::f32;
-      break;
-    default:  // signed or 64-bit samples: keep their values as float
-      mat.convertTo(mat, CV_MAKETYPE(CV_32F, mat.channels()));
-      type = PixelType::f32;
-  }
-  if (type == PixelType::f32) {
-    // One NaN would spread through every filter and correlation that touches it.
-    cv::Point at;
-    if (!cv::checkRange(mat, true, &at)) {
-      throw UserError("pixel (" + std::to_string(at.x) + ", " + std::to_string(at.y) +
-                          ") is not finite: float images must hold finite values",
-                      name);
-    }
-  }
-  if (mat.channels() == 3) cv::cvtColor(mat, mat, cv::COLOR_BGR2RGB);
-  Image image(mat.cols, mat.rows, mat.channels(), type);
-  const std::size_t row_bytes = static_cast<std::size_t>(mat.cols) * mat.elemSize();
-  auto bytes = image.bytes();
-  for (int y = 0; y < mat.rows; ++y) {
-    std::memcpy(bytes.data() + static_cast<std::size_t>(y) * row_bytes, mat.ptr(y), row_bytes);
-  }
-  return image;
-}
-
-int cv_type_of(const Image& image) {
-  const int depth = image.type() == PixelType::u8    ? CV_8U
-                    : image.type() == PixelType::u16 ? CV_16U
-                                                     : CV_32F;
-  return CV_MAKETYPE(depth, image.channels());
-}
-
-// A BGR cv::Mat owning a copy of the image, ready for OpenCV's encoders.
-cv::Mat mat_from_image(const Image& image) {
-  cv::Mat mat(image.height(), image.width(), cv_type_of(image));
-  const std::size_t row_bytes = static_cast<std::size_t>(mat.cols) * mat.elemSize();
-  const auto bytes = image.bytes();
-  for (int y = 0; y < mat.rows; ++y) {
-    std::memcpy(mat.ptr(y), bytes.data() + static_cast<std::size_t>(y) * row_bytes, row_bytes);
-  }
-  if (image.channels() == 3) cv::cvtColor(mat, mat, cv::COLOR_RGB2BGR);
-  return mat;
 }
 
 void require_readable_file(const std::filesystem::path& path) {
@@ -111,20 +38,51 @@ void require_readable_file(const std::filesystem::path& path) {
   if (!std::filesystem::is_regular_file(path, ec)) throw UserError("not a file", path.string());
 }
 
-// libpng, under OpenCV, prints its own "libpng error: ..." on stderr before OpenCV gives up on
-// a damaged file. The chunks of a PNG are checked here first (lengths, CRCs, IEND), so that a
-// damaged file becomes our one-line error and libpng only ever sees whole files.
-// The file's bytes, decoded from memory by the caller: a PNG is read once.
-std::vector<unsigned char> checked_png_bytes(const std::filesystem::path& path) {
+std::vector<unsigned char> file_bytes(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary | std::ios::ate);
+  if (!in) throw UserError("cannot open for reading", path.string());
   std::vector<unsigned char> bytes(
       static_cast<std::size_t>(std::max<std::streamoff>(0, in.tellg())));
   in.seekg(0);
   in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-  static constexpr unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-  if (bytes.size() < 8 || !std::equal(kSignature, kSignature + 8, bytes.begin())) {
-    throw UserError("not a PNG file (no PNG signature)", path.string());
+  if (!in) throw UserError("cannot read the file", path.string());
+  return bytes;
+}
+
+enum class ImageFormat { png, tiff, jpeg, bmp, unknown };
+
+// By the file's first bytes, so a file whose extension lies is still read.
+ImageFormat format_of(const std::filesystem::path& path) {
+  unsigned char m[4] = {};
+  std::ifstream in(path, std::ios::binary);
+  in.read(reinterpret_cast<char*>(m), 4);
+  if (in.gcount() < 4) return ImageFormat::unknown;
+  if (m[0] == 0x89 && m[1] == 'P' && m[2] == 'N' && m[3] == 'G') return ImageFormat::png;
+  if ((m[0] == 'I' && m[1] == 'I' && (m[2] == 42 || m[2] == 43) && m[3] == 0) ||
+      (m[0] == 'M' && m[1] == 'M' && m[2] == 0 && (m[3] == 42 || m[3] == 43))) {
+    return ImageFormat::tiff;
   }
+  if (m[0] == 0xff && m[1] == 0xd8 && m[2] == 0xff) return ImageFormat::jpeg;
+  if (m[0] == 'B' && m[1] == 'M') return ImageFormat::bmp;
+  return ImageFormat::unknown;
+}
+
+// A file none of the formats recognise, described by what its extension promised.
+[[noreturn]] void throw_unrecognised(const std::filesystem::path& path) {
+  const std::string ext = lower_extension(path);
+  const std::string what = ext == ".png"                     ? "PNG"
+                           : ext == ".tif" || ext == ".tiff" ? "TIFF"
+                           : ext == ".jpg" || ext == ".jpeg" ? "JPEG"
+                           : ext == ".bmp"                   ? "BMP"
+                                                             : "";
+  if (what.empty()) throw UserError("not an image file (PNG, TIFF, JPEG or BMP)", path.string());
+  throw UserError("not a " + what + " file (no " + what + " signature)", path.string());
+}
+
+// libpng stops at the first damaged chunk with a terse message. The chunks of a PNG are checked
+// here first (lengths, CRCs, IEND), so that a damaged file gets an error that says where.
+std::vector<unsigned char> checked_png_bytes(const std::filesystem::path& path) {
+  std::vector<unsigned char> bytes = file_bytes(path);
   std::size_t at = 8;
   while (true) {
     if (bytes.size() - at < 12) throw UserError("damaged PNG: truncated", path.string());
@@ -148,36 +106,38 @@ std::vector<unsigned char> checked_png_bytes(const std::filesystem::path& path) 
 }
 
 Image read_page(const std::filesystem::path& path, int page) {
-  quiet_opencv();
   require_readable_file(path);
-  const bool png = lower_extension(path) == ".png";
-  cv::Mat mat;
-  try {
-    if (png) {
-      mat = cv::imdecode(checked_png_bytes(path), cv::IMREAD_UNCHANGED);
-    } else if (page == 0) {
-      mat = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
-    } else {
-      std::vector<cv::Mat> mats;
-      if (cv::imreadmulti(path.string(), mats, page, 1, cv::IMREAD_UNCHANGED) && !mats.empty()) {
-        mat = mats.front();
-      }
-    }
-  } catch (const cv::Exception& e) {
-    throw UserError("unreadable image: " + std::string(e.err), path.string());
+  const std::string name = path.string();
+  switch (format_of(path)) {
+    case ImageFormat::png:
+      return codecs::decode_png(checked_png_bytes(path), name);
+    case ImageFormat::tiff:
+      return codecs::read_tiff_page(path, page);
+    case ImageFormat::jpeg:
+      return codecs::decode_jpeg(file_bytes(path), name);
+    case ImageFormat::bmp:
+      return codecs::decode_bmp(file_bytes(path), name);
+    case ImageFormat::unknown:
+      break;
   }
-  if (mat.empty()) throw UserError("unreadable or empty image", path.string());
-  return image_from_mat(mat, path.string());
+  throw_unrecognised(path);
 }
 
 std::size_t page_count(const std::filesystem::path& path) {
-  if (!is_tiff(path)) return 1;
-  quiet_opencv();
-  try {
-    return cv::imcount(path.string(), cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception&) {
-    throw UserError("unreadable TIFF", path.string());
-  }
+  require_readable_file(path);
+  return format_of(path) == ImageFormat::tiff ? codecs::tiff_page_count(path) : 1;
+}
+
+std::vector<unsigned char> encode(const Image& image, const std::string& ext,
+                                  const std::string& name) {
+  if (ext == ".png") return codecs::encode_png(image, name);
+  if (ext == ".tif" || ext == ".tiff") return codecs::encode_tiff({&image, 1}, name);
+  if (ext == ".jpg" || ext == ".jpeg") return codecs::encode_jpeg(image, name);
+  return codecs::encode_bmp(image, name);
+}
+
+void write_encoded(const std::filesystem::path& path, const std::vector<unsigned char>& bytes) {
+  write_bytes_atomically(path, {reinterpret_cast<const char*>(bytes.data()), bytes.size()});
 }
 
 }  // namespace
@@ -187,63 +147,31 @@ Image read_image(const std::filesystem::path& path) {
 }
 
 std::vector<Image> read_image_pages(const std::filesystem::path& path) {
-  quiet_opencv();
   require_readable_file(path);
-  if (!is_tiff(path)) return {read_image(path)};
-  std::vector<cv::Mat> mats;
-  bool ok = false;
-  try {
-    ok = cv::imreadmulti(path.string(), mats, cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception& e) {
-    throw UserError("unreadable TIFF: " + std::string(e.err), path.string());
-  }
-  if (!ok || mats.empty()) throw UserError("unreadable or empty TIFF", path.string());
-  std::vector<Image> pages;
-  pages.reserve(mats.size());
-  for (const auto& m : mats) pages.push_back(image_from_mat(m, path.string()));
-  return pages;
+  if (format_of(path) == ImageFormat::tiff) return codecs::read_tiff_pages(path);
+  return {read_image(path)};
+}
+
+std::vector<unsigned char> encode_png(const Image& image, const std::string& name) {
+  return codecs::encode_png(image, name);
 }
 
 void write_image(const std::filesystem::path& path, const Image& image) {
-  quiet_opencv();
   const std::string ext = lower_extension(path);
   if (!is_image_extension(ext)) {
     throw UserError("unknown image extension '" + ext + "', expected .png, .tif, .bmp or .jpg",
                     path.string());
   }
   if (image.empty()) throw UserError("refusing to write an empty image", path.string());
-  std::vector<unsigned char> buffer;
-  try {
-    if (!cv::imencode(ext, mat_from_image(image), buffer)) {
-      throw UserError("cannot encode image as " + ext, path.string());
-    }
-  } catch (const cv::Exception& e) {
-    throw UserError("cannot encode image as " + ext + ": " + e.err, path.string());
-  }
-  write_bytes_atomically(path, {reinterpret_cast<const char*>(buffer.data()), buffer.size()});
+  write_encoded(path, encode(image, ext, path.string()));
 }
 
 void write_tiff_pages(const std::filesystem::path& path, const std::vector<Image>& pages) {
-  quiet_opencv();
-  if (!is_tiff(path)) throw UserError("multi-page images must be .tif or .tiff", path.string());
+  if (!has_tiff_extension(path)) {
+    throw UserError("multi-page images must be .tif or .tiff", path.string());
+  }
   if (pages.empty()) throw UserError("no pages to write", path.string());
-  std::vector<cv::Mat> mats;
-  for (const auto& page : pages) mats.push_back(mat_from_image(page));
-  // imwritemulti has no in-memory variant: write to a temporary TIFF name, then rename.
-  std::filesystem::path tmp = path;
-  tmp.replace_extension(".tmp" + path.extension().string());
-  bool ok = false;
-  try {
-    ok = cv::imwritemulti(tmp.string(), mats);
-  } catch (const cv::Exception& e) {
-    ok = false;
-  }
-  if (!ok) {
-    std::error_code ec;
-    std::filesystem::remove(tmp, ec);
-    throw UserError("cannot write multi-page TIFF", path.string());
-  }
-  rename_into_place(tmp, path);
+  write_encoded(path, codecs::encode_tiff(pages, path.string()));
 }
 
 bool natural_less(const std::string& a, const std::string& b) {
@@ -315,7 +243,7 @@ ImageSequence ImageSequence::open(const std::string& spec) {
 
 std::string ImageSequence::frame_name(std::size_t index) const {
   const Frame& f = frames_.at(index);
-  if (is_tiff(f.path) &&
+  if (has_tiff_extension(f.path) &&
       (f.page > 0 || (index + 1 < frames_.size() && frames_[index + 1].path == f.path))) {
     return f.path.string() + "[" + std::to_string(f.page) + "]";
   }

@@ -1,9 +1,11 @@
 #include "chutelab/core/image_io.hpp"
 
 #include <gtest/gtest.h>
+#include <tiffio.h>
 
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -112,6 +114,196 @@ TEST(ImageIo, JpegIsReadable) {
   EXPECT_NEAR(image.at<std::uint8_t>(8, 8), 128, 2);  // lossy, but a flat image stays flat
 }
 
+// Our encoders, checked by OpenCV's decoders: every pixel, colour order included.
+TEST(ImageIo, OurColourAnd16BitFilesReadBackInOpenCv) {
+  TempDir dir;
+  struct Case {
+    const char* name;
+    PixelType type;
+  };
+  for (const Case c : {Case{"rgb8.png", PixelType::u8}, Case{"rgb16.png", PixelType::u16},
+                       Case{"rgb8.tif", PixelType::u8}, Case{"rgb16.tif", PixelType::u16},
+                       Case{"rgb8.bmp", PixelType::u8}}) {
+    Image image(13, 7, 3, PixelType::u8);
+    if (c.type == PixelType::u16) image = Image(13, 7, 3, PixelType::u16);
+    for (int y = 0; y < 7; ++y) {
+      for (int x = 0; x < 13; ++x) {
+        for (int ch = 0; ch < 3; ++ch) {
+          const int v = (x * 37 + y * 101 + ch * 59) * 211;
+          if (c.type == PixelType::u16) {
+            image.at<std::uint16_t>(x, y, ch) = static_cast<std::uint16_t>(v % 65536);
+          } else {
+            image.at<std::uint8_t>(x, y, ch) = static_cast<std::uint8_t>(v % 256);
+          }
+        }
+      }
+    }
+    write_image(dir / c.name, image);
+    const cv::Mat back = cv::imread((dir / c.name).string(), cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(back.channels(), 3) << c.name;
+    ASSERT_EQ(back.depth(), c.type == PixelType::u16 ? CV_16U : CV_8U) << c.name;
+    for (int y = 0; y < 7; ++y) {
+      for (int x = 0; x < 13; ++x) {
+        for (int ch = 0; ch < 3; ++ch) {  // OpenCV holds blue, green, red
+          const double ours = c.type == PixelType::u16 ? image.at<std::uint16_t>(x, y, ch)
+                                                       : image.at<std::uint8_t>(x, y, ch);
+          const double theirs = c.type == PixelType::u16
+                                    ? back.at<cv::Vec<std::uint16_t, 3>>(y, x)[2 - ch]
+                                    : back.at<cv::Vec3b>(y, x)[2 - ch];
+          ASSERT_EQ(ours, theirs) << c.name << " pixel " << x << "," << y << " channel " << ch;
+        }
+      }
+    }
+    EXPECT_EQ(read_image(dir / c.name), image) << c.name;
+  }
+}
+
+TEST(ImageIo, FloatTiffKeepsItsValuesAndRefusesNonFinite) {
+  TempDir dir;
+  Image image(9, 5, 1, PixelType::f32);
+  for (int y = 0; y < 5; ++y) {
+    for (int x = 0; x < 9; ++x) image.at<float>(x, y) = -3.25f + 0.1f * static_cast<float>(x * y);
+  }
+  write_image(dir / "f.tif", image);
+  const cv::Mat back = cv::imread((dir / "f.tif").string(), cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(back.type(), CV_32F);
+  EXPECT_EQ(back.at<float>(4, 8), image.at<float>(8, 4));
+  EXPECT_EQ(read_image(dir / "f.tif"), image);
+  EXPECT_THROW(write_image(dir / "f.png", image), UserError);  // PNG holds no floats
+  image.at<float>(3, 2) = std::numeric_limits<float>::quiet_NaN();
+  write_image(dir / "nan.tif", image);
+  try {
+    read_image(dir / "nan.tif");
+    FAIL() << "NaN accepted";
+  } catch (const UserError& e) {
+    EXPECT_EQ(e.problem(), "pixel (3, 2) is not finite: float images must hold finite values");
+  }
+}
+
+TEST(ImageIo, OurJpegReadsBackInOpenCvWithinItsLoss) {
+  TempDir dir;
+  Image image(32, 16, 1, PixelType::u8);
+  for (int y = 0; y < 16; ++y) {
+    for (int x = 0; x < 32; ++x) image.at<std::uint8_t>(x, y) = static_cast<std::uint8_t>(4 * x);
+  }
+  write_image(dir / "ramp.jpg", image);
+  const cv::Mat back = cv::imread((dir / "ramp.jpg").string(), cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(back.type(), CV_8U);
+  const Image ours = read_image(dir / "ramp.jpg");
+  for (int y = 0; y < 16; ++y) {
+    for (int x = 0; x < 32; ++x) {
+      // Quality 95 on a smooth ramp: a few grey levels; both decoders agree to one level.
+      EXPECT_NEAR(back.at<std::uint8_t>(y, x), 4 * x, 4);
+      EXPECT_NEAR(ours.at<std::uint8_t>(x, y), back.at<std::uint8_t>(y, x), 1);
+    }
+  }
+}
+
+// Layouts OpenCV does not write but cameras and ImageJ do: tiles, planes, min-is-white, 1 bit.
+void write_tiff_with(const std::filesystem::path& path, std::uint16_t bits, std::uint16_t samples,
+                     std::uint16_t photometric, std::uint16_t planar, bool tiled,
+                     const std::vector<unsigned char>& raw_rows, std::uint32_t w, std::uint32_t h) {
+  TIFF* tif = TIFFOpen(path.c_str(), "w");
+  ASSERT_NE(tif, nullptr);
+  TIFFSetField(tif, TIFFTAG_IMAGEWIDTH, w);
+  TIFFSetField(tif, TIFFTAG_IMAGELENGTH, h);
+  TIFFSetField(tif, TIFFTAG_BITSPERSAMPLE, bits);
+  TIFFSetField(tif, TIFFTAG_SAMPLESPERPIXEL, samples);
+  TIFFSetField(tif, TIFFTAG_PHOTOMETRIC, photometric);
+  TIFFSetField(tif, TIFFTAG_PLANARCONFIG, planar);
+  const std::size_t row = raw_rows.size() / (planar == PLANARCONFIG_SEPARATE ? samples : 1) / h;
+  if (tiled) {
+    TIFFSetField(tif, TIFFTAG_TILEWIDTH, 16);
+    TIFFSetField(tif, TIFFTAG_TILELENGTH, 16);
+    const std::size_t px = row / w;
+    std::vector<unsigned char> tile(16 * 16 * px);
+    for (std::uint32_t ty = 0; ty < h; ty += 16) {
+      for (std::uint32_t tx = 0; tx < w; tx += 16) {
+        std::fill(tile.begin(), tile.end(), 0);
+        for (std::uint32_t r = 0; r < 16 && ty + r < h; ++r) {
+          for (std::uint32_t c = 0; c < 16 && tx + c < w; ++c) {
+            std::memcpy(&tile[(r * 16 + c) * px], &raw_rows[(ty + r) * row + (tx + c) * px], px);
+          }
+        }
+        ASSERT_GE(TIFFWriteTile(tif, tile.data(), tx, ty, 0, 0), 0);
+      }
+    }
+  } else {
+    TIFFSetField(tif, TIFFTAG_ROWSPERSTRIP, 3);
+    std::vector<unsigned char> line(row);
+    for (std::uint16_t p = 0; p < (planar == PLANARCONFIG_SEPARATE ? samples : 1); ++p) {
+      for (std::uint32_t y = 0; y < h; ++y) {
+        std::memcpy(line.data(), &raw_rows[(p * h + y) * row], row);
+        ASSERT_GE(TIFFWriteScanline(tif, line.data(), y, p), 0);
+      }
+    }
+  }
+  TIFFClose(tif);
+}
+
+TEST(ImageIo, TiledPlanarMinIsWhiteAndBilevelTiffsAreRead) {
+  TempDir dir;
+  const std::uint32_t w = 21, h = 18;  // not a whole number of tiles or strips
+  std::vector<unsigned char> gray(w * h);
+  for (std::size_t k = 0; k < gray.size(); ++k) gray[k] = static_cast<unsigned char>(k * 7);
+  write_tiff_with(dir / "tiled.tif", 8, 1, PHOTOMETRIC_MINISBLACK, PLANARCONFIG_CONTIG, true, gray,
+                  w, h);
+  write_tiff_with(dir / "white.tif", 8, 1, PHOTOMETRIC_MINISWHITE, PLANARCONFIG_CONTIG, false, gray,
+                  w, h);
+  std::vector<unsigned char> planes(3 * w * h);  // red plane, green plane, blue plane
+  for (std::size_t k = 0; k < planes.size(); ++k) planes[k] = static_cast<unsigned char>(k * 3);
+  write_tiff_with(dir / "planar.tif", 8, 3, PHOTOMETRIC_RGB, PLANARCONFIG_SEPARATE, false, planes,
+                  w, h);
+  const std::size_t bit_row = (w + 7) / 8;
+  std::vector<unsigned char> bits(bit_row * h, 0);
+  for (std::uint32_t y = 0; y < h; ++y) {
+    for (std::uint32_t x = 0; x < w; ++x) {
+      if ((x + y) % 3 == 0)
+        bits[y * bit_row + x / 8] |= static_cast<unsigned char>(0x80 >> (x % 8));
+    }
+  }
+  write_tiff_with(dir / "bilevel.tif", 1, 1, PHOTOMETRIC_MINISBLACK, PLANARCONFIG_CONTIG, false,
+                  bits, w, h);
+  const Image tiled = read_image(dir / "tiled.tif");
+  const Image white = read_image(dir / "white.tif");
+  const Image planar = read_image(dir / "planar.tif");
+  const Image bilevel = read_image(dir / "bilevel.tif");
+  ASSERT_EQ(planar.channels(), 3);
+  for (std::uint32_t y = 0; y < h; ++y) {
+    for (std::uint32_t x = 0; x < w; ++x) {
+      const int xi = static_cast<int>(x), yi = static_cast<int>(y);
+      ASSERT_EQ(tiled.at<std::uint8_t>(xi, yi), gray[y * w + x]) << x << "," << y;
+      ASSERT_EQ(white.at<std::uint8_t>(xi, yi), 255 - gray[y * w + x]) << x << "," << y;
+      for (int c = 0; c < 3; ++c) {
+        ASSERT_EQ(planar.at<std::uint8_t>(xi, yi, c), planes[(c * h + y) * w + x]);
+      }
+      ASSERT_EQ(bilevel.at<std::uint8_t>(xi, yi), (x + y) % 3 == 0 ? 255 : 0) << x << "," << y;
+    }
+  }
+}
+
+TEST(ImageIo, FormatIsTakenFromTheFileNotItsName) {
+  TempDir dir;
+  const cv::Mat mat = gray_pattern(CV_16U, 10, 6, 3);
+  ASSERT_TRUE(cv::imwrite((dir / "really_png.png").string(), mat));
+  std::filesystem::copy_file(dir / "really_png.png", dir / "named.tif");
+  expect_same_pixels<std::uint16_t>(mat, read_image(dir / "named.tif"));
+  std::ofstream(dir / "text.tif") << "II but not a TIFF";
+  try {
+    read_image(dir / "text.tif");
+    FAIL() << "text accepted";
+  } catch (const UserError& e) {
+    EXPECT_EQ(e.problem(), "not a TIFF file (no TIFF signature)");
+  }
+  std::ofstream(dir / "fake.tif", std::ios::binary) << std::string("II*\0garbage", 11);
+  try {
+    read_image(dir / "fake.tif");
+    FAIL() << "a TIFF signature without a TIFF accepted";
+  } catch (const UserError& e) {
+    EXPECT_EQ(e.problem().rfind("unreadable TIFF", 0), 0u) << e.problem();
+  }
+}
+
 TEST(ImageSequence, MultiPageTiffPagesAreFramesInOrder) {
   TempDir dir;
   std::vector<cv::Mat> pages;
@@ -137,6 +329,11 @@ TEST(ImageSequence, OurMultiPageWriterRoundTrips) {
   }
   write_tiff_pages(dir / "s.tif", pages);
   EXPECT_EQ(read_image_pages(dir / "s.tif"), pages);
+  std::vector<cv::Mat> theirs;
+  ASSERT_TRUE(cv::imreadmulti((dir / "s.tif").string(), theirs, cv::IMREAD_UNCHANGED));
+  ASSERT_EQ(theirs.size(), 3u);
+  EXPECT_EQ(theirs[2].at<std::uint8_t>(2, 1), 3);
+  EXPECT_FALSE(std::filesystem::exists(dir / "s.tif.tmp"));
 }
 
 TEST(ImageSequence, DirectoryAndGlobAreInNaturalOrder) {

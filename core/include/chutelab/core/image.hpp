@@ -34,7 +34,7 @@ constexpr PixelType pixel_type_of<float>() {
 }
 
 // Samples are stored row-major, channels interleaved; colour images are RGB (converted from
-// OpenCV's BGR at the file boundary). Invariant: the buffer holds width*height*channels samples.
+// a file's own order, e.g. BMP's BGR, at the file boundary). Invariant: the buffer holds width*height*channels samples.
 class Image {
  public:
   Image() = default;

@@ -1,5 +1,6 @@
 #pragma once
-// Image files through OpenCV: PNG, TIFF (8/16-bit, multi-page), BMP, JPEG; and image sequences
+// Image files: PNG, TIFF (8/16-bit and float, multi-page), BMP, JPEG, told apart by their first
+// bytes (core/src/image_codecs.hpp says through which libraries); and image sequences
 // given as a directory, a glob or a multi-page TIFF, in natural sort order (frame2 < frame10).
 
 #include <filesystem>
@@ -23,6 +24,10 @@ void write_image(const std::filesystem::path& path, const Image& image);
 // Writes a multi-page TIFF (all pages of one size and type).
 void write_tiff_pages(const std::filesystem::path& path, const std::vector<Image>& pages);
 
+// The bytes of a PNG file holding the image (8 or 16-bit; `name` for errors): for figures that
+// are embedded or written by the caller.
+std::vector<unsigned char> encode_png(const Image& image, const std::string& name);
+
 // "a10" < "a9" lexically but not naturally: digit runs compare by value.
 bool natural_less(const std::string& a, const std::string& b);
 
@@ -36,6 +41,8 @@ class ImageSequence {
   std::size_t size() const { return frames_.size(); }
   int width() const { return width_; }
   int height() const { return height_; }
+  int channels() const { return channels_; }
+  PixelType type() const { return type_; }
   // "run/img_0003.tif" or "run.tif[3]", for messages and provenance.
   std::string frame_name(std::size_t index) const;
   Image read(std::size_t index) const;

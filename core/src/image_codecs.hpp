@@ -1,0 +1,36 @@
+#pragma once
+// The image file formats, each read and written through its own reference library (libpng,
+// libtiff, libjpeg) or, for BMP, by hand. We do not go through OpenCV's imgcodecs: it links 141
+// libraries (GDAL, GDCM and codecs we never use) and made every command start in 150 ms instead
+// of 40 ms (issue #15). Private to core; image_io.cpp picks the codec by extension.
+//
+// Each decoder returns our Image (gray or RGB, u8/u16/f32); every failure is a UserError with
+// `name` as its input. Encoders refuse sample types their format cannot hold.
+
+#include <cstddef>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "chutelab/core/image.hpp"
+
+namespace chutelab::codecs {
+
+Image decode_png(std::span<const unsigned char> bytes, const std::string& name);
+std::vector<unsigned char> encode_png(const Image& image, const std::string& name);
+
+Image decode_jpeg(std::span<const unsigned char> bytes, const std::string& name);
+std::vector<unsigned char> encode_jpeg(const Image& image, const std::string& name);
+
+Image decode_bmp(std::span<const unsigned char> bytes, const std::string& name);
+std::vector<unsigned char> encode_bmp(const Image& image, const std::string& name);
+
+// TIFF is read from and written to files: libtiff seeks between a file's pages.
+std::size_t tiff_page_count(const std::filesystem::path& path);
+Image read_tiff_page(const std::filesystem::path& path, int page);
+std::vector<Image> read_tiff_pages(const std::filesystem::path& path);
+// All pages (one size and type each), LZW-compressed, as the bytes of one file.
+std::vector<unsigned char> encode_tiff(std::span<const Image> pages, const std::string& name);
+
+}  // namespace chutelab::codecs
