@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "chutelab/core/error.hpp"
 #include "chutelab/core/field_error.hpp"
@@ -163,11 +164,52 @@ double effective_sample_count(std::span<const double> x) {
 
 namespace {
 
-std::vector<float> gray_frame(const ImageSequence& seq, std::size_t index) {
-  const Image gray = to_gray_f32(seq.read(index));
+std::vector<float> gray_samples(const Image& image) {
+  const Image gray = to_gray_f32(image);
   const auto s = gray.samples<float>();
   return {s.begin(), s.end()};
 }
+
+// The frames the first pass decodes, kept as read (8 or 16 bit) so that each frame is decoded
+// once: decoding is a tenth of a pair's time. Frames are kept in the order the pairs use them,
+// up to kFrameCacheBytes; the rest are read again. Each slot is written by one thread, before
+// any is read.
+class FrameCache {
+ public:
+  static constexpr std::size_t kFrameCacheBytes = std::size_t{1} << 30;
+
+  FrameCache(const ImageSequence& seq, const std::vector<std::size_t>& used_frames)
+      : seq_(seq), slots_(seq.size()), cacheable_(seq.size(), false) {
+    const std::size_t frame_bytes =
+        static_cast<std::size_t>(seq.width()) * static_cast<std::size_t>(seq.height()) *
+        static_cast<std::size_t>(seq.channels()) * bytes_per_sample(seq.type());
+    std::size_t kept = 0;
+    for (std::size_t f : used_frames) {
+      if (cacheable_[f] || kept + frame_bytes > kFrameCacheBytes) continue;
+      cacheable_[f] = true;
+      kept += frame_bytes;
+    }
+  }
+
+  // The frame as gray samples, decoding it (and keeping it if it may be kept) when not held.
+  std::vector<float> gray(std::size_t frame) {
+    if (slots_[frame]) return gray_samples(*slots_[frame]);
+    Image image = seq_.read(frame);
+    std::vector<float> samples = gray_samples(image);
+    if (cacheable_[frame]) slots_[frame] = std::move(image);
+    return samples;
+  }
+
+  // Reading only: for the pair loop, where two threads may want the same frame.
+  std::vector<float> gray(std::size_t frame) const {
+    return slots_[frame] ? gray_samples(*slots_[frame]) : gray_samples(seq_.read(frame));
+  }
+
+ private:
+  const ImageSequence& seq_;
+  std::vector<std::optional<Image>> slots_;
+  std::vector<bool> cacheable_;
+};
 
 // What a first pass over the frames provides: the background and the mean local texture.
 struct SequenceStatistics {
@@ -175,13 +217,12 @@ struct SequenceStatistics {
   std::vector<float> texture;
 };
 
-SequenceStatistics sequence_statistics(const ImageSequence& seq, const PivOptions& options,
-                                       const std::vector<std::size_t>& frames, Progress* progress) {
+SequenceStatistics sequence_statistics(FrameCache& cache, int w, int h, const PivOptions& options,
+                                       const std::vector<std::size_t>& frames) {
   SequenceStatistics stats;
   const bool need_background = options.preprocess.background != Background::off;
   const bool need_texture = options.dry_mask.mode == DryMask::sequence;
   if (!need_background && !need_texture) return stats;
-  const int w = seq.width(), h = seq.height();
   const int window = options.passes.back().window;
   const int threads = thread_count();
   std::vector<BackgroundAccumulator> backgrounds(
@@ -189,15 +230,19 @@ SequenceStatistics sequence_statistics(const ImageSequence& seq, const PivOption
       BackgroundAccumulator(w, h, options.preprocess.background == Background::mean));
   std::vector<BackgroundAccumulator> textures(static_cast<std::size_t>(threads),
                                               BackgroundAccumulator(w, h, true));
+  // Each frame once: a frame in two pairs (consecutive pairing) is counted once in the
+  // background, and no two threads decode it into the same slot.
+  std::vector<std::size_t> distinct = frames;
+  std::sort(distinct.begin(), distinct.end());
+  distinct.erase(std::unique(distinct.begin(), distinct.end()), distinct.end());
   FirstError errors;
 #pragma omp parallel for schedule(static) num_threads(threads)
-  for (std::size_t k = 0; k < frames.size(); ++k) {
+  for (std::size_t k = 0; k < distinct.size(); ++k) {
     errors.run(k, [&] {
       const int t = omp_get_thread_num();
-      const std::vector<float> frame = gray_frame(seq, frames[k]);
+      const std::vector<float> frame = cache.gray(distinct[k]);
       if (need_background) backgrounds[t].add(frame);
       if (need_texture) textures[t].add(local_texture(frame, w, h, window));
-      if (progress) progress->advance();
     });
   }
   errors.rethrow();
@@ -238,8 +283,10 @@ SequenceResult process_sequence(const ImageSequence& seq, const PivOptions& opti
     used_frames.push_back(a);
     used_frames.push_back(b);
   }
-  const SequenceStatistics stats = sequence_statistics(seq, options, used_frames, nullptr);
-  const std::vector<float> first = gray_frame(seq, result.frames.front().first);
+  FrameCache cache(seq, used_frames);
+  const SequenceStatistics stats = sequence_statistics(cache, w, h, options, used_frames);
+  const FrameCache& frames = cache;
+  const std::vector<float> first = frames.gray(result.frames.front().first);
   const double scale = intensity_scale(first);
   PixelMask sequence_dry;
   if (options.dry_mask.mode == DryMask::sequence) {
@@ -247,8 +294,8 @@ SequenceResult process_sequence(const ImageSequence& seq, const PivOptions& opti
   }
 
   const auto load = [&](std::size_t k, std::vector<float>& a, std::vector<float>& b) {
-    a = gray_frame(seq, result.frames[k].first);
-    b = gray_frame(seq, result.frames[k].second);
+    a = frames.gray(result.frames[k].first);
+    b = frames.gray(result.frames[k].second);
     preprocess_frame(a, w, h, options.preprocess, stats.background);
     preprocess_frame(b, w, h, options.preprocess, stats.background);
   };
