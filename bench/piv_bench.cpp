@@ -1,8 +1,9 @@
 // PIV throughput on rig-sized pairs (1080 × 170 px, §2.2): 32 → 16 px, 50 % overlap,
 // deformation on. Prints pairs/s (items) and vectors/s (counters). Not a test.
 //
-//   build/bench/piv_bench --write-frames DIR [PAIRS]   writes PAIRS (100) double frames as
-//                                                     16-bit TIFFs for bench/piv_command.sh
+//   build/bench/piv_bench --write-frames DIR [PAIRS] [--lzw]   writes PAIRS (100) double frames
+//       as 16-bit TIFFs for bench/piv_command.sh: uncompressed as cameras write them, or LZW
+//       with the horizontal predictor as OpenCV does
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
@@ -174,15 +175,16 @@ Image to_u16(const std::vector<float>& frame) {
   return image;
 }
 
-void write_frames(const std::filesystem::path& dir, int pairs) {
+void write_frames(const std::filesystem::path& dir, int pairs,
+                  TiffCompression compression = TiffCompression::none) {
   std::filesystem::create_directories(dir);
   for (int p = 0; p < pairs; ++p) {
     const auto& pair = rig_pair(static_cast<unsigned>(1000 + p));
     char name[64];
     std::snprintf(name, sizeof name, "frame_%06d.tif", 2 * p);
-    write_image(dir / name, to_u16(pair.a));
+    write_tiff_pages(dir / name, {to_u16(pair.a)}, compression);
     std::snprintf(name, sizeof name, "frame_%06d.tif", 2 * p + 1);
-    write_image(dir / name, to_u16(pair.b));
+    write_tiff_pages(dir / name, {to_u16(pair.b)}, compression);
   }
 }
 
@@ -195,7 +197,7 @@ void BM_PivCommand(benchmark::State& state) {
   context.quiet = true;
   set_run_context(context);
   const int pairs = 100;
-  const auto dir = std::filesystem::temp_directory_path() / "chutelab_piv_bench_frames";
+  const auto dir = std::filesystem::temp_directory_path() / "chutelab_piv_bench_raw_frames";
   if (!std::filesystem::exists(dir / "frame_000199.tif")) write_frames(dir, pairs);
   piv::PivRunOptions o;
   o.sequence = (dir / "frame_*.tif").string();
@@ -214,12 +216,14 @@ BENCHMARK(BM_PivCommand)
 
 int main(int argc, char** argv) {
   if (argc >= 3 && std::strcmp(argv[1], "--write-frames") == 0) {
-    const int pairs = argc >= 4 ? std::atoi(argv[3]) : 100;
+    const bool lzw = std::strcmp(argv[argc - 1], "--lzw") == 0;
+    const int positional = argc - (lzw ? 1 : 0);
+    const int pairs = positional >= 4 ? std::atoi(argv[3]) : 100;
     if (pairs < 1) {
       std::fprintf(stderr, "piv_bench: --write-frames: '%s' is not a count of pairs\n", argv[3]);
       return 1;
     }
-    write_frames(argv[2], pairs);
+    write_frames(argv[2], pairs, lzw ? TiffCompression::lzw : TiffCompression::none);
     return 0;
   }
   benchmark::Initialize(&argc, argv);

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "chutelab/core/image.hpp"
+#include "chutelab/core/image_io.hpp"
 
 namespace chutelab::codecs {
 
@@ -30,7 +31,8 @@ std::vector<unsigned char> encode_bmp(const Image& image, const std::string& nam
 std::size_t tiff_page_count(const std::filesystem::path& path);
 Image read_tiff_page(const std::filesystem::path& path, int page);
 std::vector<Image> read_tiff_pages(const std::filesystem::path& path);
-// All pages (one size and type each), LZW-compressed, as the bytes of one file.
-std::vector<unsigned char> encode_tiff(std::span<const Image> pages, const std::string& name);
+// All pages (one size and type each) as the bytes of one file.
+std::vector<unsigned char> encode_tiff(std::span<const Image> pages, TiffCompression compression,
+                                       const std::string& name);
 
 }  // namespace chutelab::codecs

@@ -131,7 +131,9 @@ std::size_t page_count(const std::filesystem::path& path) {
 std::vector<unsigned char> encode(const Image& image, const std::string& ext,
                                   const std::string& name) {
   if (ext == ".png") return codecs::encode_png(image, name);
-  if (ext == ".tif" || ext == ".tiff") return codecs::encode_tiff({&image, 1}, name);
+  if (ext == ".tif" || ext == ".tiff") {
+    return codecs::encode_tiff({&image, 1}, TiffCompression::none, name);
+  }
   if (ext == ".jpg" || ext == ".jpeg") return codecs::encode_jpeg(image, name);
   return codecs::encode_bmp(image, name);
 }
@@ -166,12 +168,13 @@ void write_image(const std::filesystem::path& path, const Image& image) {
   write_encoded(path, encode(image, ext, path.string()));
 }
 
-void write_tiff_pages(const std::filesystem::path& path, const std::vector<Image>& pages) {
+void write_tiff_pages(const std::filesystem::path& path, const std::vector<Image>& pages,
+                      TiffCompression compression) {
   if (!has_tiff_extension(path)) {
     throw UserError("multi-page images must be .tif or .tiff", path.string());
   }
   if (pages.empty()) throw UserError("no pages to write", path.string());
-  write_encoded(path, codecs::encode_tiff(pages, path.string()));
+  write_encoded(path, codecs::encode_tiff(pages, compression, path.string()));
 }
 
 bool natural_less(const std::string& a, const std::string& b) {

@@ -1,7 +1,7 @@
 // TIFF through libtiff. Read: gray, RGB and palette images of 1, 8, 16, 32 or 64-bit samples,
 // in strips or tiles, interleaved or planar; other layouts (YCbCr, CMYK, 2- or 4-bit) through
-// libtiff's RGBA reader, as 8-bit RGB. Written: one or more pages, LZW-compressed, in memory and
-// then to disk by the caller's temporary-name-and-rename.
+// libtiff's RGBA reader, as 8-bit RGB. Written: one or more pages, uncompressed or LZW, in memory
+// and then to disk by the caller's temporary-name-and-rename.
 
 #include <tiffio.h>
 
@@ -362,7 +362,7 @@ int memory_map(thandle_t, void**, toff_t*) {
 }
 void memory_unmap(thandle_t, void*, toff_t) {}
 
-bool write_page(TIFF* tif, const Image& page, int index, int count) {
+bool write_page(TIFF* tif, const Image& page, TiffCompression compression, int index, int count) {
   const int bits = static_cast<int>(bytes_per_sample(page.type()) * 8);
   TIFFSetField(tif, TIFFTAG_IMAGEWIDTH, static_cast<std::uint32_t>(page.width()));
   TIFFSetField(tif, TIFFTAG_IMAGELENGTH, static_cast<std::uint32_t>(page.height()));
@@ -373,7 +373,13 @@ bool write_page(TIFF* tif, const Image& page, int index, int count) {
   TIFFSetField(tif, TIFFTAG_PHOTOMETRIC,
                page.channels() == 3 ? PHOTOMETRIC_RGB : PHOTOMETRIC_MINISBLACK);
   TIFFSetField(tif, TIFFTAG_PLANARCONFIG, PLANARCONFIG_CONTIG);
-  TIFFSetField(tif, TIFFTAG_COMPRESSION, COMPRESSION_LZW);
+  if (compression == TiffCompression::lzw) {
+    TIFFSetField(tif, TIFFTAG_COMPRESSION, COMPRESSION_LZW);
+    TIFFSetField(tif, TIFFTAG_PREDICTOR,
+                 page.type() == PixelType::f32 ? PREDICTOR_FLOATINGPOINT : PREDICTOR_HORIZONTAL);
+  } else {
+    TIFFSetField(tif, TIFFTAG_COMPRESSION, COMPRESSION_NONE);
+  }
   TIFFSetField(tif, TIFFTAG_ROWSPERSTRIP, TIFFDefaultStripSize(tif, 0));
   if (count > 1) {
     TIFFSetField(tif, TIFFTAG_SUBFILETYPE, FILETYPE_PAGE);
@@ -413,7 +419,8 @@ std::vector<Image> read_tiff_pages(const std::filesystem::path& path) {
   return pages;
 }
 
-std::vector<unsigned char> encode_tiff(std::span<const Image> pages, const std::string& name) {
+std::vector<unsigned char> encode_tiff(std::span<const Image> pages, TiffCompression compression,
+                                       const std::string& name) {
   install_tiff_handlers();
   double total = 0;
   for (const Image& page : pages) total += static_cast<double>(page.bytes().size());
@@ -424,7 +431,8 @@ std::vector<unsigned char> encode_tiff(std::span<const Image> pages, const std::
                                 memory_close, memory_size, memory_map, memory_unmap));
   if (!tif) throw UserError(with_tiff_message("cannot encode TIFF"), name);
   for (std::size_t p = 0; p < pages.size(); ++p) {
-    if (!write_page(tif.get(), pages[p], static_cast<int>(p), static_cast<int>(pages.size()))) {
+    if (!write_page(tif.get(), pages[p], compression, static_cast<int>(p),
+                    static_cast<int>(pages.size()))) {
       throw UserError(with_tiff_message("cannot encode TIFF"), name);
     }
   }

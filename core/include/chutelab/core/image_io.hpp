@@ -21,8 +21,14 @@ std::vector<Image> read_image_pages(const std::filesystem::path& path);
 // Writes by extension (.png, .tif/.tiff, .bmp, .jpg); temporary name, then rename.
 void write_image(const std::filesystem::path& path, const Image& image);
 
+// TIFFs are written uncompressed by default, as cameras write them: particle images are noise
+// to a compressor (LZW made 1080 x 170 px 16-bit frames 11-23 % larger, Deflate 7-12 % smaller)
+// and decoding either takes 5x as long as reading the samples.
+enum class TiffCompression { none, lzw };
+
 // Writes a multi-page TIFF (all pages of one size and type).
-void write_tiff_pages(const std::filesystem::path& path, const std::vector<Image>& pages);
+void write_tiff_pages(const std::filesystem::path& path, const std::vector<Image>& pages,
+                      TiffCompression compression = TiffCompression::none);
 
 // The bytes of a PNG file holding the image (8 or 16-bit; `name` for errors): for figures that
 // are embedded or written by the caller.
