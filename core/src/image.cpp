@@ -48,9 +48,8 @@ Image::Image(int width, int height, int channels, PixelType type)
 namespace {
 
 template <class T>
-void copy_as_gray(const Image& in, Image& out) {
+void copy_as_gray(const Image& in, std::span<float> dst) {
   const auto src = in.samples<T>();
-  auto dst = out.samples<float>();
   if (in.channels() == 1) {
     for (std::size_t k = 0; k < dst.size(); ++k) dst[k] = static_cast<float>(src[k]);
     return;
@@ -64,8 +63,8 @@ void copy_as_gray(const Image& in, Image& out) {
 
 }  // namespace
 
-Image to_gray_f32(const Image& image) {
-  Image out(image.width(), image.height(), 1, PixelType::f32);
+void to_gray_f32(const Image& image, std::span<float> out) {
+  CHUTELAB_ASSERT(out.size() == static_cast<std::size_t>(image.width()) * image.height());
   switch (image.type()) {
     case PixelType::u8:
       copy_as_gray<std::uint8_t>(image, out);
@@ -77,6 +76,11 @@ Image to_gray_f32(const Image& image) {
       copy_as_gray<float>(image, out);
       break;
   }
+}
+
+Image to_gray_f32(const Image& image) {
+  Image out(image.width(), image.height(), 1, PixelType::f32);
+  to_gray_f32(image, out.samples<float>());
   return out;
 }
 

@@ -112,9 +112,11 @@ bool read_directly(const TiffLayout& l) {
   }
 }
 
-// The encoded samples of the page, plane after plane, each row `row_bytes` long.
-std::vector<unsigned char> read_raw(TIFF* tif, const TiffLayout& l, const std::string& name) {
-  std::vector<unsigned char> raw(l.plane_bytes() * static_cast<std::size_t>(l.planes()));
+// The decoded samples of the page into raw (plane_bytes × planes), plane after plane, each row
+// `row_bytes` long.
+void read_raw(TIFF* tif, const TiffLayout& l, std::span<unsigned char> raw,
+              const std::string& name) {
+  CHUTELAB_ASSERT(raw.size() == l.plane_bytes() * static_cast<std::size_t>(l.planes()));
   const std::size_t row_bytes = l.row_bytes();
   if (!l.tiled) {
     std::uint32_t rows_per_strip = l.height;
@@ -135,7 +137,7 @@ std::vector<unsigned char> read_raw(TIFF* tif, const TiffLayout& l, const std::s
         }
       }
     }
-    return raw;
+    return;
   }
   std::uint32_t tile_w = 0, tile_h = 0;
   TIFFGetField(tif, TIFFTAG_TILEWIDTH, &tile_w);
@@ -162,7 +164,6 @@ std::vector<unsigned char> read_raw(TIFF* tif, const TiffLayout& l, const std::s
       }
     }
   }
-  return raw;
 }
 
 // One NaN would spread through every filter and correlation that touches it.
@@ -246,18 +247,12 @@ void store_samples(const std::vector<unsigned char>& raw, const TiffLayout& l, I
   }
 }
 
-// 8- and 16-bit interleaved pages, the cameras' own layout: copied row by row.
-bool copy_native_rows(const std::vector<unsigned char>& raw, const TiffLayout& l, Image& image) {
-  const bool plain = l.planar == PLANARCONFIG_CONTIG && l.format == SAMPLEFORMAT_UINT &&
-                     (l.bits == 8 || l.bits == 16) && l.samples == image.channels() &&
-                     l.photometric != PHOTOMETRIC_MINISWHITE;
-  if (!plain) return false;
-  const std::size_t row_bytes = l.row_bytes();
-  auto bytes = image.bytes();
-  for (std::uint32_t y = 0; y < l.height; ++y) {
-    std::memcpy(bytes.data() + y * row_bytes, raw.data() + y * row_bytes, row_bytes);
-  }
-  return true;
+// 8- and 16-bit interleaved gray or RGB, the cameras' own layout: the samples as they are.
+bool is_native_layout(const TiffLayout& l) {
+  const int channels = l.photometric == PHOTOMETRIC_RGB ? 3 : 1;
+  return l.planar == PLANARCONFIG_CONTIG && l.format == SAMPLEFORMAT_UINT &&
+         (l.bits == 8 || l.bits == 16) && l.samples == channels &&
+         l.photometric != PHOTOMETRIC_MINISWHITE && l.photometric != PHOTOMETRIC_PALETTE;
 }
 
 Image expand_palette(TIFF* tif, const std::vector<unsigned char>& raw, const TiffLayout& l,
@@ -300,11 +295,16 @@ Image read_current_page(TIFF* tif, const std::string& name) {
   const TiffLayout l = layout_of(tif, name);
   if (!read_directly(l)) return read_through_rgba(tif, l, name);
   const PixelType type = pixel_type_for(l, name);
-  const std::vector<unsigned char> raw = read_raw(tif, l, name);
-  if (l.photometric == PHOTOMETRIC_PALETTE) return expand_palette(tif, raw, l, name);
   const int channels = l.photometric == PHOTOMETRIC_RGB ? 3 : 1;  // extra samples (alpha) dropped
   Image image(static_cast<int>(l.width), static_cast<int>(l.height), channels, type);
-  if (copy_native_rows(raw, l, image)) return image;
+  if (is_native_layout(l)) {  // decoded straight into the image
+    const auto bytes = image.bytes();
+    read_raw(tif, l, {reinterpret_cast<unsigned char*>(bytes.data()), bytes.size()}, name);
+    return image;
+  }
+  std::vector<unsigned char> raw(l.plane_bytes() * static_cast<std::size_t>(l.planes()));
+  read_raw(tif, l, raw, name);
+  if (l.photometric == PHOTOMETRIC_PALETTE) return expand_palette(tif, raw, l, name);
   switch (type) {
     case PixelType::u8:
       store_samples<std::uint8_t>(raw, l, image);

@@ -164,10 +164,9 @@ double effective_sample_count(std::span<const double> x) {
 
 namespace {
 
-std::vector<float> gray_samples(const Image& image) {
-  const Image gray = to_gray_f32(image);
-  const auto s = gray.samples<float>();
-  return {s.begin(), s.end()};
+void gray_samples(const Image& image, std::vector<float>& out) {
+  out.resize(static_cast<std::size_t>(image.width()) * static_cast<std::size_t>(image.height()));
+  to_gray_f32(image, out);
 }
 
 // The frames the first pass decodes, kept as read (8 or 16 bit) so that each frame is decoded
@@ -192,17 +191,17 @@ class FrameCache {
   }
 
   // The frame as gray samples, decoding it (and keeping it if it may be kept) when not held.
-  std::vector<float> gray(std::size_t frame) {
-    if (slots_[frame]) return gray_samples(*slots_[frame]);
+  void gray(std::size_t frame, std::vector<float>& out) {
+    if (slots_[frame]) return gray_samples(*slots_[frame], out);
     Image image = seq_.read(frame);
-    std::vector<float> samples = gray_samples(image);
+    gray_samples(image, out);
     if (cacheable_[frame]) slots_[frame] = std::move(image);
-    return samples;
   }
 
   // Reading only: for the pair loop, where two threads may want the same frame.
-  std::vector<float> gray(std::size_t frame) const {
-    return slots_[frame] ? gray_samples(*slots_[frame]) : gray_samples(seq_.read(frame));
+  void gray(std::size_t frame, std::vector<float>& out) const {
+    if (slots_[frame]) return gray_samples(*slots_[frame], out);
+    gray_samples(seq_.read(frame), out);
   }
 
  private:
@@ -235,12 +234,14 @@ SequenceStatistics sequence_statistics(FrameCache& cache, int w, int h, const Pi
   std::vector<std::size_t> distinct = frames;
   std::sort(distinct.begin(), distinct.end());
   distinct.erase(std::unique(distinct.begin(), distinct.end()), distinct.end());
+  std::vector<std::vector<float>> frame_of(static_cast<std::size_t>(threads));
   FirstError errors;
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (std::size_t k = 0; k < distinct.size(); ++k) {
     errors.run(k, [&] {
       const int t = omp_get_thread_num();
-      const std::vector<float> frame = cache.gray(distinct[k]);
+      std::vector<float>& frame = frame_of[static_cast<std::size_t>(t)];
+      cache.gray(distinct[k], frame);
       if (need_background) backgrounds[t].add(frame);
       if (need_texture) textures[t].add(local_texture(frame, w, h, window));
     });
@@ -286,7 +287,8 @@ SequenceResult process_sequence(const ImageSequence& seq, const PivOptions& opti
   FrameCache cache(seq, used_frames);
   const SequenceStatistics stats = sequence_statistics(cache, w, h, options, used_frames);
   const FrameCache& frames = cache;
-  const std::vector<float> first = frames.gray(result.frames.front().first);
+  std::vector<float> first;
+  frames.gray(result.frames.front().first, first);
   const double scale = intensity_scale(first);
   PixelMask sequence_dry;
   if (options.dry_mask.mode == DryMask::sequence) {
@@ -294,8 +296,8 @@ SequenceResult process_sequence(const ImageSequence& seq, const PivOptions& opti
   }
 
   const auto load = [&](std::size_t k, std::vector<float>& a, std::vector<float>& b) {
-    a = frames.gray(result.frames[k].first);
-    b = frames.gray(result.frames[k].second);
+    frames.gray(result.frames[k].first, a);
+    frames.gray(result.frames[k].second, b);
     preprocess_frame(a, w, h, options.preprocess, stats.background);
     preprocess_frame(b, w, h, options.preprocess, stats.background);
   };

@@ -34,7 +34,8 @@ constexpr PixelType pixel_type_of<float>() {
 }
 
 // Samples are stored row-major, channels interleaved; colour images are RGB (converted from
-// a file's own order, e.g. BMP's BGR, at the file boundary). Invariant: the buffer holds width*height*channels samples.
+// a file's own order, e.g. BMP's BGR, at the file boundary). Invariant: the buffer holds
+// width*height*channels samples.
 class Image {
  public:
   Image() = default;
@@ -102,5 +103,7 @@ class Image {
 // Single-channel float copy on the original intensity scale (0–255 for 8-bit, 0–65535 for
 // 16-bit); colour is reduced to Rec. 601 luma. The input to PIV and particle detection.
 Image to_gray_f32(const Image& image);
+// The same into a buffer of width × height samples, for loops that reuse one.
+void to_gray_f32(const Image& image, std::span<float> out);
 
 }  // namespace chutelab
