@@ -34,15 +34,19 @@ CorrelationPlan::CorrelationPlan(int window, CorrelationMode mode)
   const std::size_t nc = static_cast<std::size_t>(size_) * static_cast<std::size_t>(size_ / 2 + 1);
   float* real = alloc_floats(m2);
   auto* spectrum = static_cast<fftwf_complex*>(fftwf_malloc(nc * sizeof(fftwf_complex)));
+  auto* packed = static_cast<fftwf_complex*>(fftwf_malloc(m2 * sizeof(fftwf_complex)));
+  auto* packed_out = static_cast<fftwf_complex*>(fftwf_malloc(m2 * sizeof(fftwf_complex)));
   {
     std::lock_guard lock(planner_mutex());
     // ESTIMATE, not MEASURE: measuring took 62 ms for 32 × 32 and 6 ms for 16 × 16 in every
     // command, and on this VM chose plans slower than the estimate (1.38 against 1.03 µs for a
     // 16 px window with its peak search; bench/piv_bench). The estimate is also the same plan in
     // every run, so results do not depend on timing noise.
-    forward_ = fftwf_plan_dft_r2c_2d(size_, size_, real, spectrum, FFTW_ESTIMATE);
+    forward_ = fftwf_plan_dft_2d(size_, size_, packed, packed_out, FFTW_FORWARD, FFTW_ESTIMATE);
     inverse_ = fftwf_plan_dft_c2r_2d(size_, size_, spectrum, real, FFTW_ESTIMATE);
   }
+  fftwf_free(packed_out);
+  fftwf_free(packed);
   fftwf_free(spectrum);
   fftwf_free(real);
   CHUTELAB_ASSERT(forward_ != nullptr && inverse_ != nullptr);
@@ -62,9 +66,10 @@ Correlator::Correlator(const CorrelationPlan& plan) : plan_(&plan) {
   real_a_ = alloc_floats(m * m);
   real_b_ = alloc_floats(m * m);
   plane_ = alloc_floats(m * m);
-  spectrum_a_ = fftwf_malloc(nc * sizeof(fftwf_complex));
-  spectrum_b_ = fftwf_malloc(nc * sizeof(fftwf_complex));
-  if (!spectrum_a_ || !spectrum_b_) throw std::bad_alloc();
+  packed_ = fftwf_malloc(m * m * sizeof(fftwf_complex));
+  spectrum_ = fftwf_malloc(m * m * sizeof(fftwf_complex));
+  cross_ = fftwf_malloc(nc * sizeof(fftwf_complex));
+  if (!packed_ || !spectrum_ || !cross_) throw std::bad_alloc();
   // The zero padding of linear correlation is written once and never touched again.
   std::fill(real_a_, real_a_ + m * m, 0.0f);
   std::fill(real_b_, real_b_ + m * m, 0.0f);
@@ -73,7 +78,7 @@ Correlator::Correlator(const CorrelationPlan& plan) : plan_(&plan) {
 Correlator::~Correlator() {
   for (void* p :
        {static_cast<void*>(staging_a_), static_cast<void*>(staging_b_), static_cast<void*>(real_a_),
-        static_cast<void*>(real_b_), static_cast<void*>(plane_), spectrum_a_, spectrum_b_}) {
+        static_cast<void*>(real_b_), static_cast<void*>(plane_), packed_, spectrum_, cross_}) {
     fftwf_free(p);
   }
 }
@@ -148,19 +153,35 @@ RawCorrelation Correlator::correlate(std::span<const std::uint8_t> mask) {
   RawCorrelation out;
   out.energy_a = load_mean_free(staging_a_, mask, n, m, real_a_);
   out.energy_b = load_mean_free(staging_b_, mask, n, m, real_b_);
-  auto* fa = static_cast<fftwf_complex*>(spectrum_a_);
-  auto* fb = static_cast<fftwf_complex*>(spectrum_b_);
-  fftwf_execute_dft_r2c(static_cast<fftwf_plan>(plan_->forward_), real_a_, fa);
-  fftwf_execute_dft_r2c(static_cast<fftwf_plan>(plan_->forward_), real_b_, fb);
-  // R(s) = Σ a(x) b(x + s)  ⇔  R̂ = conj(â)·b̂; FFTW leaves the factor M² to us.
-  const std::size_t nc = static_cast<std::size_t>(m) * static_cast<std::size_t>(m / 2 + 1);
-  const float scale = 1.0f / (static_cast<float>(m) * static_cast<float>(m));
-  for (std::size_t k = 0; k < nc; ++k) {
-    const float ar = fa[k][0], ai = fa[k][1], br = fb[k][0], bi = fb[k][1];
-    fa[k][0] = (ar * br + ai * bi) * scale;
-    fa[k][1] = (ar * bi - ai * br) * scale;
+  auto* z = static_cast<fftwf_complex*>(packed_);
+  auto* spectrum = static_cast<fftwf_complex*>(spectrum_);
+  auto* cross = static_cast<fftwf_complex*>(cross_);
+  const std::size_t m2 = static_cast<std::size_t>(m) * static_cast<std::size_t>(m);
+#pragma omp simd
+  for (std::size_t k = 0; k < m2; ++k) {
+    z[k][0] = real_a_[k];
+    z[k][1] = real_b_[k];
   }
-  fftwf_execute_dft_c2r(static_cast<fftwf_plan>(plan_->inverse_), fa, plane_);
+  fftwf_execute_dft(static_cast<fftwf_plan>(plan_->forward_), z, spectrum);
+  // R(s) = Σ a(x) b(x + s)  ⇔  R̂ = conj(Â)·B̂ (header), on the half spectrum kx ≤ M/2 that the
+  // real inverse reads; FFTW leaves the factor M² to us, folded into −i/4.
+  const float quarter = 0.25f / static_cast<float>(m2);
+  const int half = m / 2 + 1;
+  for (int ky = 0; ky < m; ++ky) {
+    const fftwf_complex* row = spectrum + static_cast<std::size_t>(ky) * m;
+    const fftwf_complex* mirror = spectrum + static_cast<std::size_t>((m - ky) % m) * m;
+    fftwf_complex* out = cross + static_cast<std::size_t>(ky) * half;
+    for (int kx = 0; kx < half; ++kx) {
+      const int mx = (m - kx) % m;
+      const float zr = row[kx][0], zi = row[kx][1];
+      const float wr = mirror[mx][0], wi = -mirror[mx][1];  // W = conj(Z(−k))
+      const float sr = zr + wr, si = zi + wi, dr = zr - wr, di = zi - wi;
+      const float qr = sr * dr + si * di, qi = sr * di - si * dr;  // conj(s)·d
+      out[kx][0] = qi * quarter;                                    // −(i/4)·q
+      out[kx][1] = -qr * quarter;
+    }
+  }
+  fftwf_execute_dft_c2r(static_cast<fftwf_plan>(plan_->inverse_), cross, plane_);
   out.plane = {plane_, static_cast<std::size_t>(m) * static_cast<std::size_t>(m)};
   return out;
 }

@@ -3,6 +3,11 @@
 // Plans are made once per window size and shared by all threads (FFTW's new-array execute is
 // thread-safe); every thread owns a Correlator with its own aligned buffers, so nothing is
 // allocated per window.
+//
+// Both real windows go through one complex transform, z = a + i·b (Brigham 1988, §9.3): with
+// W(k) = conj(Z(−k)), Â = (Z + W)/2 and B̂ = (Z − W)/(2i), so the cross spectrum is
+// conj(Â)·B̂ = −(i/4)·conj(Z + W)·(Z − W). FFTW's 16 × 16 complex transform takes 0.2 µs
+// against 0.3 µs for each real one (0.9 against 1.26 µs at 32 × 32; bench/piv_bench).
 
 #include <array>
 #include <cstdint>
@@ -29,8 +34,8 @@ class CorrelationPlan {
   int window_;
   int size_;
   CorrelationMode mode_;
-  void* forward_ = nullptr;  // fftwf_plan
-  void* inverse_ = nullptr;  // fftwf_plan
+  void* forward_ = nullptr;  // fftwf_plan: complex M×M, both windows at once
+  void* inverse_ = nullptr;  // fftwf_plan: the half spectrum M×(M/2+1) to the real plane
 };
 
 // The raw correlation of one window pair: plane R(s) = Σ a'(x)·b'(x + s) of the mean-free
@@ -61,7 +66,6 @@ class Correlator {
 
   // The mean-free, masked windows of the last correlate(), M×M with the window in the top-left
   // and zeros elsewhere: the pixel products the correlation-statistics uncertainty is built from.
-  // Intact after the transform: FFTW's out-of-place r2c plans preserve their input by default.
   std::span<const float> mean_free_a() const { return {real_a_, m2()}; }
   std::span<const float> mean_free_b() const { return {real_b_, m2()}; }
 
@@ -75,11 +79,12 @@ class Correlator {
   const CorrelationPlan* plan_;
   float* staging_a_ = nullptr;
   float* staging_b_ = nullptr;
-  float* real_a_ = nullptr;  // M×M FFT input
+  float* real_a_ = nullptr;  // M×M mean-free windows
   float* real_b_ = nullptr;
-  void* spectrum_a_ = nullptr;  // fftwf_complex, M×(M/2+1)
-  void* spectrum_b_ = nullptr;
-  float* plane_ = nullptr;  // M×M
+  void* packed_ = nullptr;    // fftwf_complex M×M: a + i·b, the forward transform's input
+  void* spectrum_ = nullptr;  // fftwf_complex M×M: its transform Z
+  void* cross_ = nullptr;     // fftwf_complex M×(M/2+1): conj(Â)·B̂, the inverse's input
+  float* plane_ = nullptr;    // M×M
 };
 
 // The highest correlation peak with its sub-pixel position and the second-highest peak.
