@@ -73,6 +73,8 @@ Image decode_bmp(std::span<const unsigned char> b, const std::string& name) {
   const BmpHeader h = read_bmp_header(b, name);
   const int width = h.width, height = std::abs(h.height);
   const std::size_t stride = (static_cast<std::size_t>(width) * h.bits + 31) / 32 * 4;
+  const std::uint64_t header_end = 14 + std::uint64_t{h.header_size};
+  if (h.data_at < header_end) throw UserError("damaged BMP: pixel data inside the header", name);
   if (h.data_at > b.size() || stride * static_cast<std::size_t>(height) > b.size() - h.data_at) {
     throw UserError("damaged BMP: truncated", name);
   }
@@ -81,7 +83,7 @@ Image decode_bmp(std::span<const unsigned char> b, const std::string& name) {
   bool gray = h.bits <= 8;
   if (h.bits <= 8) {
     const std::size_t entries = h.colours ? h.colours : std::size_t{1} << h.bits;
-    const std::size_t at = 14 + h.header_size;
+    const std::uint64_t at = header_end;
     if (entries > 256 || at + 4 * entries > h.data_at) {
       throw UserError("damaged BMP: palette", name);
     }

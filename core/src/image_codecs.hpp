@@ -18,6 +18,26 @@
 
 namespace chutelab::codecs {
 
+// A header of a few bytes must not make the program allocate gigabytes. Decoded images are
+// refused above 2 GiB of samples, or above max_ratio times the bytes of the file they come from
+// (deflate cannot compress by more than 1032:1, nor JPEG's Huffman codes much beyond 200:1; 0
+// skips this check, for TIFF's codecs without such a bound).
+inline void require_plausible_size(double width, double height, double bytes_per_pixel,
+                                   double file_bytes, double max_ratio, const std::string& format,
+                                   const std::string& name) {
+  const double bytes = width * height * bytes_per_pixel;
+  const std::string size = std::to_string(static_cast<long long>(width)) + "x" +
+                           std::to_string(static_cast<long long>(height)) + " px";
+  if (bytes > 2147483648.0) {
+    throw UserError(format + " image of " + size + " is larger than 2 GiB decoded", name);
+  }
+  if (max_ratio > 0.0 && bytes > max_ratio * file_bytes + 1048576.0) {
+    throw UserError("damaged " + format + ": a " + size + " image cannot come from " +
+                        std::to_string(static_cast<long long>(file_bytes)) + " bytes",
+                    name);
+  }
+}
+
 Image decode_png(std::span<const unsigned char> bytes, const std::string& name);
 std::vector<unsigned char> encode_png(const Image& image, const std::string& name);
 

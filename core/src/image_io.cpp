@@ -6,8 +6,10 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <new>
 
 #include "chutelab/core/atomic_file.hpp"
 #include "image_codecs.hpp"
@@ -79,10 +81,24 @@ ImageFormat format_of(const std::filesystem::path& path) {
   throw UserError("not a " + what + " file (no " + what + " signature)", path.string());
 }
 
+// 'IDAT', or its bytes in hex where they are not letters (a damaged type must not break the line).
+std::string chunk_name(const unsigned char* type) {
+  if (std::all_of(type, type + 4, [](unsigned char c) { return std::isalpha(c) != 0; })) {
+    return "'" + std::string(type, type + 4) + "'";
+  }
+  char hex[16];
+  std::snprintf(hex, sizeof hex, "0x%02x%02x%02x%02x", type[0], type[1], type[2], type[3]);
+  return hex;
+}
+
 // libpng stops at the first damaged chunk with a terse message. The chunks of a PNG are checked
 // here first (lengths, CRCs, IEND), so that a damaged file gets an error that says where.
 std::vector<unsigned char> checked_png_bytes(const std::filesystem::path& path) {
   std::vector<unsigned char> bytes = file_bytes(path);
+  static constexpr unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (bytes.size() < 8 || !std::equal(kSignature, kSignature + 8, bytes.begin())) {
+    throw UserError("damaged PNG: truncated or altered signature", path.string());
+  }
   std::size_t at = 8;
   while (true) {
     if (bytes.size() - at < 12) throw UserError("damaged PNG: truncated", path.string());
@@ -96,8 +112,8 @@ std::vector<unsigned char> checked_png_bytes(const std::filesystem::path& path) 
     const uLong expected = (uLong{stored[0]} << 24) | (uLong{stored[1]} << 16) |
                            (uLong{stored[2]} << 8) | uLong{stored[3]};
     if (crc != expected) {
-      throw UserError("damaged PNG: checksum of chunk '" + std::string(type, type + 4) +
-                          "' at byte " + std::to_string(at) + " does not match",
+      throw UserError("damaged PNG: checksum of chunk " + chunk_name(type) + " at byte " +
+                          std::to_string(at) + " does not match",
                       path.string());
     }
     if (std::equal(type, type + 4, "IEND")) return bytes;
@@ -105,8 +121,7 @@ std::vector<unsigned char> checked_png_bytes(const std::filesystem::path& path) 
   }
 }
 
-Image read_page(const std::filesystem::path& path, int page) {
-  require_readable_file(path);
+Image decode_page(const std::filesystem::path& path, int page) {
   const std::string name = path.string();
   switch (format_of(path)) {
     case ImageFormat::png:
@@ -121,6 +136,15 @@ Image read_page(const std::filesystem::path& path, int page) {
       break;
   }
   throw_unrecognised(path);
+}
+
+Image read_page(const std::filesystem::path& path, int page) {
+  require_readable_file(path);
+  try {
+    return decode_page(path, page);
+  } catch (const std::bad_alloc&) {  // the codecs cap sizes, but the machine may have less
+    throw UserError("image too large to decode (out of memory)", path.string());
+  }
 }
 
 std::size_t page_count(const std::filesystem::path& path) {

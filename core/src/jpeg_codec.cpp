@@ -26,7 +26,11 @@ void on_jpeg_error(j_common_ptr info) {
   std::longjmp(errors->jump, 1);
 }
 
-void on_jpeg_message(j_common_ptr, int) {}  // warnings: corrupt-data notes libjpeg recovers from
+// Level −1 is a warning about corrupt data ("premature end of JPEG file"), which libjpeg would
+// paper over with gray rows: refused, like any other damage. Levels ≥ 0 are trace messages.
+void on_jpeg_message(j_common_ptr info, int level) {
+  if (level < 0) on_jpeg_error(info);
+}
 
 void init_errors(JpegErrors& errors) {
   jpeg_std_error(&errors.manager);
@@ -39,18 +43,25 @@ struct JpegShape {
   int width = 0, height = 0, channels = 0;
 };
 
-bool start_decompress(jpeg_decompress_struct& info, JpegErrors& errors,
+bool read_jpeg_header(jpeg_decompress_struct& info, JpegErrors& errors,
                       std::span<const unsigned char> bytes, JpegShape& shape) {
   if (setjmp(errors.jump)) return false;
   jpeg_create_decompress(&info);
   jpeg_mem_src(&info, bytes.data(), static_cast<unsigned long>(bytes.size()));
   jpeg_read_header(&info, TRUE);
   if (info.num_components != 1 && info.num_components != 3) {
-    std::snprintf(errors.message, sizeof errors.message, "%d colour components (CMYK?)",
-                  info.num_components);
+    std::snprintf(errors.message, sizeof errors.message,
+                  "%d colour components (gray and RGB are read)", info.num_components);
     return false;
   }
   info.out_color_space = info.num_components == 1 ? JCS_GRAYSCALE : JCS_RGB;
+  shape = {static_cast<int>(info.image_width), static_cast<int>(info.image_height),
+           info.num_components};
+  return true;
+}
+
+bool begin_scanlines(jpeg_decompress_struct& info, JpegErrors& errors, JpegShape& shape) {
+  if (setjmp(errors.jump)) return false;
   jpeg_start_decompress(&info);
   shape = {static_cast<int>(info.output_width), static_cast<int>(info.output_height),
            info.output_components};
@@ -91,26 +102,33 @@ bool compress(jpeg_compress_struct& info, JpegErrors& errors, const Image& image
   return true;
 }
 
+// Destroyed however decode_jpeg leaves; jpeg_destroy is safe on a struct never created.
+struct JpegReader {
+  jpeg_decompress_struct info{};
+  ~JpegReader() { jpeg_destroy_decompress(&info); }
+};
+
 }  // namespace
 
 Image decode_jpeg(std::span<const unsigned char> bytes, const std::string& name) {
   if (bytes.size() < 3 || bytes[0] != 0xff || bytes[1] != 0xd8) {
     throw UserError("not a JPEG file (no JPEG signature)", name);
   }
-  jpeg_decompress_struct info{};
+  JpegReader r;
   JpegErrors errors{};
   init_errors(errors);
-  info.err = &errors.manager;
+  r.info.err = &errors.manager;
   JpegShape shape;
-  bool ok = start_decompress(info, errors, bytes, shape);
-  Image image;
-  if (ok) {
-    image = Image(shape.width, shape.height, shape.channels, PixelType::u8);
-    const std::size_t stride = image.bytes().size() / static_cast<std::size_t>(shape.height);
-    ok = read_scanlines(info, errors, image.bytes().data(), stride);
-  }
-  jpeg_destroy_decompress(&info);
-  if (!ok) throw UserError(std::string("unreadable JPEG: ") + errors.message, name);
+  const auto fail = [&] {
+    return UserError(std::string("unreadable JPEG: ") + errors.message, name);
+  };
+  if (!read_jpeg_header(r.info, errors, bytes, shape)) throw fail();
+  require_plausible_size(shape.width, shape.height, shape.channels,
+                         static_cast<double>(bytes.size()), 1100.0, "JPEG", name);
+  if (!begin_scanlines(r.info, errors, shape)) throw fail();
+  Image image(shape.width, shape.height, shape.channels, PixelType::u8);
+  const std::size_t stride = image.bytes().size() / static_cast<std::size_t>(shape.height);
+  if (!read_scanlines(r.info, errors, image.bytes().data(), stride)) throw fail();
   return image;
 }
 
@@ -118,6 +136,7 @@ std::vector<unsigned char> encode_jpeg(const Image& image, const std::string& na
   if (image.type() != PixelType::u8) {
     throw UserError("JPEG holds 8-bit samples; write 16-bit or float images as .png or .tif", name);
   }
+  if (image.empty()) throw UserError("refusing to write an empty image", name);
   jpeg_compress_struct info{};
   JpegErrors errors{};
   init_errors(errors);

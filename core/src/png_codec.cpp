@@ -4,6 +4,7 @@
 
 #include <png.h>
 
+#include <bit>
 #include <csetjmp>
 #include <cstdio>
 #include <cstring>
@@ -51,8 +52,11 @@ bool read_png_header(png_structp png, png_infop info, PngShape& shape) {
   const int depth = png_get_bit_depth(png, info);
   if (colour == PNG_COLOR_TYPE_PALETTE) png_set_palette_to_rgb(png);
   if (colour == PNG_COLOR_TYPE_GRAY && depth < 8) png_set_expand_gray_1_2_4_to_8(png);
-  if (colour & PNG_COLOR_MASK_ALPHA) png_set_strip_alpha(png);
-  if (depth == 16) png_set_swap(png);  // PNG is big-endian
+  // Palette expansion turns a tRNS chunk into alpha too.
+  if ((colour & PNG_COLOR_MASK_ALPHA) || png_get_valid(png, info, PNG_INFO_tRNS)) {
+    png_set_strip_alpha(png);
+  }
+  if (depth == 16 && std::endian::native == std::endian::little) png_set_swap(png);  // big-endian
   png_set_interlace_handling(png);
   png_read_update_info(png, info);
   shape.width = png_get_image_width(png, info);
@@ -102,34 +106,50 @@ bool write_png_rows(png_structp png, png_infop info, const Image& image, png_byt
   png_set_compression_level(png, 1);
   png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_SUB);
   png_write_info(png, info);
-  if (depth == 16) png_set_swap(png);
+  if (depth == 16 && std::endian::native == std::endian::little) png_set_swap(png);
   png_write_image(png, rows);
   png_write_end(png, info);
   return true;
 }
 
+// The read structs, destroyed however decode_png leaves (a size refused, bad_alloc).
+struct PngReader {
+  png_structp png = nullptr;
+  png_infop info = nullptr;
+  ~PngReader() { png_destroy_read_struct(&png, info ? &info : nullptr, nullptr); }
+};
+
+struct PngWriter {
+  png_structp png = nullptr;
+  png_infop info = nullptr;
+  ~PngWriter() { png_destroy_write_struct(&png, info ? &info : nullptr); }
+};
+
 }  // namespace
 
 Image decode_png(std::span<const unsigned char> bytes, const std::string& name) {
   PngErrors errors;
-  png_structp png =
-      png_create_read_struct(PNG_LIBPNG_VER_STRING, &errors, on_png_error, on_png_warning);
-  if (!png) throw UserError("out of memory reading PNG", name);
-  png_infop info = png_create_info_struct(png);
+  PngReader r;
+  r.png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &errors, on_png_error, on_png_warning);
+  if (!r.png) throw UserError("out of memory reading PNG", name);
+  r.info = png_create_info_struct(r.png);
   MemoryReader reader{bytes.data(), bytes.size(), 0};
-  png_set_read_fn(png, &reader, read_from_memory);
+  png_set_read_fn(r.png, &reader, read_from_memory);
   PngShape shape;
-  const bool header = info && read_png_header(png, info, shape);
-  Image image;
-  bool ok = header;
-  if (header) {
-    image = Image(static_cast<int>(shape.width), static_cast<int>(shape.height), shape.channels,
-                  shape.bit_depth == 16 ? PixelType::u16 : PixelType::u8);
-    std::vector<png_bytep> rows = row_pointers(image.bytes(), image.height());
-    ok = read_png_rows(png, rows.data());
+  if (!r.info || !read_png_header(r.png, r.info, shape)) {
+    throw UserError(std::string("unreadable PNG: ") + errors.message, name);
   }
-  png_destroy_read_struct(&png, info ? &info : nullptr, nullptr);
-  if (!ok) throw UserError(std::string("unreadable PNG: ") + errors.message, name);
+  if (shape.channels != 1 && shape.channels != 3) {
+    throw UserError("unsupported PNG: " + std::to_string(shape.channels) + " channels", name);
+  }
+  require_plausible_size(shape.width, shape.height, shape.channels * (shape.bit_depth / 8),
+                         static_cast<double>(bytes.size()), 1100.0, "PNG", name);
+  Image image(static_cast<int>(shape.width), static_cast<int>(shape.height), shape.channels,
+              shape.bit_depth == 16 ? PixelType::u16 : PixelType::u8);
+  std::vector<png_bytep> rows = row_pointers(image.bytes(), image.height());
+  if (!read_png_rows(r.png, rows.data())) {
+    throw UserError(std::string("unreadable PNG: ") + errors.message, name);
+  }
   return image;
 }
 
@@ -137,18 +157,19 @@ std::vector<unsigned char> encode_png(const Image& image, const std::string& nam
   if (image.type() == PixelType::f32) {
     throw UserError("PNG holds 8- or 16-bit samples; write float images as .tif", name);
   }
+  if (image.empty()) throw UserError("refusing to write an empty image", name);
   PngErrors errors;
-  png_structp png =
-      png_create_write_struct(PNG_LIBPNG_VER_STRING, &errors, on_png_error, on_png_warning);
-  if (!png) throw UserError("out of memory writing PNG", name);
-  png_infop info = png_create_info_struct(png);
+  PngWriter w;
+  w.png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &errors, on_png_error, on_png_warning);
+  if (!w.png) throw UserError("out of memory writing PNG", name);
+  w.info = png_create_info_struct(w.png);
   std::vector<unsigned char> out;
   MemoryWriter writer{&out};
-  png_set_write_fn(png, &writer, write_to_memory, flush_nothing);
+  png_set_write_fn(w.png, &writer, write_to_memory, flush_nothing);
   std::vector<png_bytep> rows = row_pointers(image.bytes(), image.height());
-  const bool ok = info && write_png_rows(png, info, image, rows.data());
-  png_destroy_write_struct(&png, info ? &info : nullptr);
-  if (!ok) throw UserError(std::string("cannot encode PNG: ") + errors.message, name);
+  if (!w.info || !write_png_rows(w.png, w.info, image, rows.data())) {
+    throw UserError(std::string("cannot encode PNG: ") + errors.message, name);
+  }
   return out;
 }
 

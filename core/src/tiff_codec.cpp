@@ -11,8 +11,10 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <memory>
 #include <mutex>
+#include <type_traits>
 
 #include "image_codecs.hpp"
 
@@ -78,14 +80,15 @@ TiffLayout layout_of(TIFF* tif, const std::string& name) {
       !TIFFGetField(tif, TIFFTAG_IMAGELENGTH, &l.height) || l.width == 0 || l.height == 0) {
     throw UserError("unreadable or empty image", name);
   }
-  if (l.width > 1u << 20 || l.height > 1u << 20 ||
-      static_cast<double>(l.width) * l.height > 1u << 30) {
-    throw UserError("TIFF image of " + std::to_string(l.width) + "x" + std::to_string(l.height) +
-                        " px is larger than this program reads",
-                    name);
-  }
   TIFFGetFieldDefaulted(tif, TIFFTAG_BITSPERSAMPLE, &l.bits);
   TIFFGetFieldDefaulted(tif, TIFFTAG_SAMPLESPERPIXEL, &l.samples);
+  // Compressed strips have no bound on their ratio (zstd, LZW runs), so only the total is
+  // capped; uncompressed samples must be in the file.
+  std::uint16_t compression = COMPRESSION_NONE;
+  TIFFGetFieldDefaulted(tif, TIFFTAG_COMPRESSION, &compression);
+  const double file_bytes = static_cast<double>(TIFFGetSizeProc(tif)(TIFFClientdata(tif)));
+  require_plausible_size(l.width, l.height, std::max(1.0, l.samples * l.bits / 8.0), file_bytes,
+                         compression == COMPRESSION_NONE ? 1.0 : 0.0, "TIFF", name);
   TIFFGetFieldDefaulted(tif, TIFFTAG_SAMPLEFORMAT, &l.format);
   TIFFGetFieldDefaulted(tif, TIFFTAG_PLANARCONFIG, &l.planar);
   if (!TIFFGetField(tif, TIFFTAG_PHOTOMETRIC, &l.photometric)) {
@@ -145,8 +148,15 @@ void read_raw(TIFF* tif, const TiffLayout& l, std::span<unsigned char> raw,
   if (tile_w == 0 || tile_h == 0) throw UserError("damaged TIFF: tile size 0", name);
   const std::size_t pixel_bytes = static_cast<std::size_t>(l.samples_per_plane()) * l.bits / 8;
   const std::size_t tile_row_bytes = tile_w * pixel_bytes;
-  std::vector<unsigned char> tile(static_cast<std::size_t>(TIFFTileSize(tif)));
-  if (tile.size() < tile_row_bytes * tile_h) throw UserError("damaged TIFF: tile size", name);
+  const tmsize_t tile_bytes = TIFFTileSize(tif);
+  if (tile_bytes <= 0 || static_cast<std::size_t>(tile_bytes) < tile_row_bytes * tile_h ||
+      (tile_bytes > (1 << 26) && static_cast<std::size_t>(tile_bytes) > l.plane_bytes())) {
+    throw UserError("damaged TIFF: tiles of " + std::to_string(tile_w) + "x" +
+                        std::to_string(tile_h) + " px for a " + std::to_string(l.width) + "x" +
+                        std::to_string(l.height) + " px image",
+                    name);
+  }
+  std::vector<unsigned char> tile(static_cast<std::size_t>(tile_bytes));
   for (int p = 0; p < l.planes(); ++p) {
     for (std::uint32_t ty = 0; ty < l.height; ty += tile_h) {
       for (std::uint32_t tx = 0; tx < l.width; tx += tile_w) {
@@ -180,8 +190,10 @@ void require_finite(const Image& image, const std::string& name) {
 }
 
 PixelType pixel_type_for(const TiffLayout& l, const std::string& name) {
-  if (l.format == SAMPLEFORMAT_IEEEFP && l.bits == 16) {
-    throw UserError("16-bit floating-point TIFF samples are not supported", name);
+  if (l.format == SAMPLEFORMAT_IEEEFP && l.bits != 32 && l.bits != 64) {
+    throw UserError(std::to_string(l.bits) +
+                        "-bit floating-point TIFF samples are not supported (32 or 64 are)",
+                    name);
   }
   if (l.format != SAMPLEFORMAT_UINT && l.format != SAMPLEFORMAT_INT &&
       l.format != SAMPLEFORMAT_IEEEFP) {
@@ -240,8 +252,15 @@ void store_samples(const std::vector<unsigned char>& raw, const TiffLayout& l, I
     auto row = image.row<T>(y);
     for (int x = 0; x < image.width(); ++x) {
       for (int c = 0; c < channels; ++c) {
-        const double v = raw_sample(raw, l, x, y, c);
-        row[static_cast<std::size_t>(x * channels + c)] = static_cast<T>(invert ? top - v : v);
+        double v = raw_sample(raw, l, x, y, c);
+        if (invert) v = top - v;
+        // Doubles beyond float's range become ±∞, for require_finite to refuse (a cast is UB).
+        if constexpr (std::is_same_v<T, float>) {
+          if (std::abs(v) > std::numeric_limits<float>::max()) {
+            v = std::copysign(std::numeric_limits<double>::infinity(), v);
+          }
+        }
+        row[static_cast<std::size_t>(x * channels + c)] = static_cast<T>(v);
       }
     }
   }
@@ -278,7 +297,8 @@ Image read_through_rgba(TIFF* tif, const TiffLayout& l, const std::string& name)
   char why[1024] = "";
   if (!TIFFRGBAImageOK(tif, why)) throw UserError(std::string("unsupported TIFF: ") + why, name);
   std::vector<std::uint32_t> rgba(static_cast<std::size_t>(l.width) * l.height);
-  if (!TIFFReadRGBAImageOriented(tif, l.width, l.height, rgba.data(), ORIENTATION_TOPLEFT, 0)) {
+  // Stop at a damaged strip: carrying on would repeat the previous strip's rows.
+  if (!TIFFReadRGBAImageOriented(tif, l.width, l.height, rgba.data(), ORIENTATION_TOPLEFT, 1)) {
     throw UserError(with_tiff_message("unreadable TIFF"), name);
   }
   Image image(static_cast<int>(l.width), static_cast<int>(l.height), 3, PixelType::u8);
@@ -292,6 +312,7 @@ Image read_through_rgba(TIFF* tif, const TiffLayout& l, const std::string& name)
 }
 
 Image read_current_page(TIFF* tif, const std::string& name) {
+  tiff_message.clear();  // a message belongs to this page's calls only
   const TiffLayout l = layout_of(tif, name);
   if (!read_directly(l)) return read_through_rgba(tif, l, name);
   const PixelType type = pixel_type_for(l, name);
@@ -399,7 +420,18 @@ bool write_page(TIFF* tif, const Image& page, TiffCompression compression, int i
 
 std::size_t tiff_page_count(const std::filesystem::path& path) {
   const TiffHandle tif = open_for_reading(path);
-  return TIFFNumberOfDirectories(tif.get());
+  // Each page's directory is read, not only the links between them (TIFFNumberOfDirectories):
+  // a damaged page must be an error here, not the end of a shorter sequence.
+  std::size_t pages = 1;
+  while (!TIFFLastDirectory(tif.get())) {
+    if (!TIFFReadDirectory(tif.get())) {
+      throw UserError(
+          with_tiff_message("damaged TIFF: page " + std::to_string(pages) + " unreadable"),
+          path.string());
+    }
+    ++pages;
+  }
+  return pages;
 }
 
 Image read_tiff_page(const std::filesystem::path& path, int page) {
@@ -412,10 +444,16 @@ Image read_tiff_page(const std::filesystem::path& path, int page) {
 
 std::vector<Image> read_tiff_pages(const std::filesystem::path& path) {
   const TiffHandle tif = open_for_reading(path);
-  std::vector<Image> pages;
-  do {
+  std::vector<Image> pages{read_current_page(tif.get(), path.string())};
+  while (!TIFFLastDirectory(tif.get())) {
+    // A damaged later directory is an error, not the end of the file.
+    if (!TIFFReadDirectory(tif.get())) {
+      throw UserError(
+          with_tiff_message("damaged TIFF: page " + std::to_string(pages.size()) + " unreadable"),
+          path.string());
+    }
     pages.push_back(read_current_page(tif.get(), path.string()));
-  } while (TIFFReadDirectory(tif.get()));
+  }
   return pages;
 }
 
@@ -423,7 +461,10 @@ std::vector<unsigned char> encode_tiff(std::span<const Image> pages, TiffCompres
                                        const std::string& name) {
   install_tiff_handlers();
   double total = 0;
-  for (const Image& page : pages) total += static_cast<double>(page.bytes().size());
+  for (const Image& page : pages) {
+    if (page.empty()) throw UserError("refusing to write an empty page", name);
+    total += static_cast<double>(page.bytes().size());
+  }
   // Classic TIFF addresses 4 GiB; BigTIFF only when the pages need it (fewer readers know it).
   const char* mode = total > 3.5e9 ? "w8" : "w";
   MemoryFile file;

@@ -1,7 +1,10 @@
 #include "chutelab/core/image_io.hpp"
 
 #include <gtest/gtest.h>
+#include <jpeglib.h>
+#include <png.h>
 #include <tiffio.h>
+#include <zlib.h>
 
 #include <fstream>
 #include <iterator>
@@ -301,6 +304,115 @@ TEST(ImageIo, FormatIsTakenFromTheFileNotItsName) {
     FAIL() << "a TIFF signature without a TIFF accepted";
   } catch (const UserError& e) {
     EXPECT_EQ(e.problem().rfind("unreadable TIFF", 0), 0u) << e.problem();
+  }
+}
+
+std::string file_text(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+std::string problem_reading(const std::filesystem::path& path) {
+  try {
+    read_image_pages(path);
+  } catch (const UserError& e) {
+    EXPECT_EQ(e.input(), path.string());
+    return e.problem();
+  }
+  return "accepted";
+}
+
+// A palette PNG with a transparent entry: libpng expands the tRNS chunk to alpha with the
+// palette, which must be dropped like any other alpha.
+TEST(ImageIo, PalettePngWithTransparencyIsRgb) {
+  TempDir dir;
+  const auto path = dir / "palette.png";
+  FILE* f = std::fopen(path.c_str(), "wb");
+  ASSERT_NE(f, nullptr);
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png_create_info_struct(png);
+  png_init_io(png, f);
+  png_set_IHDR(png, info, 3, 2, 8, PNG_COLOR_TYPE_PALETTE, PNG_INTERLACE_NONE,
+               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_color palette[2] = {{200, 10, 20}, {5, 6, 7}};
+  png_set_PLTE(png, info, palette, 2);
+  png_byte alpha[1] = {0};
+  png_set_tRNS(png, info, alpha, 1, nullptr);
+  png_write_info(png, info);
+  png_byte rows[2][3] = {{0, 1, 0}, {1, 1, 0}};
+  for (auto& row : rows) png_write_row(png, row);
+  png_write_end(png, info);
+  png_destroy_write_struct(&png, &info);
+  std::fclose(f);
+  const Image image = read_image(path);
+  ASSERT_EQ(image.channels(), 3);
+  EXPECT_EQ(image.at<std::uint8_t>(0, 0, 0), 200);
+  EXPECT_EQ(image.at<std::uint8_t>(1, 0, 2), 7);
+  EXPECT_EQ(image.at<std::uint8_t>(0, 1, 1), 6);
+}
+
+// Files a reviewer damaged by hand: each is one clear error, never a crash, a gigabyte
+// allocation or an image quietly made up from what was left.
+TEST(ImageIo, DamagedAndImplausibleFilesAreRefused) {
+  TempDir dir;
+  std::ofstream(dir / "four.png", std::ios::binary) << std::string("\x89PNG", 4);
+  EXPECT_EQ(problem_reading(dir / "four.png"), "damaged PNG: truncated or altered signature");
+
+  // A PNG whose (checksummed) header claims 60000 x 60000 px.
+  Image small(8, 8, 1, PixelType::u8);
+  write_image(dir / "small.png", small);
+  std::string png = file_text(dir / "small.png");
+  const std::size_t ihdr = png.find("IHDR");
+  for (std::size_t k : {ihdr + 4, ihdr + 8}) {
+    png[k] = 0;
+    png[k + 1] = 0;
+    png[k + 2] = static_cast<char>(0xea);
+    png[k + 3] = 0x60;
+  }
+  const uLong crc = crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(&png[ihdr]), 17);
+  for (int b = 0; b < 4; ++b) png[ihdr + 17 + b] = static_cast<char>(crc >> (24 - 8 * b));
+  std::ofstream(dir / "huge.png", std::ios::binary) << png;
+  EXPECT_EQ(problem_reading(dir / "huge.png"),
+            "PNG image of 60000x60000 px is larger than 2 GiB decoded");
+
+  // A JPEG cut in half: libjpeg would fill the missing rows with gray.
+  Image texture(64, 64, 1, PixelType::u8);
+  for (int y = 0; y < 64; ++y) {
+    for (int x = 0; x < 64; ++x)
+      texture.at<std::uint8_t>(x, y) = static_cast<std::uint8_t>(x * y * 37);
+  }
+  write_image(dir / "whole.jpg", texture);
+  const std::string jpeg = file_text(dir / "whole.jpg");
+  std::ofstream(dir / "half.jpg", std::ios::binary) << jpeg.substr(0, jpeg.size() / 2);
+  EXPECT_EQ(problem_reading(dir / "half.jpg"), "unreadable JPEG: Premature end of JPEG file");
+
+  // 8-bit floating-point samples (no such thing): refused before a sample is read as a double.
+  TIFF* tif = TIFFOpen((dir / "float8.tif").c_str(), "w");
+  ASSERT_NE(tif, nullptr);
+  TIFFSetField(tif, TIFFTAG_IMAGEWIDTH, 4);
+  TIFFSetField(tif, TIFFTAG_IMAGELENGTH, 2);
+  TIFFSetField(tif, TIFFTAG_BITSPERSAMPLE, 8);
+  TIFFSetField(tif, TIFFTAG_SAMPLEFORMAT, SAMPLEFORMAT_IEEEFP);
+  TIFFSetField(tif, TIFFTAG_PHOTOMETRIC, PHOTOMETRIC_MINISBLACK);
+  unsigned char row[4] = {1, 2, 3, 4};
+  for (std::uint32_t y = 0; y < 2; ++y) TIFFWriteScanline(tif, row, y, 0);
+  TIFFClose(tif);
+  EXPECT_EQ(problem_reading(dir / "float8.tif"),
+            "8-bit floating-point TIFF samples are not supported (32 or 64 are)");
+
+  // Two pages whose link to the second is cut: not a one-page file.
+  std::vector<Image> pages(2, Image(6, 4, 1, PixelType::u8));
+  write_tiff_pages(dir / "two.tif", pages);
+  std::string two = file_text(dir / "two.tif");
+  std::ofstream(dir / "cut.tif", std::ios::binary) << two.substr(0, two.size() - 60);
+  EXPECT_EQ(problem_reading(dir / "cut.tif").rfind("damaged TIFF: ", 0), 0u);
+  // As a sequence it is refused when opened, or its second frame when read: never one frame.
+  try {
+    const ImageSequence seq = ImageSequence::open((dir / "cut.tif").string());
+    ASSERT_EQ(seq.size(), 2u);
+    EXPECT_THROW(seq.read(1), UserError);
+  } catch (const UserError& e) {
+    EXPECT_EQ(e.problem().rfind("damaged TIFF: ", 0), 0u) << e.problem();
   }
 }
 
