@@ -2,6 +2,7 @@
 
 #include <fftw3.h>
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <limits>
@@ -167,19 +168,22 @@ RawCorrelation Correlator::correlate(std::span<const std::uint8_t> mask) {
   // real inverse reads; FFTW leaves the factor M² to us, folded into −i/4.
   const float quarter = 0.25f / static_cast<float>(m2);
   const int half = m / 2 + 1;
+  const auto cross_at = [quarter](const fftwf_complex& z, const fftwf_complex& mirrored,
+                                  fftwf_complex& out) {
+    const float zr = z[0], zi = z[1];
+    const float wr = mirrored[0], wi = -mirrored[1];  // W = conj(Z(−k))
+    const float sr = zr + wr, si = zi + wi, dr = zr - wr, di = zi - wi;
+    const float qr = sr * dr + si * di, qi = sr * di - si * dr;  // conj(s)·d
+    out[0] = qi * quarter;                                       // −(i/4)·q
+    out[1] = -qr * quarter;
+  };
   for (int ky = 0; ky < m; ++ky) {
     const fftwf_complex* row = spectrum + static_cast<std::size_t>(ky) * m;
     const fftwf_complex* mirror = spectrum + static_cast<std::size_t>((m - ky) % m) * m;
     fftwf_complex* out = cross + static_cast<std::size_t>(ky) * half;
-    for (int kx = 0; kx < half; ++kx) {
-      const int mx = (m - kx) % m;
-      const float zr = row[kx][0], zi = row[kx][1];
-      const float wr = mirror[mx][0], wi = -mirror[mx][1];  // W = conj(Z(−k))
-      const float sr = zr + wr, si = zi + wi, dr = zr - wr, di = zi - wi;
-      const float qr = sr * dr + si * di, qi = sr * di - si * dr;  // conj(s)·d
-      out[kx][0] = qi * quarter;                                    // −(i/4)·q
-      out[kx][1] = -qr * quarter;
-    }
+    cross_at(row[0], mirror[0], out[0]);  // −0 is 0; for kx ≥ 1, −kx is M − kx (no modulo)
+#pragma omp simd
+    for (int kx = 1; kx < half; ++kx) cross_at(row[kx], mirror[m - kx], out[kx]);
   }
   fftwf_execute_dft_c2r(static_cast<fftwf_plan>(plan_->inverse_), cross, plane_);
   out.plane = {plane_, static_cast<std::size_t>(m) * static_cast<std::size_t>(m)};
@@ -241,16 +245,12 @@ CorrelationPeak find_correlation_peak(std::span<const float> plane, int size, in
   peak.dy = best_y + subpixel_offset(peak.y_samples[0], best, peak.y_samples[2]);
   peak.height = best * norm;
   if (!want_second) return peak;
-  // Second peak: the highest local maximum outside the 5×5 neighbourhood of the first. Each
-  // row is compared with copies of itself shifted one column either way (wrapping), so one
-  // vector loop covers every column; excluded columns weigh 0 in the first peak's rows.
-  thread_local std::vector<float> shifted;
+  // Second peak: the highest local maximum outside the 5×5 neighbourhood of the first. The
+  // interior columns of a row are one vector loop over its left and right neighbours read in
+  // place; the two edge columns, whose neighbours wrap, are done alone. Excluded columns
+  // weigh 0 in the first peak's rows.
   thread_local std::vector<float> keep;
-  if (shifted.size() < 2 * static_cast<std::size_t>(m))
-    shifted.resize(2 * static_cast<std::size_t>(m));
   if (keep.size() < static_cast<std::size_t>(m)) keep.resize(static_cast<std::size_t>(m));
-  float* const left = shifted.data();
-  float* const right = shifted.data() + m;
   float* const outside = keep.data();  // 1 outside the first peak's columns, else 0
   for (int ix = 0; ix < m; ++ix) outside[ix] = std::abs(to_shift(ix) - best_x) > 2 ? 1.0f : 0.0f;
   float second = 0.0f;
@@ -258,19 +258,20 @@ CorrelationPeak find_correlation_peak(std::span<const float> plane, int size, in
     const float* row = plane.data() + static_cast<std::size_t>(iy) * m;
     const float* up = plane.data() + static_cast<std::size_t>(iy == 0 ? m - 1 : iy - 1) * m;
     const float* down = plane.data() + static_cast<std::size_t>(iy == m - 1 ? 0 : iy + 1) * m;
-    left[0] = row[m - 1];
-    std::copy(row, row + m - 1, left + 1);
-    std::copy(row + 1, row + m, right);
-    right[m - 1] = row[0];
     const bool near_row = std::abs(to_shift(iy) - best_y) <= 2;
-    // `&`, not `&&`: all loads unconditional, or the loop does not vectorise.
-#pragma omp simd reduction(max : second)
-    for (int ix = 0; ix < m; ++ix) {
+    const auto candidate = [&](int ix, float left, float right) {
       const float r = row[ix];
-      const bool is_max = (r >= left[ix]) & (r >= right[ix]) & (r >= up[ix]) & (r >= down[ix]) &
+      // `&`, not `&&`: all loads unconditional, or the loop does not vectorise.
+      const bool is_max = (r >= left) & (r >= right) & (r >= up[ix]) & (r >= down[ix]) &
                           (!near_row | (outside[ix] > 0.0f));
-      const float candidate = is_max ? r : 0.0f;
-      second = candidate > second ? candidate : second;
+      return is_max ? r : 0.0f;
+    };
+    second =
+        std::max({second, candidate(0, row[m - 1], row[1]), candidate(m - 1, row[m - 2], row[0])});
+#pragma omp simd reduction(max : second)
+    for (int ix = 1; ix < m - 1; ++ix) {
+      const float c = candidate(ix, row[ix - 1], row[ix + 1]);
+      second = c > second ? c : second;
     }
   }
   peak.second = second * norm;

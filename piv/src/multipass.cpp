@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <type_traits>
 
 #include "chutelab/core/error.hpp"
 #include "chutelab/core/field_error.hpp"
@@ -47,6 +49,16 @@ constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 void fill_window(std::span<const float> image, int width, int height, int x0, int y0, int n,
                  float* out) {
   const bool inside = x0 >= 0 && y0 >= 0 && x0 + n <= width && y0 + n <= height;
+  // The usual sides as fixed-size copies, which the compiler inlines: a library memmove call
+  // per 16-float row cost 3 % of a pair.
+  const auto copy_rows = [&]<int N>(std::integral_constant<int, N>) {
+    for (int y = 0; y < N; ++y) {
+      std::memcpy(out + static_cast<std::size_t>(y) * N,
+                  image.data() + static_cast<std::size_t>(y0 + y) * width + x0, N * sizeof(float));
+    }
+  };
+  if (inside && n == 16) return copy_rows(std::integral_constant<int, 16>{});
+  if (inside && n == 32) return copy_rows(std::integral_constant<int, 32>{});
   for (int y = 0; y < n; ++y) {
     const int sy = inside ? y0 + y : std::clamp(y0 + y, 0, height - 1);
     const float* row = image.data() + static_cast<std::size_t>(sy) * width;

@@ -14,8 +14,26 @@
 namespace chutelab::piv {
 namespace {
 
-// Median of the first n values (n ≤ 8), partially reordering them.
+// Median of the first n values (n ≤ 8), reordering them. Eight neighbours, the usual case, go
+// through a branch-free sorting network of 19 comparators, the fewest for eight (Knuth, TAOCP
+// 3, §5.3.4); it sorts all 2⁸ inputs of 0s and 1s, so by the 0-1 principle it sorts any input.
+// std::sort's branches made the median test 5 % of a pair.
 double median_of(double* values, int n) {
+  if (n == 8) {
+    double* v = values;
+    const auto order = [v](int i, int j) {
+      const double lo = std::min(v[i], v[j]), hi = std::max(v[i], v[j]);
+      v[i] = lo;
+      v[j] = hi;
+    };
+    order(0, 2), order(1, 3), order(4, 6), order(5, 7);
+    order(0, 4), order(1, 5), order(2, 6), order(3, 7);
+    order(0, 1), order(2, 3), order(4, 5), order(6, 7);
+    order(2, 4), order(3, 5);
+    order(1, 4), order(3, 6);
+    order(1, 2), order(3, 4), order(5, 6);
+    return 0.5 * (v[3] + v[4]);
+  }
   std::sort(values, values + n);
   return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
