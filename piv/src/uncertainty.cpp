@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <type_traits>
 #include <vector>
 
@@ -49,11 +50,48 @@ auto with_window_side(int m, F&& f) {
   }
 }
 
+// The fixed sides: the two windows with every row continued periodically to 2M columns, made
+// once per window pair, so each shifted row is one contiguous M-wide load and a row of
+// products one vector loop (the runs between wraps cost 9 % of a pair).
+template <int M>
+struct PeriodicWindows {
+  float rows[2][M][2 * M];
+
+  PeriodicWindows(std::span<const float> a, std::span<const float> b) {
+    for (int y = 0; y < M; ++y) {
+      for (int w = 0; w < 2; ++w) {
+        const float* src = (w == 0 ? a : b).data() + static_cast<std::size_t>(y) * M;
+        std::memcpy(rows[w][y], src, M * sizeof(float));
+        std::memcpy(rows[w][y] + M, src, M * sizeof(float));
+      }
+    }
+  }
+
+  // a(i)·b(i + s + e) − a(i + e)·b(i + s), as asymmetry_products.
+  void products(int sx, int sy, int ex, int ey, std::span<float> out) const {
+    const auto wrap = [](int k) { return ((k % M) + M) % M; };
+    const int cse = wrap(sx + ex), ce = wrap(ex), cs = wrap(sx);
+    for (int y = 0; y < M; ++y) {
+      const float* a0 = rows[0][y];
+      const float* ae = rows[0][wrap(y + ey)] + ce;
+      const float* bs = rows[1][wrap(y + sy)] + cs;
+      const float* bse = rows[1][wrap(y + sy + ey)] + cse;
+      float* o = out.data() + static_cast<std::size_t>(y) * M;
+#pragma omp simd
+      for (int x = 0; x < M; ++x) o[x] = a0[x] * bse[x] - ae[x] * bs[x];
+    }
+  }
+};
+
 template <int M>
 void asymmetry_products_for(std::span<const float> a, std::span<const float> b, int m_runtime,
                             int sx, int sy, int ex, int ey, std::span<float> out) {
   const int m = M > 0 ? M : m_runtime;
   const auto wrap = [m](int k) { return ((k % m) + m) % m; };
+  if constexpr (M > 0) {
+    PeriodicWindows<M>(a, b).products(sx, sy, ex, ey, out);
+    return;
+  }
   for (int y = 0; y < m; ++y) {
     const float* a0 = a.data() + static_cast<std::size_t>(y) * m;
     const float* ae = a.data() + static_cast<std::size_t>(wrap(y + ey)) * m;
@@ -162,10 +200,21 @@ AsymmetryVariance asymmetry_variance(std::span<const float> a, std::span<const f
     scratch.resize(static_cast<std::size_t>(m) * (m + m / 2 + 1));
   }
   AsymmetryVariance out;
-  asymmetry_products(a, b, m, sx, sy, 1, 0, products);
-  out.x = lag_window_variance(products, m, lag_x, scratch);
-  asymmetry_products(a, b, m, sx, sy, 0, 1, products);
-  out.y = lag_window_variance(products, m, lag_y, scratch);
+  with_window_side(m, [&](auto side) {
+    constexpr int M = decltype(side)::value;
+    if constexpr (M > 0) {  // the periodic rows made once for both directions
+      const PeriodicWindows<M> periodic(a, b);
+      periodic.products(sx, sy, 1, 0, products);
+      out.x = lag_window_variance(products, m, lag_x, scratch);
+      periodic.products(sx, sy, 0, 1, products);
+      out.y = lag_window_variance(products, m, lag_y, scratch);
+    } else {
+      asymmetry_products(a, b, m, sx, sy, 1, 0, products);
+      out.x = lag_window_variance(products, m, lag_x, scratch);
+      asymmetry_products(a, b, m, sx, sy, 0, 1, products);
+      out.y = lag_window_variance(products, m, lag_y, scratch);
+    }
+  });
   return out;
 }
 
