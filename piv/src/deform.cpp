@@ -311,30 +311,40 @@ struct PredictorRows {
     }
   }
 
-  // u(x), v(x) of row y, halved and signed: A is sampled at −d/2, B at +d/2.
-  void half_row(int y, int width, float* hu, float* hv) const {
+  // u(x), v(x) of row y, halved and signed: A is sampled at −d/2, B at +d/2. The same bilinear
+  // interpolation as PredictorField: first down the columns at the nodes of the row (nu, nv:
+  // nx values each), then along the row in runs of pixels between the same two nodes, with no
+  // gathers (per-pixel gathers over doubles were a fifth of the deformation).
+  void half_row(int y, int width, float* hu, float* hv, float* nu, float* nv) const {
     const Grid2D& g = field->grid;
     int j0 = 0;
-    float ty = 0.0f;
+    double ty = 0.0;
     if (g.ny > 1) {
       const double fy = std::clamp((y - g.y0) / g.dy, 0.0, static_cast<double>(g.ny - 1));
       j0 = std::min(static_cast<int>(fy), g.ny - 2);
-      ty = static_cast<float>(fy - j0);
+      ty = fy - j0;
     }
     const int j1 = g.ny > 1 ? j0 + 1 : j0;
     const double* u0 = field->u.data() + g.index(0, j0);
     const double* u1 = field->u.data() + g.index(0, j1);
     const double* v0 = field->v.data() + g.index(0, j0);
     const double* v1 = field->v.data() + g.index(0, j1);
-    for (int x = 0; x < width; ++x) {
+    for (int i = 0; i < g.nx; ++i) {
+      nu[i] = static_cast<float>(0.5 * ((1 - ty) * u0[i] + ty * u1[i]));
+      nv[i] = static_cast<float>(0.5 * ((1 - ty) * v0[i] + ty * v1[i]));
+    }
+    for (int x = 0; x < width;) {
       const int a = i0[x], b = a + nx_step;
-      const float t = tx[x];
-      const float ut = static_cast<float>((1 - t) * u0[a] + t * u0[b]);
-      const float ub = static_cast<float>((1 - t) * u1[a] + t * u1[b]);
-      const float vt = static_cast<float>((1 - t) * v0[a] + t * v0[b]);
-      const float vb = static_cast<float>((1 - t) * v1[a] + t * v1[b]);
-      hu[x] = 0.5f * ((1 - ty) * ut + ty * ub);
-      hv[x] = 0.5f * ((1 - ty) * vt + ty * vb);
+      int end = x + 1;
+      while (end < width && i0[end] == a) ++end;
+      const float ua = nu[a], ub = nu[b], va = nv[a], vb = nv[b];
+      const float* t = tx.data();
+#pragma omp simd
+      for (int k = x; k < end; ++k) {
+        hu[k] = (1 - t[k]) * ua + t[k] * ub;
+        hv[k] = (1 - t[k]) * va + t[k] * vb;
+      }
+      x = end;
     }
   }
 };
@@ -437,9 +447,11 @@ void deform_symmetric(const ResamplingImage& a, const ResamplingImage& b,
   {
     RowScratch scratch(w, k);
     std::vector<float> hu(static_cast<std::size_t>(w)), hv(static_cast<std::size_t>(w));
+    std::vector<float> nu(static_cast<std::size_t>(predictor.grid.nx));
+    std::vector<float> nv(static_cast<std::size_t>(predictor.grid.nx));
 #pragma omp for schedule(static)
     for (int y = 0; y < h; ++y) {
-      rows.half_row(y, w, hu.data(), hv.data());
+      rows.half_row(y, w, hu.data(), hv.data(), nu.data(), nv.data());
       const std::size_t row = static_cast<std::size_t>(y) * w;
       resample_row_any(a, y, -1.0f, hu.data(), hv.data(), out_a.data() + row, scratch);
       resample_row_any(b, y, +1.0f, hu.data(), hv.data(), out_b.data() + row, scratch);
