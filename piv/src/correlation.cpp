@@ -252,13 +252,18 @@ CorrelationPeak find_correlation_peak(std::span<const float> plane, int size, in
   thread_local std::vector<float> keep;
   if (keep.size() < static_cast<std::size_t>(m)) keep.resize(static_cast<std::size_t>(m));
   float* const outside = keep.data();  // 1 outside the first peak's columns, else 0
-  for (int ix = 0; ix < m; ++ix) outside[ix] = std::abs(to_shift(ix) - best_x) > 2 ? 1.0f : 0.0f;
+  // Distances around the plane: the storage wraps, so a peak at −N/2 + 1 neighbours N/2 − 1.
+  const auto apart = [m](int a, int b) {
+    const int d = ((a - b) % m + m) % m;
+    return std::min(d, m - d);
+  };
+  for (int ix = 0; ix < m; ++ix) outside[ix] = apart(to_shift(ix), best_x) > 2 ? 1.0f : 0.0f;
   float second = 0.0f;
   for (int iy = 0; iy < m; ++iy) {
     const float* row = plane.data() + static_cast<std::size_t>(iy) * m;
     const float* up = plane.data() + static_cast<std::size_t>(iy == 0 ? m - 1 : iy - 1) * m;
     const float* down = plane.data() + static_cast<std::size_t>(iy == m - 1 ? 0 : iy + 1) * m;
-    const bool near_row = std::abs(to_shift(iy) - best_y) <= 2;
+    const bool near_row = apart(to_shift(iy), best_y) <= 2;
     const auto candidate = [&](int ix, float left, float right) {
       const float r = row[ix];
       // `&`, not `&&`: all loads unconditional, or the loop does not vectorise.

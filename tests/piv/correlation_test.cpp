@@ -48,6 +48,27 @@ TEST(Correlation, CircularIntegerShiftIsFoundExactly) {
   EXPECT_GT(peak.peak_ratio(), 2.0);
 }
 
+// The second peak excludes the 5×5 neighbourhood of the first around the plane's wrap: a peak
+// at sx = −7 of a 16 px plane and its own flank at sx = +7 (two pixels away across the edge)
+// are one peak, and the peak ratio is that of the next, separate maximum.
+TEST(Correlation, SecondPeakExcludesTheFirstsNeighboursAcrossTheWrap) {
+  constexpr int m = 16;
+  std::vector<float> plane(m * m, 0.0f);
+  const auto at = [&](int sx, int sy) -> float& {
+    return plane[static_cast<std::size_t>((sy + m) % m) * m + (sx + m) % m];
+  };
+  at(-7, 0) = 1.0f;
+  at(-8, 0) = 0.3f;  // the peak's flanks, a Gaussian fit's samples
+  at(-6, 0) = 0.3f;
+  at(7, 0) = 0.4f;  // a local maximum two pixels from the peak, across the wrap
+  at(0, 5) = 0.2f;  // the true second peak
+  const CorrelationPeak peak =
+      find_correlation_peak(plane, m, m, CorrelationMode::circular, 1.0, true);
+  ASSERT_TRUE(peak.found);
+  EXPECT_EQ(peak.sx, -7);
+  EXPECT_FLOAT_EQ(peak.second, 0.2f);
+}
+
 TEST(Correlation, PeakOnThePlaneBorderIsInvalidNotClamped) {
   constexpr int n = 16;
   const auto img = particles(n, 2);
