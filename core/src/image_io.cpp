@@ -138,13 +138,19 @@ Image decode_page(const std::filesystem::path& path, int page) {
   throw_unrecognised(path);
 }
 
-Image read_page(const std::filesystem::path& path, int page) {
-  require_readable_file(path);
+// The codecs cap sizes, but the machine may have less memory than the cap.
+template <class F>
+auto out_of_memory_is_a_user_error(const std::filesystem::path& path, F&& decode) {
   try {
-    return decode_page(path, page);
-  } catch (const std::bad_alloc&) {  // the codecs cap sizes, but the machine may have less
+    return decode();
+  } catch (const std::bad_alloc&) {
     throw UserError("image too large to decode (out of memory)", path.string());
   }
+}
+
+Image read_page(const std::filesystem::path& path, int page) {
+  require_readable_file(path);
+  return out_of_memory_is_a_user_error(path, [&] { return decode_page(path, page); });
 }
 
 std::size_t page_count(const std::filesystem::path& path) {
@@ -174,7 +180,9 @@ Image read_image(const std::filesystem::path& path) {
 
 std::vector<Image> read_image_pages(const std::filesystem::path& path) {
   require_readable_file(path);
-  if (format_of(path) == ImageFormat::tiff) return codecs::read_tiff_pages(path);
+  if (format_of(path) == ImageFormat::tiff) {
+    return out_of_memory_is_a_user_error(path, [&] { return codecs::read_tiff_pages(path); });
+  }
   return {read_image(path)};
 }
 

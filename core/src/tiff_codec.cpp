@@ -87,7 +87,8 @@ TiffLayout layout_of(TIFF* tif, const std::string& name) {
   std::uint16_t compression = COMPRESSION_NONE;
   TIFFGetFieldDefaulted(tif, TIFFTAG_COMPRESSION, &compression);
   const double file_bytes = static_cast<double>(TIFFGetSizeProc(tif)(TIFFClientdata(tif)));
-  require_plausible_size(l.width, l.height, std::max(1.0, l.samples * l.bits / 8.0), file_bytes,
+  // The samples' own size (1/8 byte a pixel for bilevel), which an uncompressed file holds.
+  require_plausible_size(l.width, l.height, l.samples * l.bits / 8.0, file_bytes,
                          compression == COMPRESSION_NONE ? 1.0 : 0.0, "TIFF", name);
   TIFFGetFieldDefaulted(tif, TIFFTAG_SAMPLEFORMAT, &l.format);
   TIFFGetFieldDefaulted(tif, TIFFTAG_PLANARCONFIG, &l.planar);

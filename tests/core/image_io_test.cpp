@@ -267,6 +267,14 @@ TEST(ImageIo, TiledPlanarMinIsWhiteAndBilevelTiffsAreRead) {
   }
   write_tiff_with(dir / "bilevel.tif", 1, 1, PHOTOMETRIC_MINISBLACK, PLANARCONFIG_CONTIG, false,
                   bits, w, h);
+  // A large uncompressed bilevel page holds an eighth of a byte a pixel: not implausibly small.
+  const std::uint32_t big_w = 4096, big_h = 2048;
+  std::vector<unsigned char> big_bits(big_w / 8 * big_h, 0x0f);
+  write_tiff_with(dir / "big_bilevel.tif", 1, 1, PHOTOMETRIC_MINISBLACK, PLANARCONFIG_CONTIG, false,
+                  big_bits, big_w, big_h);
+  const Image big = read_image(dir / "big_bilevel.tif");
+  EXPECT_EQ(big.at<std::uint8_t>(4095, 2047), 255);
+  EXPECT_EQ(big.at<std::uint8_t>(4088, 2047), 0);
   const Image tiled = read_image(dir / "tiled.tif");
   const Image white = read_image(dir / "white.tif");
   const Image planar = read_image(dir / "planar.tif");
