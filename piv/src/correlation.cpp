@@ -45,43 +45,53 @@ CorrelationPlan::CorrelationPlan(int window, CorrelationMode mode)
     // every run, so results do not depend on timing noise.
     forward_ = fftwf_plan_dft_2d(size_, size_, packed, packed_out, FFTW_FORWARD, FFTW_ESTIMATE);
     inverse_ = fftwf_plan_dft_c2r_2d(size_, size_, spectrum, real, FFTW_ESTIMATE);
+    inverse_pair_ =
+        fftwf_plan_dft_2d(size_, size_, packed, packed_out, FFTW_BACKWARD, FFTW_ESTIMATE);
   }
   fftwf_free(packed_out);
   fftwf_free(packed);
   fftwf_free(spectrum);
   fftwf_free(real);
-  CHUTELAB_ASSERT(forward_ != nullptr && inverse_ != nullptr);
+  CHUTELAB_ASSERT(forward_ != nullptr && inverse_ != nullptr && inverse_pair_ != nullptr);
 }
 
 CorrelationPlan::~CorrelationPlan() {
   std::lock_guard lock(planner_mutex());
   fftwf_destroy_plan(static_cast<fftwf_plan>(forward_));
   fftwf_destroy_plan(static_cast<fftwf_plan>(inverse_));
+  fftwf_destroy_plan(static_cast<fftwf_plan>(inverse_pair_));
 }
 
 Correlator::Correlator(const CorrelationPlan& plan) : plan_(&plan) {
   const std::size_t m = static_cast<std::size_t>(plan.size());
   const std::size_t nc = m * (m / 2 + 1);
-  staging_a_ = alloc_floats(n2());
-  staging_b_ = alloc_floats(n2());
-  real_a_ = alloc_floats(m * m);
-  real_b_ = alloc_floats(m * m);
-  plane_ = alloc_floats(m * m);
+  for (Slot& s : slot_) {
+    s.staging_a = alloc_floats(n2());
+    s.staging_b = alloc_floats(n2());
+    s.real_a = alloc_floats(m * m);
+    s.real_b = alloc_floats(m * m);
+    s.plane = alloc_floats(m * m);
+    s.spectrum = fftwf_malloc(m * m * sizeof(fftwf_complex));
+    if (!s.spectrum) throw std::bad_alloc();
+    // The zero padding of linear correlation is written once and never touched again.
+    std::fill(s.real_a, s.real_a + m * m, 0.0f);
+    std::fill(s.real_b, s.real_b + m * m, 0.0f);
+  }
   packed_ = fftwf_malloc(m * m * sizeof(fftwf_complex));
-  spectrum_ = fftwf_malloc(m * m * sizeof(fftwf_complex));
   cross_ = fftwf_malloc(nc * sizeof(fftwf_complex));
-  if (!packed_ || !spectrum_ || !cross_) throw std::bad_alloc();
-  // The zero padding of linear correlation is written once and never touched again.
-  std::fill(real_a_, real_a_ + m * m, 0.0f);
-  std::fill(real_b_, real_b_ + m * m, 0.0f);
+  cross_two_ = fftwf_malloc(m * m * sizeof(fftwf_complex));
+  if (!packed_ || !cross_ || !cross_two_) throw std::bad_alloc();
 }
 
 Correlator::~Correlator() {
-  for (void* p :
-       {static_cast<void*>(staging_a_), static_cast<void*>(staging_b_), static_cast<void*>(real_a_),
-        static_cast<void*>(real_b_), static_cast<void*>(plane_), packed_, spectrum_, cross_}) {
-    fftwf_free(p);
+  for (const Slot& s : slot_) {
+    for (void* p : {static_cast<void*>(s.staging_a), static_cast<void*>(s.staging_b),
+                    static_cast<void*>(s.real_a), static_cast<void*>(s.real_b),
+                    static_cast<void*>(s.plane), s.spectrum}) {
+      fftwf_free(p);
+    }
   }
+  for (void* p : {packed_, cross_, cross_two_}) fftwf_free(p);
 }
 
 namespace {
@@ -148,45 +158,99 @@ double load_mean_free(const float* window, std::span<const std::uint8_t> mask, i
 
 }  // namespace
 
-RawCorrelation Correlator::correlate(std::span<const std::uint8_t> mask) {
-  const int n = window();
-  const int m = size();
-  RawCorrelation out;
-  out.energy_a = load_mean_free(staging_a_, mask, n, m, real_a_);
-  out.energy_b = load_mean_free(staging_b_, mask, n, m, real_b_);
-  auto* z = static_cast<fftwf_complex*>(packed_);
-  auto* spectrum = static_cast<fftwf_complex*>(spectrum_);
-  auto* cross = static_cast<fftwf_complex*>(cross_);
-  const std::size_t m2 = static_cast<std::size_t>(m) * static_cast<std::size_t>(m);
-#pragma omp simd
-  for (std::size_t k = 0; k < m2; ++k) {
-    z[k][0] = real_a_[k];
-    z[k][1] = real_b_[k];
-  }
-  fftwf_execute_dft(static_cast<fftwf_plan>(plan_->forward_), z, spectrum);
-  // R(s) = Σ a(x) b(x + s)  ⇔  R̂ = conj(Â)·B̂ (header), on the half spectrum kx ≤ M/2 that the
-  // real inverse reads; FFTW leaves the factor M² to us, folded into −i/4.
-  const float quarter = 0.25f / static_cast<float>(m2);
-  const int half = m / 2 + 1;
-  const auto cross_at = [quarter](const fftwf_complex& z, const fftwf_complex& mirrored,
-                                  fftwf_complex& out) {
+namespace {
+
+// conj(Â)·B̂ at k from Z(k) and Z(−k) (header), with FFTW's factor M² folded into `quarter`.
+struct CrossAt {
+  float quarter;
+  void operator()(const fftwf_complex& z, const fftwf_complex& mirrored, float& re,
+                  float& im) const {
     const float zr = z[0], zi = z[1];
     const float wr = mirrored[0], wi = -mirrored[1];  // W = conj(Z(−k))
     const float sr = zr + wr, si = zi + wi, dr = zr - wr, di = zi - wi;
     const float qr = sr * dr + si * di, qi = sr * di - si * dr;  // conj(s)·d
-    out[0] = qi * quarter;                                       // −(i/4)·q
-    out[1] = -qr * quarter;
-  };
+    re = qi * quarter;                                           // −(i/4)·q
+    im = -qr * quarter;
+  }
+};
+
+}  // namespace
+
+RawCorrelation Correlator::forward(int s, std::span<const std::uint8_t> mask) {
+  const int n = window();
+  const int m = size();
+  Slot& slot = slot_[s];
+  RawCorrelation out;
+  out.energy_a = load_mean_free(slot.staging_a, mask, n, m, slot.real_a);
+  out.energy_b = load_mean_free(slot.staging_b, mask, n, m, slot.real_b);
+  auto* z = static_cast<fftwf_complex*>(packed_);
+  const std::size_t m2 = static_cast<std::size_t>(m) * static_cast<std::size_t>(m);
+#pragma omp simd
+  for (std::size_t k = 0; k < m2; ++k) {
+    z[k][0] = slot.real_a[k];
+    z[k][1] = slot.real_b[k];
+  }
+  fftwf_execute_dft(static_cast<fftwf_plan>(plan_->forward_), z,
+                    static_cast<fftwf_complex*>(slot.spectrum));
+  out.plane = {slot.plane, m2};
+  return out;
+}
+
+RawCorrelation Correlator::correlate(std::span<const std::uint8_t> mask) {
+  const RawCorrelation out = forward(0, mask);
+  const int m = size();
+  const auto* spectrum = static_cast<const fftwf_complex*>(slot_[0].spectrum);
+  auto* cross = static_cast<fftwf_complex*>(cross_);
+  // R(s) = Σ a(x) b(x + s)  ⇔  R̂ = conj(Â)·B̂ (header), on the half spectrum kx ≤ M/2 that the
+  // real inverse reads.
+  const CrossAt cross_at{0.25f / (static_cast<float>(m) * static_cast<float>(m))};
+  const int half = m / 2 + 1;
   for (int ky = 0; ky < m; ++ky) {
     const fftwf_complex* row = spectrum + static_cast<std::size_t>(ky) * m;
     const fftwf_complex* mirror = spectrum + static_cast<std::size_t>((m - ky) % m) * m;
-    fftwf_complex* out = cross + static_cast<std::size_t>(ky) * half;
-    cross_at(row[0], mirror[0], out[0]);  // −0 is 0; for kx ≥ 1, −kx is M − kx (no modulo)
+    fftwf_complex* o = cross + static_cast<std::size_t>(ky) * half;
+    cross_at(row[0], mirror[0], o[0][0], o[0][1]);  // −0 is 0; for kx ≥ 1, −kx is M − kx
 #pragma omp simd
-    for (int kx = 1; kx < half; ++kx) cross_at(row[kx], mirror[m - kx], out[kx]);
+    for (int kx = 1; kx < half; ++kx) cross_at(row[kx], mirror[m - kx], o[kx][0], o[kx][1]);
   }
-  fftwf_execute_dft_c2r(static_cast<fftwf_plan>(plan_->inverse_), cross, plane_);
-  out.plane = {plane_, static_cast<std::size_t>(m) * static_cast<std::size_t>(m)};
+  fftwf_execute_dft_c2r(static_cast<fftwf_plan>(plan_->inverse_), cross, slot_[0].plane);
+  return out;
+}
+
+std::array<RawCorrelation, 2> Correlator::correlate_two(std::span<const std::uint8_t> mask0,
+                                                        std::span<const std::uint8_t> mask1) {
+  const std::array<RawCorrelation, 2> out = {forward(0, mask0), forward(1, mask1)};
+  const int m = size();
+  const auto* z0 = static_cast<const fftwf_complex*>(slot_[0].spectrum);
+  const auto* z1 = static_cast<const fftwf_complex*>(slot_[1].spectrum);
+  auto* q = static_cast<fftwf_complex*>(cross_two_);
+  const CrossAt cross_at{0.25f / (static_cast<float>(m) * static_cast<float>(m))};
+  // Q = P₀ + i·P₁ on the whole M×M spectrum: (p0r − p1i) + i·(p0i + p1r).
+  const auto both_at = [&](std::size_t at, std::size_t mirrored, fftwf_complex& o) {
+    float p0r, p0i, p1r, p1i;
+    cross_at(z0[at], z0[mirrored], p0r, p0i);
+    cross_at(z1[at], z1[mirrored], p1r, p1i);
+    o[0] = p0r - p1i;
+    o[1] = p0i + p1r;
+  };
+  for (int ky = 0; ky < m; ++ky) {
+    const std::size_t row = static_cast<std::size_t>(ky) * m;
+    const std::size_t mirror = static_cast<std::size_t>((m - ky) % m) * m;
+    both_at(row, mirror, q[row]);
+#pragma omp simd
+    for (int kx = 1; kx < m; ++kx) both_at(row + kx, mirror + (m - kx), q[row + kx]);
+  }
+  // Out of place, as planned: the forward transform's input buffer is free again.
+  auto* r = static_cast<fftwf_complex*>(packed_);
+  fftwf_execute_dft(static_cast<fftwf_plan>(plan_->inverse_pair_), q, r);
+  const std::size_t m2 = static_cast<std::size_t>(m) * static_cast<std::size_t>(m);
+  float* const r0 = slot_[0].plane;
+  float* const r1 = slot_[1].plane;
+#pragma omp simd
+  for (std::size_t k = 0; k < m2; ++k) {
+    r0[k] = r[k][0];
+    r1[k] = r[k][1];
+  }
   return out;
 }
 

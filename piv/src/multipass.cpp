@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -30,7 +31,7 @@ struct PivProcessor::Pass {
 
 struct PivWorkspace::Impl {
   std::vector<std::vector<std::unique_ptr<Correlator>>> correlators;  // [thread][pass]
-  std::vector<std::vector<std::uint8_t>> window_masks;                // [thread], N×N
+  std::vector<std::vector<std::uint8_t>> window_masks;                // [thread], 2 × N×N
   ResamplingImage resample_a, resample_b;
   std::vector<float> warped_a, warped_b;
 };
@@ -159,12 +160,12 @@ struct PassOutput {
 
 // The uncertainty of one window's vector by the chosen method.
 VectorUncertainty window_uncertainty(const UncertaintyOptions& options, const CorrelationPeak& peak,
-                                     const Correlator& corr) {
+                                     const Correlator& corr, int slot = 0) {
   if (options.method == UncertaintyMethod::peak_ratio) {
     const double sigma = peak_ratio_uncertainty(peak.peak_ratio());
     return {sigma, sigma};
   }
-  return correlation_statistics(corr.mean_free_a(), corr.mean_free_b(), corr.size(), peak,
+  return correlation_statistics(corr.mean_free_a(slot), corr.mean_free_b(slot), corr.size(), peak,
                                 options.lag_per_width);
 }
 
@@ -341,7 +342,7 @@ PivWorkspace PivProcessor::make_workspace() const {
     for (const Pass& pass : passes_) {
       ws.impl_->correlators[t].push_back(std::make_unique<Correlator>(*pass.plan));
     }
-    ws.impl_->window_masks[t].resize(static_cast<std::size_t>(largest) * largest);
+    ws.impl_->window_masks[t].resize(2 * static_cast<std::size_t>(largest) * largest);
   }
   const std::size_t pixels = static_cast<std::size_t>(width_) * height_;
   ws.impl_->warped_a.resize(pixels);
@@ -414,30 +415,57 @@ PivField PivProcessor::process_pair(std::span<const float> a, std::span<const fl
     const bool want_sigma = wants_uncertainty(run);
     const PredictorField predictor(dense);
 
-#pragma omp parallel for schedule(dynamic, 16) if (parallel) num_threads(threads)
-    for (std::size_t k = 0; k < g.size(); ++k) {
-      if (masked_nodes[k]) {
-        out.mark_masked(k);
-        continue;
-      }
+    // Neighbours along a row two at a time, (2i, j) and (2i + 1, j), so that their planes share
+    // one inverse transform (correlation.hpp); a lone node (masked partner, odd row) is
+    // correlated alone. Pairs follow the grid, not threads or masks far away, so a vector
+    // depends on neither the thread count nor a mask more than one node off.
+    const int row_pairs = (g.nx + 1) / 2;
+    const std::size_t node_pairs = static_cast<std::size_t>(row_pairs) * g.ny;
+#pragma omp parallel for schedule(dynamic, 8) if (parallel) num_threads(threads)
+    for (std::size_t pair = 0; pair < node_pairs; ++pair) {
       const int t = parallel ? omp_get_thread_num() : 0;
       Correlator& corr = *ws.correlators[t][p];
-      const int i = static_cast<int>(k % g.nx), j = static_cast<int>(k / g.nx);
-      double pu = 0.0, pv = 0.0;
-      if (have_predictor) predictor.at(g.x(i), g.y(j), pu, pv);
-      const WindowPlacement w =
-          place_windows(window_origin(g.x(i), n), window_origin(g.y(j), n), pu, pv, deformed);
-      fill_window(fa, width_, height_, w.ax, w.ay, n, corr.window_a().data());
-      fill_window(fb, width_, height_, w.bx, w.by, n, corr.window_b().data());
-      std::uint8_t* wm = ws.window_masks[t].data();
-      const bool partial = fill_window_mask(mask, width_, height_, w.ax, w.ay, n, wm);
-      const RawCorrelation raw = corr.correlate(
-          partial ? std::span<const std::uint8_t>(wm, static_cast<std::size_t>(n) * n)
-                  : std::span<const std::uint8_t>());
-      const CorrelationPeak peak = out.record(k, w, raw.plane, corr.size(), n, options_.correlation,
-                                              raw.energy_a, raw.energy_b, want_second);
-      if (peak.found && want_sigma) {
-        out.set_uncertainty(k, window_uncertainty(options_.uncertainty, peak, corr));
+      const int j = static_cast<int>(pair / row_pairs);
+      const int i0 = 2 * static_cast<int>(pair % row_pairs);
+      std::size_t nodes[2];
+      WindowPlacement placed[2];
+      std::span<const std::uint8_t> masks[2];
+      int count = 0;
+      for (int i = i0; i < std::min(i0 + 2, g.nx); ++i) {
+        const std::size_t k = g.index(i, j);
+        if (masked_nodes[k]) {
+          out.mark_masked(k);
+          continue;
+        }
+        double pu = 0.0, pv = 0.0;
+        if (have_predictor) predictor.at(g.x(i), g.y(j), pu, pv);
+        const WindowPlacement w =
+            place_windows(window_origin(g.x(i), n), window_origin(g.y(j), n), pu, pv, deformed);
+        fill_window(fa, width_, height_, w.ax, w.ay, n, corr.window_a(count).data());
+        fill_window(fb, width_, height_, w.bx, w.by, n, corr.window_b(count).data());
+        std::uint8_t* wm = ws.window_masks[t].data() +
+                           static_cast<std::size_t>(count) * static_cast<std::size_t>(n) * n;
+        const bool partial = fill_window_mask(mask, width_, height_, w.ax, w.ay, n, wm);
+        masks[count] = partial ? std::span<const std::uint8_t>(wm, static_cast<std::size_t>(n) * n)
+                               : std::span<const std::uint8_t>();
+        nodes[count] = k;
+        placed[count] = w;
+        ++count;
+      }
+      if (count == 0) continue;
+      std::array<RawCorrelation, 2> raw;
+      if (count == 2) {
+        raw = corr.correlate_two(masks[0], masks[1]);
+      } else {
+        raw[0] = corr.correlate(masks[0]);
+      }
+      for (int s = 0; s < count; ++s) {
+        const CorrelationPeak peak =
+            out.record(nodes[s], placed[s], raw[s].plane, corr.size(), n, options_.correlation,
+                       raw[s].energy_a, raw[s].energy_b, want_second);
+        if (peak.found && want_sigma) {
+          out.set_uncertainty(nodes[s], window_uncertainty(options_.uncertainty, peak, corr, s));
+        }
       }
     }
     if (finish_run(options_, run, static_cast<int>(passes_.size()), std::move(out), result, dense,

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "../support/particle_images.hpp"
@@ -67,6 +68,39 @@ TEST(Correlation, SecondPeakExcludesTheFirstsNeighboursAcrossTheWrap) {
   ASSERT_TRUE(peak.found);
   EXPECT_EQ(peak.sx, -7);
   EXPECT_FLOAT_EQ(peak.second, 0.2f);
+}
+
+// Two nodes through one complex inverse: each plane is what a node correlated alone gives, to
+// float rounding, and each slot keeps its own mean-free windows for the uncertainty.
+TEST(Correlation, TwoNodesSharingAnInverseMatchEachAlone) {
+  for (const int n : {16, 32}) {
+    const auto img = particles(2 * n, 5);
+    const CorrelationPlan plan(n, CorrelationMode::circular);
+    Correlator two(plan), one(plan);
+    cut(img, 2 * n, 0, 0, n, two.window_a(0));
+    cut(img, 2 * n, 2 * n - 3, 1, n, two.window_b(0));  // shift (3, −1)
+    cut(img, 2 * n, n, 3, n, two.window_a(1));
+    cut(img, 2 * n, n + 2, 3 + 2 * n - 4, n, two.window_b(1));  // shift (−2, 4)
+    std::vector<std::uint8_t> mask(static_cast<std::size_t>(n) * n, 0);
+    for (int x = 0; x < n / 4; ++x) mask[static_cast<std::size_t>(x)] = 1;  // slot 1 partly masked
+    const auto both = two.correlate_two({}, mask);
+    for (int s = 0; s < 2; ++s) {
+      std::copy(two.window_a(s).begin(), two.window_a(s).end(), one.window_a().begin());
+      std::copy(two.window_b(s).begin(), two.window_b(s).end(), one.window_b().begin());
+      const RawCorrelation alone =
+          one.correlate(s == 0 ? std::span<const std::uint8_t>() : std::span(mask));
+      EXPECT_EQ(both[s].energy_a, alone.energy_a);
+      EXPECT_EQ(both[s].energy_b, alone.energy_b);
+      const float peak = *std::max_element(alone.plane.begin(), alone.plane.end());
+      for (std::size_t k = 0; k < alone.plane.size(); ++k) {
+        ASSERT_NEAR(both[s].plane[k], alone.plane[k], 1e-5 * peak) << "n " << n << " slot " << s;
+      }
+      for (std::size_t k = 0; k < alone.plane.size(); ++k) {
+        ASSERT_EQ(two.mean_free_a(s)[k], one.mean_free_a()[k]);
+        ASSERT_EQ(two.mean_free_b(s)[k], one.mean_free_b()[k]);
+      }
+    }
+  }
 }
 
 TEST(Correlation, PeakOnThePlaneBorderIsInvalidNotClamped) {

@@ -10,6 +10,10 @@
 // against 0.3 µs for each real one (0.9 against 1.26 µs at 32 × 32; bench/piv_bench). The
 // rounding error then scales with the larger window's energy: ~1e-5 of a coefficient when one
 // window has 1e-6 of the other's energy (a nearly flat window), 1e-7 for like windows.
+//
+// Two window pairs (two nodes) also share one inverse: their planes are real, so the complex
+// inverse of P₀ + i·P₁ is R₀ + i·R₁. One complex 16 × 16 inverse takes 0.28 µs against 0.37 µs
+// for each real one.
 
 #include <array>
 #include <cstdint>
@@ -36,8 +40,9 @@ class CorrelationPlan {
   int window_;
   int size_;
   CorrelationMode mode_;
-  void* forward_ = nullptr;  // fftwf_plan: complex M×M, both windows at once
-  void* inverse_ = nullptr;  // fftwf_plan: the half spectrum M×(M/2+1) to the real plane
+  void* forward_ = nullptr;       // fftwf_plan: complex M×M, both windows at once
+  void* inverse_ = nullptr;       // fftwf_plan: the half spectrum M×(M/2+1) to the real plane
+  void* inverse_pair_ = nullptr;  // fftwf_plan: complex M×M backward, two planes at once
 };
 
 // The raw correlation of one window pair: plane R(s) = Σ a'(x)·b'(x + s) of the mean-free
@@ -57,19 +62,26 @@ class Correlator {
 
   int window() const { return plan_->window(); }
   int size() const { return plan_->size(); }
-  // N×N staging buffers the caller fills with the two windows, row-major.
-  std::span<float> window_a() { return {staging_a_, n2()}; }
-  std::span<float> window_b() { return {staging_b_, n2()}; }
+  // N×N staging buffers the caller fills with the two windows, row-major; slot 1 is the second
+  // pair of correlate_two().
+  std::span<float> window_a(int slot = 0) { return {slot_[slot].staging_a, n2()}; }
+  std::span<float> window_b(int slot = 0) { return {slot_[slot].staging_b, n2()}; }
 
   // Subtracts each window's mean over its unmasked pixels (eq. 2.3), zeroes masked pixels
-  // (mask: N×N, nonzero = excluded, or empty) and correlates. The plane stays valid until the
-  // next call.
+  // (mask: N×N, nonzero = excluded, or empty) and correlates slot 0. The plane stays valid
+  // until the next call.
   RawCorrelation correlate(std::span<const std::uint8_t> mask = {});
 
-  // The mean-free, masked windows of the last correlate(), M×M with the window in the top-left
-  // and zeros elsewhere: the pixel products the correlation-statistics uncertainty is built from.
-  std::span<const float> mean_free_a() const { return {real_a_, m2()}; }
-  std::span<const float> mean_free_b() const { return {real_b_, m2()}; }
+  // The same for both slots, sharing one inverse transform (header). Each plane equals what
+  // correlate() gives for its slot to within float rounding (~1e-7 of the peak).
+  std::array<RawCorrelation, 2> correlate_two(std::span<const std::uint8_t> mask0,
+                                              std::span<const std::uint8_t> mask1);
+
+  // The mean-free, masked windows of a slot's last correlation, M×M with the window in the
+  // top-left and zeros elsewhere: the pixel products the correlation-statistics uncertainty is
+  // built from.
+  std::span<const float> mean_free_a(int slot = 0) const { return {slot_[slot].real_a, m2()}; }
+  std::span<const float> mean_free_b(int slot = 0) const { return {slot_[slot].real_b, m2()}; }
 
  private:
   std::size_t n2() const {
@@ -78,15 +90,23 @@ class Correlator {
   std::size_t m2() const {
     return static_cast<std::size_t>(size()) * static_cast<std::size_t>(size());
   }
+  // Mean-free windows and the transform Z of a + i·b, per slot.
+  struct Slot {
+    float* staging_a = nullptr;
+    float* staging_b = nullptr;
+    float* real_a = nullptr;  // M×M mean-free windows
+    float* real_b = nullptr;
+    void* spectrum = nullptr;  // fftwf_complex M×M: Z
+    float* plane = nullptr;    // M×M
+  };
+  // Loads slot s's windows mean-free and transforms them; returns their energies.
+  RawCorrelation forward(int s, std::span<const std::uint8_t> mask);
+
   const CorrelationPlan* plan_;
-  float* staging_a_ = nullptr;
-  float* staging_b_ = nullptr;
-  float* real_a_ = nullptr;  // M×M mean-free windows
-  float* real_b_ = nullptr;
-  void* packed_ = nullptr;    // fftwf_complex M×M: a + i·b, the forward transform's input
-  void* spectrum_ = nullptr;  // fftwf_complex M×M: its transform Z
-  void* cross_ = nullptr;     // fftwf_complex M×(M/2+1): conj(Â)·B̂, the inverse's input
-  float* plane_ = nullptr;    // M×M
+  Slot slot_[2];
+  void* packed_ = nullptr;     // fftwf_complex M×M: a + i·b, the forward transform's input
+  void* cross_ = nullptr;      // fftwf_complex M×(M/2+1): conj(Â)·B̂, the real inverse's input
+  void* cross_two_ = nullptr;  // fftwf_complex M×M: P₀ + i·P₁ (R₀ + i·R₁ goes to packed_)
 };
 
 // The highest correlation peak with its sub-pixel position and the second-highest peak.
