@@ -20,7 +20,7 @@ chutelab_target_settings(ptv_bench)
 target_compile_definitions(ptv_bench PRIVATE CHUTELAB_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 
 # Not a benchmark: the fit of the peak-ratio uncertainty model (docs/piv_uncertainty.md).
-add_executable(piv_peak_ratio_fit piv_peak_ratio_fit.cpp)
-target_link_libraries(piv_peak_ratio_fit PRIVATE chutelab::piv Ceres::ceres)
-chutelab_target_settings(piv_peak_ratio_fit)
-target_compile_options(piv_peak_ratio_fit PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-uninitialized>)
+add_executable(piv_uncertainty_fit piv_uncertainty_fit.cpp)
+target_link_libraries(piv_uncertainty_fit PRIVATE chutelab::piv Ceres::ceres)
+chutelab_target_settings(piv_uncertainty_fit)
+target_compile_options(piv_uncertainty_fit PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-uninitialized>)

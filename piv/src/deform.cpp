@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 #include "chutelab/core/error.hpp"
 
@@ -210,9 +211,16 @@ void prepare_resampling(std::span<const float> image, int width, int height, Int
   const auto at = [&](int x, int y) -> float& {
     return out.data[static_cast<std::size_t>(y + P) * stride + (x + P)];
   };
+  double sum = 0.0;
   for (int y = 0; y < height; ++y) {
-    std::copy_n(image.data() + static_cast<std::size_t>(y) * width, width, &at(0, y));
+    const float* src = image.data() + static_cast<std::size_t>(y) * width;
+    std::copy_n(src, width, &at(0, y));
+    float row_sum = 0.0f;
+#pragma omp simd reduction(+ : row_sum)
+    for (int x = 0; x < width; ++x) row_sum += src[x];
+    sum += row_sum;
   }
+  out.mean = static_cast<float>(sum / (static_cast<double>(width) * height));
   if (method != Interpolation::bicubic) {
     const int degree = method == Interpolation::bspline5 ? 5 : 3;
     prefilter_rows(&at(0, 0), width, height, stride, degree);
@@ -424,6 +432,51 @@ void resample_row(const ResamplingImage& img, int y, float sign, const float* hu
   }
 }
 
+// Where either frame's sample falls outside its frame, both pixels get their frame's mean and
+// are marked. A mirrored sample shows particle images that have no partner in the other frame
+// (they move the other way in the mirror), which at border windows acts like out-of-plane loss
+// on a strip |d|/2 wide: at a 2.3 px shift it made the outermost vectors 3.5× less accurate
+// than the rest, and their uncertainty 0.7× their error.
+bool sample_outside(float x, float hu, float xmax) {
+  return (x - hu < -0.5f) | (x + hu < -0.5f) | (x - hu > xmax + 0.5f) | (x + hu > xmax + 0.5f);
+}
+
+// Band widths of the outside pixels of some rows (OutsidePixels).
+struct OutsideBands {
+  int left = 0, right = 0, top = 0, bottom = 0;
+  void merge(const OutsideBands& o) {
+    left = std::max(left, o.left);
+    right = std::max(right, o.right);
+    top = std::max(top, o.top);
+    bottom = std::max(bottom, o.bottom);
+  }
+};
+
+void fill_outside_row(const ResamplingImage& a, const ResamplingImage& b, int y, const float* hu,
+                      const float* hv, float* out_a, float* out_b, std::uint8_t* mask,
+                      OutsideBands& bands) {
+  const int w = a.width, h = a.height;
+  const float xmax = static_cast<float>(w - 1), ymax = static_cast<float>(h - 1);
+  const float fy = static_cast<float>(y);
+  int left = 0, right = 0, rows = 0;
+#pragma omp simd reduction(max : left, right, rows)
+  for (int x = 0; x < w; ++x) {
+    const bool in_x = sample_outside(static_cast<float>(x), hu[x], xmax);
+    const bool in_y = sample_outside(fy, hv[x], ymax);
+    const bool outside = in_x | in_y;
+    out_a[x] = outside ? a.mean : out_a[x];
+    out_b[x] = outside ? b.mean : out_b[x];
+    mask[x] = outside ? 1 : 0;
+    left = std::max(left, in_x && 2 * x < w ? x + 1 : 0);
+    right = std::max(right, in_x && 2 * x >= w ? w - x : 0);
+    rows = std::max(rows, in_y ? 1 : 0);
+  }
+  bands.left = std::max(bands.left, left);
+  bands.right = std::max(bands.right, right);
+  if (rows != 0 && 2 * y < h) bands.top = std::max(bands.top, y + 1);
+  if (rows != 0 && 2 * y >= h) bands.bottom = std::max(bands.bottom, h - y);
+}
+
 void resample_row_any(const ResamplingImage& img, int y, float sign, const float* hu,
                       const float* hv, float* out, RowScratch& s) {
   if (img.method == Interpolation::bspline5) {
@@ -437,15 +490,19 @@ void resample_row_any(const ResamplingImage& img, int y, float sign, const float
 
 void deform_symmetric(const ResamplingImage& a, const ResamplingImage& b,
                       const VectorField2D& predictor, std::span<float> out_a,
-                      std::span<float> out_b) {
+                      std::span<float> out_b, OutsidePixels* outside) {
   const int w = a.width, h = a.height;
   CHUTELAB_ASSERT(b.width == w && b.height == h && b.method == a.method);
   CHUTELAB_ASSERT(out_a.size() == static_cast<std::size_t>(w) * h && out_b.size() == out_a.size());
   const PredictorRows rows(predictor, w);
   const int k = a.method == Interpolation::bspline5 ? 6 : 4;
+  if (outside) outside->mask.resize(out_a.size());
+  OutsideBands bands;
 #pragma omp parallel if (!omp_in_parallel())
   {
     RowScratch scratch(w, k);
+    std::vector<std::uint8_t> mask_row(outside ? 0 : static_cast<std::size_t>(w));
+    OutsideBands thread_bands;
     std::vector<float> hu(static_cast<std::size_t>(w)), hv(static_cast<std::size_t>(w));
     std::vector<float> nu(static_cast<std::size_t>(predictor.grid.nx));
     std::vector<float> nv(static_cast<std::size_t>(predictor.grid.nx));
@@ -455,7 +512,17 @@ void deform_symmetric(const ResamplingImage& a, const ResamplingImage& b,
       const std::size_t row = static_cast<std::size_t>(y) * w;
       resample_row_any(a, y, -1.0f, hu.data(), hv.data(), out_a.data() + row, scratch);
       resample_row_any(b, y, +1.0f, hu.data(), hv.data(), out_b.data() + row, scratch);
+      fill_outside_row(a, b, y, hu.data(), hv.data(), out_a.data() + row, out_b.data() + row,
+                       outside ? outside->mask.data() + row : mask_row.data(), thread_bands);
     }
+#pragma omp critical(chutelab_outside_bands)
+    bands.merge(thread_bands);
+  }
+  if (outside) {
+    outside->left = bands.left;
+    outside->right = bands.right;
+    outside->top = bands.top;
+    outside->bottom = bands.bottom;
   }
 }
 
@@ -469,6 +536,13 @@ void deform_symmetric_reference(const ResamplingImage& a, const ResamplingImage&
       double u = 0.0, v = 0.0;
       field.at(x, y, u, v);
       const std::size_t k = static_cast<std::size_t>(y) * w + x;
+      const float hu = static_cast<float>(0.5 * u), hv = static_cast<float>(0.5 * v);
+      if (sample_outside(static_cast<float>(x), hu, static_cast<float>(w - 1)) ||
+          sample_outside(static_cast<float>(y), hv, static_cast<float>(h - 1))) {
+        out_a[k] = a.mean;
+        out_b[k] = b.mean;
+        continue;
+      }
       out_a[k] = a.sample(x - 0.5 * u, y - 0.5 * v);
       out_b[k] = b.sample(x + 0.5 * u, y + 0.5 * v);
     }

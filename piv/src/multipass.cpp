@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <type_traits>
@@ -34,6 +35,7 @@ struct PivWorkspace::Impl {
   std::vector<std::vector<std::uint8_t>> window_masks;                // [thread], 2 × N×N
   ResamplingImage resample_a, resample_b;
   std::vector<float> warped_a, warped_b;
+  OutsidePixels outside;
 };
 
 PivWorkspace::PivWorkspace() : impl_(std::make_unique<Impl>()) {}
@@ -71,16 +73,19 @@ void fill_window(std::span<const float> image, int width, int height, int x0, in
   }
 }
 
-// Whether any pixel of the window is masked, and the window's pixel mask if so.
-bool fill_window_mask(const PixelMask& pixels, int width, int height, int x0, int y0, int n,
-                      std::uint8_t* out) {
-  if (pixels.empty()) return false;
+// Whether any pixel of the window is left out of its correlation, and the window's pixel mask
+// if so: masked pixels, and those a deformation sampled from outside a frame (deform.hpp).
+bool fill_window_mask(const PixelMask& pixels, const OutsidePixels* outside, int width, int height,
+                      int x0, int y0, int n, std::uint8_t* out) {
+  const bool near_border = outside && outside->touches(x0, y0, n, width, height);
+  if (pixels.empty() && !near_border) return false;
   bool any = false;
   for (int y = 0; y < n; ++y) {
-    const int sy = std::clamp(y0 + y, 0, height - 1);
+    const std::size_t sy = static_cast<std::size_t>(std::clamp(y0 + y, 0, height - 1));
     for (int x = 0; x < n; ++x) {
+      const std::size_t k = sy * width + std::clamp(x0 + x, 0, width - 1);
       const std::uint8_t m =
-          pixels[static_cast<std::size_t>(sy) * width + std::clamp(x0 + x, 0, width - 1)];
+          (pixels.empty() ? 0 : pixels[k]) | (near_border ? outside->mask[k] : 0);
       out[y * n + x] = m;
       any = any || m != 0;
     }
@@ -158,15 +163,19 @@ struct PassOutput {
   }
 };
 
-// The uncertainty of one window's vector by the chosen method.
+// The uncertainty of one window's vector by the chosen method. A self-aligned run's correlation
+// statistics get the fitted-displacement correction and the gain (PivProcessor::self_aligned).
 VectorUncertainty window_uncertainty(const UncertaintyOptions& options, const CorrelationPeak& peak,
-                                     const Correlator& corr, int slot = 0) {
+                                     const Correlator& corr, int slot, bool self_aligned) {
   if (options.method == UncertaintyMethod::peak_ratio) {
     const double sigma = peak_ratio_uncertainty(peak.peak_ratio());
     return {sigma, sigma};
   }
-  return correlation_statistics(corr.mean_free_a(slot), corr.mean_free_b(slot), corr.size(), peak,
-                                options.lag_per_width);
+  const VectorUncertainty raw =
+      correlation_statistics(corr.mean_free_a(slot), corr.mean_free_b(slot), corr.size(), peak,
+                             options.lag_per_width, self_aligned);
+  const double gain = self_aligned ? options.self_aligned_gain : 1.0;
+  return {gain * raw.u, gain * raw.v};
 }
 
 double max_change(const VectorField2D& before, const VectorField2D& after) {
@@ -202,58 +211,6 @@ bool finish_pass(const PivOptions& options, int run, int passes, PassOutput&& ou
   return false;
 }
 
-// The uncertainty of a repeat's vector (measured in docs/piv_uncertainty.md). A repeat deforms
-// by a predictor measured with the same windows, which aligns the frames to each window's own
-// noise: its asymmetry no longer shows all of that noise although the error stays. The first
-// run on the final grid (deformed by the coarser pass, or not deformed when every pass has the
-// final window) shows it in full, together with any error the repeats then remove as
-// displacement (an unresolved gradient, or the whole residual of an undeformed first run). So
-// a repeat's σ is that first σ less what the repeats changed, never below the repeat's own
-// statistics: σ² = max(σ₁² − (u − u₁)², σ_repeat²). A vector without a first σ (not valid in
-// that run) keeps σ_repeat, which runs low (about ⅔ of the error).
-struct FirstRunUncertainty {
-  FirstRunUncertainty(bool statistics, int run) : enabled(statistics), first_run(run) {}
-
-  bool enabled = false;  // correlation statistics only
-  int first_run = 0;     // the first run on the final grid
-  std::vector<double> u, v;
-  std::vector<float> sigma_u, sigma_v;
-
-  // Keeps the first run's vectors and σ (after its validation).
-  void keep(int run, const PivField& f) {
-    if (!enabled || run != first_run) return;
-    u = f.field.u;
-    v = f.field.v;
-    sigma_u = f.sigma_u;
-    sigma_v = f.sigma_v;
-  }
-
-  // Corrects a later run's σ before its validation.
-  void combine(int run, PassOutput& out) const {
-    if (!enabled || run <= first_run || sigma_u.size() != out.sigma_u.size()) return;
-    const auto one = [](double first, float sigma_first, double now, float& sigma) {
-      if (!std::isfinite(sigma_first) || !std::isfinite(first)) return;
-      const double change = now - first;
-      const double reduced = static_cast<double>(sigma_first) * sigma_first - change * change;
-      sigma = static_cast<float>(std::sqrt(std::max(reduced, static_cast<double>(sigma) * sigma)));
-    };
-    for (std::size_t k = 0; k < out.sigma_u.size(); ++k) {
-      if (!std::isfinite(out.sigma_u[k])) continue;
-      one(u[k], sigma_u[k], out.field.u[k], out.sigma_u[k]);
-      one(v[k], sigma_v[k], out.field.v[k], out.sigma_v[k]);
-    }
-  }
-};
-
-// finish_pass with the first run's uncertainty kept and applied to the runs after it.
-bool finish_run(const PivOptions& options, int run, int passes, PassOutput&& out, PivField& result,
-                VectorField2D& dense, FirstRunUncertainty& first_run) {
-  first_run.combine(run, out);
-  const bool done = finish_pass(options, run, passes, std::move(out), result, dense);
-  first_run.keep(run, result);
-  return done;
-}
-
 }  // namespace
 
 PivProcessor::PivProcessor(PivOptions options, int width, int height)
@@ -278,10 +235,11 @@ PivProcessor::PivProcessor(PivOptions options, int width, int height)
   }
   // The first of the trailing passes that share the final grid.
   const PassOptions& last = options_.passes.back();
-  uncertainty_run_ = static_cast<int>(options_.passes.size()) - 1;
-  while (uncertainty_run_ > 0 && options_.passes[uncertainty_run_ - 1].window == last.window &&
-         options_.passes[uncertainty_run_ - 1].overlap == last.overlap) {
-    --uncertainty_run_;
+  first_final_grid_run_ = static_cast<int>(options_.passes.size()) - 1;
+  while (first_final_grid_run_ > 0 &&
+         options_.passes[first_final_grid_run_ - 1].window == last.window &&
+         options_.passes[first_final_grid_run_ - 1].overlap == last.overlap) {
+    --first_final_grid_run_;
   }
 }
 
@@ -312,18 +270,15 @@ bool PivProcessor::wants_second_peak(int run) const {
   return options_.validation.min_peak_ratio > 1.0 || may_be_final(run);
 }
 
-// Correlation statistics: the first run on the final grid and every run that may be final
-// (FirstRunUncertainty). The peak ratio: the runs that may be final.
+// Either method: the runs that may be final.
 bool PivProcessor::wants_uncertainty(int run) const {
-  switch (options_.uncertainty.method) {
-    case UncertaintyMethod::off:
-      return false;
-    case UncertaintyMethod::peak_ratio:
-      return may_be_final(run);
-    case UncertaintyMethod::statistics:
-      break;
-  }
-  return run == uncertainty_run_ || (run > uncertainty_run_ && may_be_final(run));
+  return options_.uncertainty.method != UncertaintyMethod::off && may_be_final(run);
+}
+
+// A run after the first on the final grid is deformed by a predictor measured with its own
+// windows (docs/piv_uncertainty.md).
+bool PivProcessor::self_aligned(int run) const {
+  return run > first_final_grid_run_;
 }
 
 void PivProcessor::set_static_mask(PixelMask mask) {
@@ -381,8 +336,6 @@ PivField PivProcessor::process_pair(std::span<const float> a, std::span<const fl
   PivField result;
   VectorField2D dense;  // predictor of the coming pass
   bool have_predictor = false;
-  FirstRunUncertainty first_run(options_.uncertainty.method == UncertaintyMethod::statistics,
-                                uncertainty_run_);
   bool resampling_ready = false;
   for (int run = 0; run < total_runs(); ++run) {
     const std::size_t p = pass_index(run);
@@ -405,10 +358,11 @@ PivField PivProcessor::process_pair(std::span<const float> a, std::span<const fl
         }
         resampling_ready = true;
       }
-      deform_symmetric(ws.resample_a, ws.resample_b, dense, ws.warped_a, ws.warped_b);
+      deform_symmetric(ws.resample_a, ws.resample_b, dense, ws.warped_a, ws.warped_b, &ws.outside);
       fa = ws.warped_a;
       fb = ws.warped_b;
     }
+    const OutsidePixels* outside = deformed && ws.outside.any() ? &ws.outside : nullptr;
 
     const std::vector<std::uint8_t> masked_nodes = node_mask(mask, width_, g, n);
     PassOutput out(g);
@@ -445,7 +399,7 @@ PivField PivProcessor::process_pair(std::span<const float> a, std::span<const fl
         fill_window(fb, width_, height_, w.bx, w.by, n, corr.window_b(count).data());
         std::uint8_t* wm = ws.window_masks[t].data() +
                            static_cast<std::size_t>(count) * static_cast<std::size_t>(n) * n;
-        const bool partial = fill_window_mask(mask, width_, height_, w.ax, w.ay, n, wm);
+        const bool partial = fill_window_mask(mask, outside, width_, height_, w.ax, w.ay, n, wm);
         masks[count] = partial ? std::span<const std::uint8_t>(wm, static_cast<std::size_t>(n) * n)
                                : std::span<const std::uint8_t>();
         nodes[count] = k;
@@ -464,12 +418,13 @@ PivField PivProcessor::process_pair(std::span<const float> a, std::span<const fl
             out.record(nodes[s], placed[s], raw[s].plane, corr.size(), n, options_.correlation,
                        raw[s].energy_a, raw[s].energy_b, want_second);
         if (peak.found && want_sigma) {
-          out.set_uncertainty(nodes[s], window_uncertainty(options_.uncertainty, peak, corr, s));
+          out.set_uncertainty(
+              nodes[s], window_uncertainty(options_.uncertainty, peak, corr, s, self_aligned(run)));
         }
       }
     }
-    if (finish_run(options_, run, static_cast<int>(passes_.size()), std::move(out), result, dense,
-                   first_run)) {
+    if (finish_pass(options_, run, static_cast<int>(passes_.size()), std::move(out), result,
+                    dense)) {
       break;
     }
     have_predictor = true;
@@ -485,8 +440,6 @@ PivField PivProcessor::process_ensemble(std::size_t pairs, const PairLoader& loa
   PivField result;
   VectorField2D dense;
   bool have_predictor = false;
-  FirstRunUncertainty first_run(options_.uncertainty.method == UncertaintyMethod::statistics,
-                                uncertainty_run_);
   for (int run = 0; run < total_runs(); ++run) {
     const std::size_t p = pass_index(run);
     const Pass& pass = passes_[p];
@@ -521,6 +474,7 @@ PivField PivProcessor::process_ensemble(std::size_t pairs, const PairLoader& loa
       std::vector<std::uint8_t> wm(static_cast<std::size_t>(n) * n);
       std::vector<float> a, b, warped_a, warped_b;
       ResamplingImage ra, rb;
+      OutsidePixels outside;
 #pragma omp for schedule(static)
       for (std::size_t pair = 0; pair < pairs; ++pair) {
         errors.run(pair, [&] {
@@ -531,10 +485,11 @@ PivField PivProcessor::process_ensemble(std::size_t pairs, const PairLoader& loa
             prepare_resampling(b, width_, height_, options_.interpolation, rb);
             warped_a.resize(a.size());
             warped_b.resize(b.size());
-            deform_symmetric(ra, rb, dense, warped_a, warped_b);
+            deform_symmetric(ra, rb, dense, warped_a, warped_b, &outside);
             fa = warped_a;
             fb = warped_b;
           }
+          const OutsidePixels* out_pixels = deformed && outside.any() ? &outside : nullptr;
           for (std::size_t k = 0; k < g.size(); ++k) {
             if (masked_nodes[k]) continue;
             const int i = static_cast<int>(k % g.nx), j = static_cast<int>(k / g.nx);
@@ -544,7 +499,8 @@ PivField PivProcessor::process_ensemble(std::size_t pairs, const PairLoader& loa
                 place_windows(window_origin(g.x(i), n), window_origin(g.y(j), n), pu, pv, deformed);
             fill_window(fa, width_, height_, w.ax, w.ay, n, corr.window_a().data());
             fill_window(fb, width_, height_, w.bx, w.by, n, corr.window_b().data());
-            const bool partial = fill_window_mask(mask, width_, height_, w.ax, w.ay, n, wm.data());
+            const bool partial =
+                fill_window_mask(mask, out_pixels, width_, height_, w.ax, w.ay, n, wm.data());
             const RawCorrelation raw = corr.correlate(partial ? std::span<const std::uint8_t>(wm)
                                                               : std::span<const std::uint8_t>());
             float* sum = sums.data() + k * plane_size;
@@ -603,8 +559,8 @@ PivField PivProcessor::process_ensemble(std::size_t pairs, const PairLoader& loa
                 fit_sensitivity(peak.y_samples, lag_per_width).per_asymmetry * std::sqrt(var_y)});
       }
     }
-    if (finish_run(options_, run, static_cast<int>(passes_.size()), std::move(out), result, dense,
-                   first_run)) {
+    if (finish_pass(options_, run, static_cast<int>(passes_.size()), std::move(out), result,
+                    dense)) {
       break;
     }
     have_predictor = true;

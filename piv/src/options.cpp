@@ -73,6 +73,10 @@ std::optional<FieldError> PivOptions::validate() const {
   if (!(uncertainty.lag_per_width > 0.0 && uncertainty.lag_per_width <= 8.0)) {
     return field_error("uncertainty.lag_per_width", uncertainty.lag_per_width, "must be in (0, 8]");
   }
+  if (!(uncertainty.self_aligned_gain > 0.0 && uncertainty.self_aligned_gain <= 4.0)) {
+    return field_error("uncertainty.self_aligned_gain", uncertainty.self_aligned_gain,
+                       "must be in (0, 4]");
+  }
   return std::nullopt;
 }
 

@@ -67,6 +67,7 @@ std::string describe_options(const PivRunOptions& o) {
   line("clahe_clip", num(pre.clahe_clip));
   line("uncertainty", quote(std::string(to_string(o.piv.uncertainty.method))));
   line("uncertainty_lag_per_width", num(o.piv.uncertainty.lag_per_width));
+  line("uncertainty_self_aligned_gain", num(o.piv.uncertainty.self_aligned_gain));
   s += "\n[units]\n";
   line("dt_s", num(o.units.dt_s));
   line("m_per_px", num(o.units.m_per_px));

@@ -112,63 +112,130 @@ void asymmetry_products(std::span<const float> a, std::span<const float> b, int 
   });
 }
 
-// Bartlett weights make the quadratic form a sum of squared box sums: with boxes of side
-// b = lag + 1, Σₖ (Σ_{j ∈ box(k)} xⱼ)² counts each pair (i, j) b − |i − j| times per axis, so
-// Σᵢⱼ w(i − j) xᵢ xⱼ = Σₖ Sₖ² / b²: O(m² b) in whole-row vector loops.
+// Both lag windows are separable sums of box sums on the torus, O(m² b) in whole-row vector
+// loops, with boxes of side b ≤ m so that no lag counts twice around the window.
 namespace {
 
+// sums[k][i] = Σ of x over the b×b box with top-left (i, k), indices wrapping; each row of sums
+// has stride m + b − 1 for pass 2's shifted loads. Pass 1 is written whole before pass 2 reads
+// it: loads of just-stored, differently aligned data stall on store forwarding and once cost
+// half the time.
 template <int M>
-double lag_window_variance_for(std::span<const float> x, int m_runtime, int lag,
-                               std::span<float> scratch) {
+void box_sums(const float* x, int m_runtime, int b, float* cols, float* sums) {
   const int m = M > 0 ? M : m_runtime;
-  const int box = std::min(lag, (m - 1) / 2) + 1;  // never count a lag twice around the torus
-  const int stride = m + box - 1;                  // a row and its wrapped continuation
-  // Pass 1, box sums down the columns (wrapping), each row continued periodically by box − 1
-  // values. The whole pass is written before pass 2 reads it: loads of just-stored, differently
-  // aligned data stall on store forwarding and once cost half the time.
-  for (int k = 0; k < m; ++k) {
-    float* c = scratch.data() + static_cast<std::size_t>(k) * stride;
-    const float* first = x.data() + static_cast<std::size_t>(k) * m;
+  const int stride = m + b - 1;
+  for (int k = 0; k < m; ++k) {  // pass 1, down the columns
+    float* c = cols + static_cast<std::size_t>(k) * stride;
+    const float* first = x + static_cast<std::size_t>(k) * m;
 #pragma omp simd
     for (int i = 0; i < m; ++i) c[i] = first[i];
-    for (int d = 1; d < box; ++d) {
+    for (int d = 1; d < b; ++d) {
       const int r = k + d < m ? k + d : k + d - m;
-      const float* row = x.data() + static_cast<std::size_t>(r) * m;
+      const float* row = x + static_cast<std::size_t>(r) * m;
 #pragma omp simd
       for (int i = 0; i < m; ++i) c[i] += row[i];
     }
+    for (int j = 0; j + 1 < b; ++j) c[m + j] = c[j];
   }
-  for (int k = 0; k < m; ++k) {
-    float* c = scratch.data() + static_cast<std::size_t>(k) * stride;
-    for (int j = 0; j + 1 < box; ++j) c[m + j] = c[j];
-  }
-  // Pass 2, box sums along each row from shifted loads, squared and summed.
-  double total = 0.0;
-  float* const acc = scratch.data() + static_cast<std::size_t>(m) * stride;
-  for (int k = 0; k < m; ++k) {
-    const float* c = scratch.data() + static_cast<std::size_t>(k) * stride;
+  for (int k = 0; k < m; ++k) {  // pass 2, along the rows from shifted loads
+    const float* c = cols + static_cast<std::size_t>(k) * stride;
+    float* out = sums + static_cast<std::size_t>(k) * m;
 #pragma omp simd
-    for (int i = 0; i < m; ++i) acc[i] = c[i];
-    for (int d = 1; d < box; ++d) {
+    for (int i = 0; i < m; ++i) out[i] = c[i];
+    for (int d = 1; d < b; ++d) {
 #pragma omp simd
-      for (int i = 0; i < m; ++i) acc[i] += c[i + d];
+      for (int i = 0; i < m; ++i) out[i] += c[i + d];
     }
-    float row_total = 0.0f;
-#pragma omp simd reduction(+ : row_total)
-    for (int i = 0; i < m; ++i) row_total += acc[i] * acc[i];
-    total += row_total;
   }
-  return total / (static_cast<double>(box) * box);
+}
+
+// Bartlett weights w = (1 − |dx|/b)(1 − |dy|/b), b = lag + 1: each pair (i, j) lies in
+// b − |i − j| boxes per axis, so Σᵢⱼ w(i − j) xᵢ xⱼ = Σₖ Sₖ² / b², never negative.
+template <int M>
+double bartlett_for(std::span<const float> x, int m_runtime, int lag, std::span<float> scratch) {
+  const int m = M > 0 ? M : m_runtime;
+  const int b = std::min(lag, (m - 1) / 2) + 1;
+  const std::size_t m2 = static_cast<std::size_t>(m) * m;
+  float* sums = scratch.data();
+  box_sums<M>(x.data(), m, b, scratch.data() + m2, sums);
+  double total = 0.0;
+  for (int k = 0; k < m; ++k) {
+    const float* c = sums + static_cast<std::size_t>(k) * m;
+    float row = 0.0f;
+#pragma omp simd reduction(+ : row)
+    for (int i = 0; i < m; ++i) row += c[i] * c[i];
+    total += row;
+  }
+  return total / (static_cast<double>(b) * b);
+}
+
+// Flat weights out to lag L: Σᵢ xᵢ·Cᵢ with Cᵢ the sum over the (2L + 1)² box centred on i, which
+// is the box with top-left i − (L, L). The same boxes count the independent contributions: a
+// compact blob of products lies in (2L + 1)² of them with the same sum, so the participation
+// ratio (Σ C²)²/Σ C⁴ over (2L + 1)² is the number of blobs of equal weight.
+template <int M>
+LagWindowEstimate flat_top_for(std::span<const float> x, int m_runtime, int lag,
+                               std::span<float> scratch) {
+  const int m = M > 0 ? M : m_runtime;
+  const int L = std::min(lag, (m - 1) / 2);
+  const std::size_t m2 = static_cast<std::size_t>(m) * m;
+  float* sums = scratch.data();
+  box_sums<M>(x.data(), m, 2 * L + 1, scratch.data() + m2, sums);
+  double total = 0.0, square = 0.0, fourth = 0.0;
+  for (int k = 0; k < m; ++k) {
+    const float* xr = x.data() + static_cast<std::size_t>((k + L) % m) * m;
+    const float* c = sums + static_cast<std::size_t>(k) * m;
+    float row = 0.0f, row2 = 0.0f, row4 = 0.0f;
+    const int unwrapped = m - L;
+#pragma omp simd reduction(+ : row)
+    for (int i = 0; i < unwrapped; ++i) row += xr[i + L] * c[i];
+    for (int i = unwrapped; i < m; ++i) row += xr[i + L - m] * c[i];
+#pragma omp simd reduction(+ : row2, row4)
+    for (int i = 0; i < m; ++i) {
+      const float c2 = c[i] * c[i];
+      row2 += c2;
+      row4 += c2 * c2;
+    }
+    total += row;
+    square += row2;
+    fourth += row4;
+  }
+  const double box = (2.0 * L + 1.0) * (2.0 * L + 1.0);
+  return {total, fourth > 0.0 ? square * square / fourth / box : 0.0};
 }
 
 }  // namespace
 
-double lag_window_variance(std::span<const float> x, int m, int lag, std::span<float> scratch) {
+std::size_t lag_window_scratch(int m) {
+  return static_cast<std::size_t>(m) * m + static_cast<std::size_t>(m) * (2 * m - 1);
+}
+
+double bartlett_variance(std::span<const float> x, int m, int lag, std::span<float> scratch) {
   CHUTELAB_ASSERT(lag >= 0 && x.size() >= static_cast<std::size_t>(m) * m &&
-                  scratch.size() >= static_cast<std::size_t>(m) * (m + m / 2 + 1));
-  return with_window_side(m, [&](auto side) {
-    return lag_window_variance_for<decltype(side)::value>(x, m, lag, scratch);
-  });
+                  scratch.size() >= lag_window_scratch(m));
+  return with_window_side(
+      m, [&](auto side) { return bartlett_for<decltype(side)::value>(x, m, lag, scratch); });
+}
+
+LagWindowEstimate flat_top_variance(std::span<const float> x, int m, int lag,
+                                    std::span<float> scratch) {
+  CHUTELAB_ASSERT(lag >= 0 && x.size() >= static_cast<std::size_t>(m) * m &&
+                  scratch.size() >= lag_window_scratch(m));
+  return with_window_side(
+      m, [&](auto side) { return flat_top_for<decltype(side)::value>(x, m, lag, scratch); });
+}
+
+LagWindowEstimate lag_window_variance(std::span<const float> x, int m, int lag,
+                                      std::span<float> scratch) {
+  LagWindowEstimate out = flat_top_variance(x, m, lag, scratch);
+  const double tapered = bartlett_variance(x, m, lag, scratch);
+  if (out.variance < 0.25 * tapered) out.variance = tapered;
+  return out;
+}
+
+double fitted_dof_correction(double contributions) {
+  // Bessel's N/(N − 1), held at 1/0.3 where fewer than 1.43 contributions leave little to see.
+  return contributions / std::max(contributions - 1.0, 0.3 * contributions);
 }
 
 FitSensitivity fit_sensitivity(const std::array<double, 3>& s, double lag_per_width) {
@@ -192,27 +259,31 @@ FitSensitivity fit_sensitivity(const std::array<double, 3>& s, double lag_per_wi
 }
 
 AsymmetryVariance asymmetry_variance(std::span<const float> a, std::span<const float> b, int m,
-                                     int sx, int sy, int lag_x, int lag_y) {
+                                     int sx, int sy, int lag_x, int lag_y, bool self_aligned) {
   const std::size_t m2 = static_cast<std::size_t>(m) * m;
   thread_local std::vector<float> products, scratch;
   if (products.size() < m2) {
     products.resize(m2);
-    scratch.resize(static_cast<std::size_t>(m) * (m + m / 2 + 1));
+    scratch.resize(lag_window_scratch(m));
   }
   AsymmetryVariance out;
   with_window_side(m, [&](auto side) {
     constexpr int M = decltype(side)::value;
+    const auto variance = [&](int lag) {
+      const LagWindowEstimate e = lag_window_variance(products, m, lag, scratch);
+      return self_aligned ? e.variance * fitted_dof_correction(e.contributions) : e.variance;
+    };
     if constexpr (M > 0) {  // the periodic rows made once for both directions
       const PeriodicWindows<M> periodic(a, b);
       periodic.products(sx, sy, 1, 0, products);
-      out.x = lag_window_variance(products, m, lag_x, scratch);
+      out.x = variance(lag_x);
       periodic.products(sx, sy, 0, 1, products);
-      out.y = lag_window_variance(products, m, lag_y, scratch);
+      out.y = variance(lag_y);
     } else {
       asymmetry_products(a, b, m, sx, sy, 1, 0, products);
-      out.x = lag_window_variance(products, m, lag_x, scratch);
+      out.x = variance(lag_x);
       asymmetry_products(a, b, m, sx, sy, 0, 1, products);
-      out.y = lag_window_variance(products, m, lag_y, scratch);
+      out.y = variance(lag_y);
     }
   });
   return out;
@@ -227,10 +298,12 @@ CorrelationPeak samples_at_zero(std::span<const float> plane, int m) {
 }
 
 VectorUncertainty correlation_statistics(std::span<const float> a, std::span<const float> b, int m,
-                                         const CorrelationPeak& peak, double lag_per_width) {
+                                         const CorrelationPeak& peak, double lag_per_width,
+                                         bool self_aligned) {
   const FitSensitivity fx = fit_sensitivity(peak.x_samples, lag_per_width);
   const FitSensitivity fy = fit_sensitivity(peak.y_samples, lag_per_width);
-  const AsymmetryVariance var = asymmetry_variance(a, b, m, peak.sx, peak.sy, fx.lag, fy.lag);
+  const AsymmetryVariance var =
+      asymmetry_variance(a, b, m, peak.sx, peak.sy, fx.lag, fy.lag, self_aligned);
   return {fx.per_asymmetry * std::sqrt(var.x), fy.per_asymmetry * std::sqrt(var.y)};
 }
 

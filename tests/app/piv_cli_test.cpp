@@ -142,7 +142,7 @@ TEST(PivCli, UncertaintyInCsvAndHdf5) {
     for (float s : pr.read<float>("uncertainty/u")) {
       if (!std::isfinite(s)) continue;
       ++finite;
-      EXPECT_GE(s, 0.0255f);
+      EXPECT_GE(s, 0.0232f);  // kPeakRatioC (piv/uncertainty.hpp), 0.02325 px
     }
     EXPECT_GT(finite, 10u);
   }

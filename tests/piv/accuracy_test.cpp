@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "../support/particle_images.hpp"
 #include "chutelab/piv/multipass.hpp"
@@ -51,6 +52,35 @@ TEST(PivAccuracy, UniformShiftsHaveNoPeakLocking) {
 }
 
 constexpr double kFlowRmsPx = 0.05;  // issue acceptance for shear and vortex, 32 → 16 px
+
+// Border windows lose no accuracy to the frame's edge: the deformation leaves out what it would
+// sample beyond the frame (mirrored particle images without a partner), which made the
+// outermost vectors 3.5× less accurate than the rest at this shift.
+TEST(PivAccuracy, BorderVectorsAreAsAccurateAsTheRest) {
+  const auto truth = [](double, double) { return std::array<double, 2>{2.3, -1.6}; };
+  PivProcessor piv(multipass_32_16(), 256, 256);
+  double sq[2] = {0.0, 0.0};
+  std::size_t n[2] = {0, 0};
+  for (unsigned seed = 0; seed < 4; ++seed) {
+    ParticleImageOptions io;
+    io.seed = 500 + seed;
+    const auto pair = make_particle_pair(io, truth);
+    const PivField r = piv.process_pair(pair.a, pair.b);
+    const Grid2D& g = r.field.grid;
+    for (int j = 0; j < g.ny; ++j) {
+      for (int i = 0; i < g.nx; ++i) {
+        const std::size_t k = g.index(i, j);
+        if (!is_valid(r.field.status[k])) continue;
+        const int border = (i == 0 || j == 0 || i == g.nx - 1 || j == g.ny - 1) ? 1 : 0;
+        sq[border] += std::pow(r.field.u[k] - 2.3, 2) + std::pow(r.field.v[k] + 1.6, 2);
+        n[border] += 2;
+      }
+    }
+  }
+  const double interior = std::sqrt(sq[0] / n[0]), border = std::sqrt(sq[1] / n[1]);
+  std::printf("uniform 2.3,-1.6: rms border %.4f, interior %.4f\n", border, interior);
+  EXPECT_LE(border, 1.5 * interior);
+}
 
 TEST(PivAccuracy, LinearShear) {
   const auto truth = [](double, double y) {

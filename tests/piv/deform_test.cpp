@@ -122,5 +122,50 @@ TEST_P(Resampling, FastDeformationMatchesThePixelByPixelReference) {
   }
 }
 
+// Pixels whose sample in either frame lies outside it (beyond half a pixel past the edge pixel's
+// centre) are marked, hold each frame's mean in both deformed frames, and bound the border bands:
+// a uniform d = (6, −4) px moves each frame by ±d/2 = (3, −2) px.
+TEST(Deformation, PixelsSampledOutsideAFrameAreMarked) {
+  constexpr int w = 64, h = 48;
+  const auto a = random_image(w, h, 7), b = random_image(w, h, 8);
+  ResamplingImage ra, rb;
+  prepare_resampling(a, w, h, Interpolation::bspline5, ra);
+  prepare_resampling(b, w, h, Interpolation::bspline5, rb);
+  double mean_a = 0.0;
+  for (float v : a) mean_a += v;
+  EXPECT_NEAR(ra.mean, mean_a / a.size(), 1e-3);
+  VectorField2D field = VectorField2D::zeros(Grid2D{5, 4, 8.0, 8.0, 12.0, 10.0});
+  for (std::size_t k = 0; k < field.size(); ++k) {
+    field.u[k] = 6.0;
+    field.v[k] = -4.0;
+  }
+  std::vector<float> fa(a.size()), fb(a.size()), ref_a(a.size()), ref_b(a.size());
+  OutsidePixels outside;
+  deform_symmetric(ra, rb, field, fa, fb, &outside);
+  deform_symmetric_reference(ra, rb, field, ref_a, ref_b);
+  // x ± 3 outside [−0.5, w − 0.5]: x ≤ 2 or x ≥ w − 3; y ± 2 outside [−0.5, h − 0.5]: y ≤ 1 or
+  // y ≥ h − 2.
+  EXPECT_EQ(outside.left, 3);
+  EXPECT_EQ(outside.right, 3);
+  EXPECT_EQ(outside.top, 2);
+  EXPECT_EQ(outside.bottom, 2);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const std::size_t k = static_cast<std::size_t>(y) * w + x;
+      const bool expected = x <= 2 || x >= w - 3 || y <= 1 || y >= h - 2;
+      ASSERT_EQ(outside.mask[k] != 0, expected) << x << "," << y;
+      if (expected) {
+        EXPECT_EQ(fa[k], ra.mean);
+        EXPECT_EQ(fb[k], rb.mean);
+        EXPECT_EQ(ref_a[k], ra.mean);
+        EXPECT_EQ(ref_b[k], rb.mean);
+      }
+    }
+  }
+  EXPECT_FALSE(outside.touches(10, 10, 16, w, h));
+  EXPECT_TRUE(outside.touches(2, 10, 16, w, h));
+  EXPECT_TRUE(outside.touches(10, 40, 8, w, h));
+}
+
 }  // namespace
 }  // namespace chutelab::piv

@@ -79,9 +79,8 @@ Calibration calibrate(const Condition& c, const PivOptions& options, int pairs) 
   return out;
 }
 
-// The issue asks for every condition; the method meets it in those marked calibrated. The others
-// are its known limits: out-of-plane loss is underestimated (σ ≈ 0.6 of the error), the vortex
-// overestimated (1.6×), and the coverage of ±σ leaves 60–76 % at 4 px, 1 % and 10 % noise.
+// The issue's acceptance, in every condition: mean σ within a factor 1.25 of the RMS error, and
+// 60–76 % of the errors within ±σ.
 TEST(PivUncertainty, CorrelationStatisticsMatchTheError) {
   PivOptions options;  // the defaults: 32 → 16 px, 50 %, one repeat, correlation statistics
   std::printf("%-38s %8s %8s %8s %7s %8s\n", "condition", "rms err", "mean σ", "ratio", "≤ σ",
@@ -93,25 +92,19 @@ TEST(PivUncertainty, CorrelationStatisticsMatchTheError) {
                 ratio, 100.0 * r.within_sigma, r.outliers);
     ASSERT_GT(r.samples, 1000u) << c.name;
     EXPECT_LE(r.outliers, r.samples / 100) << c.name;
-    if (c.calibrated) {
-      EXPECT_GE(ratio, 1.0 / 1.25) << c.name;
-      EXPECT_LE(ratio, 1.25) << c.name;
-      EXPECT_GE(r.within_sigma, 0.60) << c.name;
-      EXPECT_LE(r.within_sigma, 0.76) << c.name;
-    } else {
-      EXPECT_GE(ratio, 0.5) << c.name;
-      EXPECT_LE(ratio, 2.0) << c.name;
-      EXPECT_GE(r.within_sigma, 0.40) << c.name;
-      EXPECT_LE(r.within_sigma, 0.90) << c.name;
-    }
+    EXPECT_GE(ratio, 1.0 / 1.25) << c.name;
+    EXPECT_LE(ratio, 1.25) << c.name;
+    EXPECT_GE(r.within_sigma, 0.60) << c.name;
+    EXPECT_LE(r.within_sigma, 0.76) << c.name;
   }
 }
 
-// The peak-ratio option, fitted by bench/piv_peak_ratio_fit on other seeds of the same
+// The peak-ratio option, fitted by bench/piv_uncertainty_fit on other seeds of the same
 // conditions: over all of them together the mean σ is within 1.25 of the RMS error. It is the
 // coarse option: it sees noise and lost particles only through the peak ratio, so per
-// condition it is 0.7–2.5× the error (printed for docs/piv_uncertainty.md, held to 3×), and
-// pooled its ±σ holds 82 % of the errors rather than 68 %.
+// condition it is 0.67–4.9× the error (printed for docs/piv_uncertainty.md, held to 1/3–6×:
+// clean pairs have errors below its floor C), and pooled its ±σ holds 82 % of the errors
+// rather than 68 %.
 TEST(PivUncertainty, PeakRatioModelMatchesTheErrorOverAllConditions) {
   PivOptions options;
   options.uncertainty.method = UncertaintyMethod::peak_ratio;
@@ -122,7 +115,7 @@ TEST(PivUncertainty, PeakRatioModelMatchesTheErrorOverAllConditions) {
     std::printf("peak ratio, %-38s rms %.4f  mean σ %.4f  ratio %.3f  ≤ σ %.1f%%\n", c.name.c_str(),
                 r.rms_error, r.mean_sigma, ratio, 100.0 * r.within_sigma);
     EXPECT_GE(ratio, 1.0 / 3.0) << c.name;
-    EXPECT_LE(ratio, 3.0) << c.name;
+    EXPECT_LE(ratio, 6.0) << c.name;
     const double m = static_cast<double>(r.samples);
     sq += m * r.rms_error * r.rms_error;
     sigma += m * r.mean_sigma;
@@ -181,15 +174,16 @@ TEST(PivUncertainty, AsymmetryProductsSumToThePeakAsymmetry) {
   }
 }
 
-// The separable lag-window sum against the double sum it stands for.
-TEST(PivUncertainty, LagWindowVarianceIsTheBartlettWeightedDoubleSum) {
+// The separable lag-window sums against the double sums they stand for, and the choice between
+// them: the flat window unless it is below a quarter of the Bartlett window (never negative).
+TEST(PivUncertainty, LagWindowVariancesAreTheirWeightedDoubleSums) {
   for (const int m : {12, 16, 32}) {  // 16 and 32 take the compile-time paths
-    std::vector<float> x(m * m), scratch(m * (m + m / 2 + 1));
+    std::vector<float> x(m * m), scratch(lag_window_scratch(m));
     std::mt19937 rng(3);
     std::normal_distribution<float> normal;
     for (float& v : x) v = normal(rng);
     for (int lag : {0, 1, 3, 20}) {  // 20: capped at (m − 1)/2
-      double brute = 0.0;
+      double bartlett = 0.0, flat = 0.0;
       for (int i = 0; i < m * m; ++i) {
         for (int j = 0; j < m * m; ++j) {
           const auto lag_of = [m](int a, int b) {
@@ -199,14 +193,51 @@ TEST(PivUncertainty, LagWindowVarianceIsTheBartlettWeightedDoubleSum) {
           const int l = std::min(lag, (m - 1) / 2);
           const int dx = lag_of(i % m, j % m), dy = lag_of(i / m, j / m);
           if (dx > l || dy > l) continue;
-          const double w = (1.0 - dx / (l + 1.0)) * (1.0 - dy / (l + 1.0));
-          brute += w * x[i] * x[j];
+          bartlett += (1.0 - dx / (l + 1.0)) * (1.0 - dy / (l + 1.0)) * x[i] * x[j];
+          flat += x[i] * x[j];
         }
       }
-      EXPECT_NEAR(lag_window_variance(x, m, lag, scratch), brute, 1e-4 * std::abs(brute))
+      EXPECT_NEAR(bartlett_variance(x, m, lag, scratch), bartlett, 1e-4 * std::abs(bartlett))
+          << m << " px, lag " << lag;
+      EXPECT_NEAR(flat_top_variance(x, m, lag, scratch).variance, flat,
+                  1e-4 * std::abs(flat) + 1e-3)
+          << m << " px, lag " << lag;
+      const double chosen = flat >= 0.25 * bartlett ? flat : bartlett;
+      EXPECT_NEAR(lag_window_variance(x, m, lag, scratch).variance, chosen,
+                  1e-4 * std::abs(chosen) + 1e-3)
           << m << " px, lag " << lag;
     }
   }
+  // A dipole of products cancels within every flat window that holds both: the flat estimate
+  // is 0, and the Bartlett one (boxes that hold one pole) stands in.
+  const int m = 16;
+  std::vector<float> x(m * m, 0.0f), scratch(lag_window_scratch(m));
+  x[5 * m + 5] = 1.0f;
+  x[5 * m + 6] = -1.0f;
+  EXPECT_LE(flat_top_variance(x, m, 1, scratch).variance, 0.0);
+  EXPECT_GT(lag_window_variance(x, m, 1, scratch).variance, 0.0);
+  EXPECT_DOUBLE_EQ(lag_window_variance(x, m, 1, scratch).variance,
+                   bartlett_variance(x, m, 1, scratch));
+}
+
+// The participation ratio of the flat window's box sums counts compact blobs of products: k
+// equal blobs farther apart than a box are k contributions, and unequal ones fewer. The
+// fitted-displacement correction is Bessel's N/(N − 1), held at 1/0.3 below 1.43 contributions.
+TEST(PivUncertainty, ContributionsCountBlobsOfProducts) {
+  const int m = 32, lag = 2;
+  std::vector<float> scratch(lag_window_scratch(m));
+  const auto with_blobs = [&](std::vector<std::array<int, 3>> blobs) {  // x, y, weight
+    std::vector<float> x(m * m, 0.0f);
+    for (const auto& [bx, by, w] : blobs) x[by * m + bx] = static_cast<float>(w);
+    return lag_window_variance(x, m, lag, scratch).contributions;
+  };
+  EXPECT_NEAR(with_blobs({{4, 4, 1}}), 1.0, 1e-6);
+  EXPECT_NEAR(with_blobs({{4, 4, 1}, {20, 4, -1}, {4, 20, 1}, {20, 20, 1}}), 4.0, 1e-6);
+  // Weights 2 and 1: (4 + 1)² / (16 + 1) = 1.47.
+  EXPECT_NEAR(with_blobs({{4, 4, 2}, {20, 20, 1}}), 25.0 / 17.0, 1e-6);
+  EXPECT_DOUBLE_EQ(fitted_dof_correction(10.0), 10.0 / 9.0);
+  EXPECT_DOUBLE_EQ(fitted_dof_correction(2.0), 2.0);
+  EXPECT_DOUBLE_EQ(fitted_dof_correction(1.0), 1.0 / 0.3);
 }
 
 // N_eff of an AR(1) series with coefficient φ is N (1 − φ)/(1 + φ) for long series.

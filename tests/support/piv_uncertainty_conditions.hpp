@@ -16,8 +16,6 @@ struct Condition {
   std::string name;
   ParticleImageOptions images;  // seed: the condition's first; pairs add multiples of 1000
   DisplacementFn truth;
-  // false: a known limit of correlation statistics (docs/piv_uncertainty.md)
-  bool calibrated = true;
 };
 
 inline std::vector<Condition> uncertainty_conditions() {
@@ -28,9 +26,8 @@ inline std::vector<Condition> uncertainty_conditions() {
   // The accuracy tests' vortex: peak displacement about 3 px at r ≈ 1.12 rc.
   const DisplacementFn vortex = oseen_vortex(128.0, 128.0, 2.0 * M_PI * 40.0 * 3.0 / 0.64, 40.0);
   std::vector<Condition> list;
-  const auto add = [&](std::string name, auto change, DisplacementFn truth,
-                       bool calibrated = true) {
-    Condition c{std::move(name), {}, std::move(truth), calibrated};
+  const auto add = [&](std::string name, auto change, DisplacementFn truth) {
+    Condition c{std::move(name), {}, std::move(truth)};
     c.images.seed = 40u + static_cast<unsigned>(list.size());
     change(c.images);
     list.push_back(std::move(c));
@@ -40,7 +37,7 @@ inline std::vector<Condition> uncertainty_conditions() {
   for (double d : {2.0, 3.0, 4.0}) {
     add(
         "diameter " + std::to_string(d).substr(0, 3) + " px",
-        [d](ParticleImageOptions& o) { o.diameter_px = d; }, uniform, d < 4.0);
+        [d](ParticleImageOptions& o) { o.diameter_px = d; }, uniform);
   }
   for (double ppp : {0.01, 0.02, 0.08}) {
     add(
@@ -50,22 +47,22 @@ inline std::vector<Condition> uncertainty_conditions() {
   for (double noise : {0.01, 0.05, 0.10}) {
     add(
         "noise " + std::to_string(static_cast<int>(std::lround(100 * noise))) + " %",
-        [noise](ParticleImageOptions& o) { o.noise_fraction = noise; }, uniform, noise == 0.05);
+        [noise](ParticleImageOptions& o) { o.noise_fraction = noise; }, uniform);
   }
   for (double loss : {0.1, 0.2, 0.3}) {
     add(
         "out-of-plane loss " + std::to_string(static_cast<int>(std::lround(100 * loss))) + " %",
-        [loss](ParticleImageOptions& o) { o.out_of_plane_loss = loss; }, uniform, false);
+        [loss](ParticleImageOptions& o) { o.out_of_plane_loss = loss; }, uniform);
   }
   add("shear 0.03 px/px", none, shear);
-  add("Oseen vortex, 3 px peak", none, vortex, false);
+  add("Oseen vortex, 3 px peak", none, vortex);
   add(
       "vortex, noise 5 %, loss 20 %",
       [](ParticleImageOptions& o) {
         o.noise_fraction = 0.05;
         o.out_of_plane_loss = 0.2;
       },
-      vortex, false);
+      vortex);
   return list;
 }
 

@@ -7,6 +7,7 @@
 // the pair ends up over-shifted: a bias that grows as particles shrink (Astarita & Cardone
 // 2005), which is why quintic B-splines are the default.
 
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -23,6 +24,7 @@ struct ResamplingImage {
   int height = 0;
   Interpolation method = Interpolation::bspline5;
   std::vector<float> data;  // (width + 2·kPad) × (height + 2·kPad)
+  float mean = 0.0f;        // of the samples: deformed pixels whose sample lies outside a frame
 
   int stride() const { return width + 2 * kPad; }
   // Value at sub-pixel position (x, y); positions are clamped to [−1, width] × [−1, height].
@@ -48,12 +50,28 @@ class PredictorField {
   const VectorField2D* field_;
 };
 
+// The pixels of a deformation whose sample in either frame lay outside that frame
+// ([0, width − 1] × [0, height − 1]), and the border bands that hold them, so that a window
+// far from the border need not look.
+struct OutsidePixels {
+  std::vector<std::uint8_t> mask;                // width × height, 1: sampled outside a frame
+  int left = 0, right = 0, top = 0, bottom = 0;  // widths of the bands along each side, px
+
+  bool any() const { return left + right + top + bottom > 0; }
+  // Whether the n×n window with top-left (x0, y0) may hold such pixels.
+  bool touches(int x0, int y0, int n, int width, int height) const {
+    return x0 < left || y0 < top || x0 + n > width - right || y0 + n > height - bottom;
+  }
+};
+
 // Writes a' and b' (row-major, a.width × a.height) deformed by the dense predictor field
-// (bilinear between its nodes). Rows are resampled in vectorised runs; OpenMP over rows
-// outside a parallel region.
+// (bilinear between its nodes). A pixel whose sample in either frame lies outside that frame
+// gets each frame's mean in both and is marked in `outside` (if given): the mirrored border
+// would show particle images without a partner there, and the correlation leaves the marked
+// pixels out. Rows are resampled in vectorised runs; OpenMP over rows outside a parallel region.
 void deform_symmetric(const ResamplingImage& a, const ResamplingImage& b,
                       const VectorField2D& predictor, std::span<float> out_a,
-                      std::span<float> out_b);
+                      std::span<float> out_b, OutsidePixels* outside = nullptr);
 
 // The same, pixel by pixel through PredictorField and sample(): the reference the fast path
 // is tested against.

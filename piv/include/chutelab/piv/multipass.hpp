@@ -90,12 +90,13 @@ class PivProcessor {
   bool may_be_final(int run) const;
   bool wants_second_peak(int run) const;
   bool wants_uncertainty(int run) const;
+  bool self_aligned(int run) const;
 
   PivOptions options_;
   int width_;
   int height_;
   std::vector<Pass> passes_;
-  int uncertainty_run_ = 0;  // the run whose correlations give the uncertainty (multipass.cpp)
+  int first_final_grid_run_ = 0;  // the first run on the final grid (self_aligned)
   PixelMask static_mask_;
 };
 

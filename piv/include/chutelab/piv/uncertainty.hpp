@@ -42,9 +42,28 @@ struct VectorUncertainty {
 void asymmetry_products(std::span<const float> a, std::span<const float> b, int m, int sx, int sy,
                         int ex, int ey, std::span<float> out);
 
-// Σᵢ Σⱼ w(i − j) xᵢ xⱼ on an m×m torus with separable Bartlett weights
-// w = (1 − |dx|/(lag + 1))·(1 − |dy|/(lag + 1)); scratch holds m·(m + m/2 + 1) floats.
-double lag_window_variance(std::span<const float> x, int m, int lag, std::span<float> scratch);
+// Lag-window estimates Σᵢ Σⱼ w(i − j) xᵢ xⱼ of the variance of Σᵢ xᵢ on an m×m torus, the lag
+// at most (m − 1)/2 per axis. flat_top_variance: w = 1 out to lag along both axes (unbiased
+// where the products are correlated over less than lag, but a single estimate can be ≤ 0),
+// with the number of independent contributions (blobs of equal weight) it is made of.
+// bartlett_variance: w = (1 − |dx|/(lag + 1))·(1 − |dy|/(lag + 1)), never negative but low
+// where the products are positively correlated. lag_window_variance: the flat one, or where that
+// is below a quarter of the Bartlett one (products of both signs cancelling by chance), the
+// Bartlett one. scratch holds lag_window_scratch(m) floats.
+struct LagWindowEstimate {
+  double variance = 0.0;
+  double contributions = 0.0;  // participation ratio of the flat window's box sums
+};
+std::size_t lag_window_scratch(int m);
+LagWindowEstimate flat_top_variance(std::span<const float> x, int m, int lag,
+                                    std::span<float> scratch);
+double bartlett_variance(std::span<const float> x, int m, int lag, std::span<float> scratch);
+LagWindowEstimate lag_window_variance(std::span<const float> x, int m, int lag,
+                                      std::span<float> scratch);
+
+// The variance of N contributions about a displacement fitted to them reads (N − 1)/N of it:
+// N/(N − 1), at most 1/0.3.
+double fitted_dof_correction(double contributions);
 
 // How the sub-pixel fit of samples (L, C, R) responds to the asymmetry: σ_offset =
 // per_asymmetry · σ(R − L), the derivative of subpixel_offset with R moved by +δ/2 and L by
@@ -57,13 +76,15 @@ struct FitSensitivity {
 FitSensitivity fit_sensitivity(const std::array<double, 3>& samples, double lag_per_width);
 
 // Variances of the asymmetries R(s + e) − R(s − e) along x and y about the integer peak s, with
-// the lags of fit_sensitivity. Uses thread-local scratch.
+// the lags of fit_sensitivity. self_aligned: the frames were deformed by a predictor measured
+// with these windows, and each variance gets fitted_dof_correction. Uses thread-local scratch.
 struct AsymmetryVariance {
   double x = 0.0;
   double y = 0.0;
 };
 AsymmetryVariance asymmetry_variance(std::span<const float> a, std::span<const float> b, int m,
-                                     int sx, int sy, int lag_x, int lag_y);
+                                     int sx, int sy, int lag_x, int lag_y,
+                                     bool self_aligned = false);
 
 // The samples of a plane about shift (0, 0), as find_correlation_peak records them about its
 // peak: where an ensemble's summed peak will be once the predictor has converged.
@@ -72,14 +93,15 @@ CorrelationPeak samples_at_zero(std::span<const float> plane, int m);
 // Correlation statistics for one window pair: a, b the mean-free m×m windows the plane came
 // from (Correlator::mean_free_a/b), peak the plane's peak.
 VectorUncertainty correlation_statistics(std::span<const float> a, std::span<const float> b, int m,
-                                         const CorrelationPeak& peak, double lag_per_width);
+                                         const CorrelationPeak& peak, double lag_per_width,
+                                         bool self_aligned = false);
 
 // σ of both components from the peak ratio of the final run, px. The coefficients come from
 // bench/piv_peak_ratio_fit (the conditions of the uncertainty tests, other seeds, the defaults):
 // rerun it after changing the PIV chain.
-inline constexpr double kPeakRatioA = 0.3619;  // px
-inline constexpr double kPeakRatioB = 1.727;
-inline constexpr double kPeakRatioC = 0.02552;  // px
+inline constexpr double kPeakRatioA = 0.3679;  // px
+inline constexpr double kPeakRatioB = 1.757;
+inline constexpr double kPeakRatioC = 0.02325;  // px
 double peak_ratio_uncertainty(double peak_ratio);
 
 }  // namespace chutelab::piv
