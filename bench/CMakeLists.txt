@@ -19,7 +19,8 @@ target_link_libraries(ptv_bench PRIVATE chutelab::ptv chutelab::calib chutelab::
 chutelab_target_settings(ptv_bench)
 target_compile_definitions(ptv_bench PRIVATE CHUTELAB_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 
-# Not a benchmark: the fit of the peak-ratio uncertainty model (docs/piv_uncertainty.md).
+# Not a benchmark: the fit of the uncertainty's repeat gain and peak-ratio model
+# (docs/piv_uncertainty.md).
 add_executable(piv_uncertainty_fit piv_uncertainty_fit.cpp)
 target_link_libraries(piv_uncertainty_fit PRIVATE chutelab::piv Ceres::ceres)
 chutelab_target_settings(piv_uncertainty_fit)

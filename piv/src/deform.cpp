@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 
 #include "chutelab/core/error.hpp"
 
@@ -452,15 +453,16 @@ struct OutsideBands {
   }
 };
 
-void fill_outside_row(const ResamplingImage& a, const ResamplingImage& b, int y, const float* hu,
-                      const float* hv, float* out_a, float* out_b, std::uint8_t* mask,
-                      OutsideBands& bands) {
+// Pixels [x0, x1) of row y.
+void fill_outside_pixels(const ResamplingImage& a, const ResamplingImage& b, int y, int x0, int x1,
+                         const float* hu, const float* hv, float* out_a, float* out_b,
+                         std::uint8_t* mask, OutsideBands& bands) {
   const int w = a.width, h = a.height;
   const float xmax = static_cast<float>(w - 1), ymax = static_cast<float>(h - 1);
   const float fy = static_cast<float>(y);
   int left = 0, right = 0, rows = 0;
 #pragma omp simd reduction(max : left, right, rows)
-  for (int x = 0; x < w; ++x) {
+  for (int x = x0; x < x1; ++x) {
     const bool in_x = sample_outside(static_cast<float>(x), hu[x], xmax);
     const bool in_y = sample_outside(fy, hv[x], ymax);
     const bool outside = in_x | in_y;
@@ -475,6 +477,29 @@ void fill_outside_row(const ResamplingImage& a, const ResamplingImage& b, int y,
   bands.right = std::max(bands.right, right);
   if (rows != 0 && 2 * y < h) bands.top = std::max(bands.top, y + 1);
   if (rows != 0 && 2 * y >= h) bands.bottom = std::max(bands.bottom, h - y);
+}
+
+// Row y: where no sample can leave the frame vertically, only the strips along the left and
+// right edges that the largest horizontal move reaches need looking at.
+void fill_outside_row(const ResamplingImage& a, const ResamplingImage& b, int y, const float* hu,
+                      const float* hv, float* out_a, float* out_b, std::uint8_t* mask,
+                      OutsideBands& bands) {
+  const int w = a.width;
+  float reach_x = 0.0f, reach_y = 0.0f;
+#pragma omp simd reduction(max : reach_x, reach_y)
+  for (int x = 0; x < w; ++x) {
+    reach_x = std::max(reach_x, std::abs(hu[x]));
+    reach_y = std::max(reach_y, std::abs(hv[x]));
+  }
+  const float fy = static_cast<float>(y), ymax = static_cast<float>(a.height - 1);
+  const int strip = static_cast<int>(reach_x + 0.5f) + 1;
+  if (fy - reach_y < -0.5f || fy + reach_y > ymax + 0.5f || 2 * strip >= w) {
+    fill_outside_pixels(a, b, y, 0, w, hu, hv, out_a, out_b, mask, bands);
+    return;
+  }
+  std::memset(mask + strip, 0, static_cast<std::size_t>(w - 2 * strip));
+  fill_outside_pixels(a, b, y, 0, strip, hu, hv, out_a, out_b, mask, bands);
+  fill_outside_pixels(a, b, y, w - strip, w, hu, hv, out_a, out_b, mask, bands);
 }
 
 void resample_row_any(const ResamplingImage& img, int y, float sign, const float* hu,

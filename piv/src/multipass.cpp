@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <type_traits>
@@ -276,9 +275,9 @@ bool PivProcessor::wants_uncertainty(int run) const {
 }
 
 // A run after the first on the final grid is deformed by a predictor measured with its own
-// windows (docs/piv_uncertainty.md).
+// windows (docs/piv_uncertainty.md); window shifting moves whole pixels and aligns nothing.
 bool PivProcessor::self_aligned(int run) const {
-  return run > first_final_grid_run_;
+  return options_.deform && run > first_final_grid_run_;
 }
 
 void PivProcessor::set_static_mask(PixelMask mask) {

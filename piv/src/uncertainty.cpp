@@ -185,14 +185,16 @@ LagWindowEstimate flat_top_for(std::span<const float> x, int m_runtime, int lag,
   for (int k = 0; k < m; ++k) {
     const float* xr = x.data() + static_cast<std::size_t>((k + L) % m) * m;
     const float* c = sums + static_cast<std::size_t>(k) * m;
-    float row = 0.0f, row2 = 0.0f, row4 = 0.0f;
+    // C⁴ in double: windows are not normalised, and 16-bit frames give C ~ 1e10.
+    float row = 0.0f;
+    double row2 = 0.0, row4 = 0.0;
     const int unwrapped = m - L;
 #pragma omp simd reduction(+ : row)
     for (int i = 0; i < unwrapped; ++i) row += xr[i + L] * c[i];
     for (int i = unwrapped; i < m; ++i) row += xr[i + L - m] * c[i];
 #pragma omp simd reduction(+ : row2, row4)
     for (int i = 0; i < m; ++i) {
-      const float c2 = c[i] * c[i];
+      const double c2 = static_cast<double>(c[i]) * c[i];
       row2 += c2;
       row4 += c2 * c2;
     }
@@ -201,7 +203,7 @@ LagWindowEstimate flat_top_for(std::span<const float> x, int m_runtime, int lag,
     fourth += row4;
   }
   const double box = (2.0 * L + 1.0) * (2.0 * L + 1.0);
-  return {total, fourth > 0.0 ? square * square / fourth / box : 0.0};
+  return {total, fourth > 0.0 ? square * square / fourth / box : 0.0, square / box};
 }
 
 }  // namespace
@@ -228,14 +230,15 @@ LagWindowEstimate flat_top_variance(std::span<const float> x, int m, int lag,
 LagWindowEstimate lag_window_variance(std::span<const float> x, int m, int lag,
                                       std::span<float> scratch) {
   LagWindowEstimate out = flat_top_variance(x, m, lag, scratch);
-  const double tapered = bartlett_variance(x, m, lag, scratch);
-  if (out.variance < 0.25 * tapered) out.variance = tapered;
+  if (out.variance < 0.25 * out.tapered) out.variance = out.tapered;
   return out;
 }
 
 double fitted_dof_correction(double contributions) {
-  // Bessel's N/(N − 1), held at 1/0.3 where fewer than 1.43 contributions leave little to see.
-  return contributions / std::max(contributions - 1.0, 0.3 * contributions);
+  // Bessel's N/(N − 1), held at 1/0.3 where fewer than 1/0.7 contributions leave little to see
+  // (and where there are none: all products zero).
+  if (!(contributions > 1.0 / 0.7)) return 1.0 / 0.3;
+  return contributions / (contributions - 1.0);
 }
 
 FitSensitivity fit_sensitivity(const std::array<double, 3>& s, double lag_per_width) {

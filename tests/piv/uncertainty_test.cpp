@@ -99,6 +99,52 @@ TEST(PivUncertainty, CorrelationStatisticsMatchTheError) {
   }
 }
 
+// σ does not depend on the images' scale: 16-bit frames with particle images peaking at 60000
+// (box sums of products near 1e10, whose fourth powers overflow a float) give the same σ as
+// 8-bit ones, relative to the same error, and every valid vector has one.
+TEST(PivUncertainty, IndependentOfTheIntensityScale) {
+  const Condition c = uncertainty_conditions()[10];  // out-of-plane loss 10 %: repeats correct most
+  PivOptions options;
+  Condition bright = c;
+  bright.images.peak_intensity = c.images.peak_intensity * 300.0;
+  const Calibration dim_r = calibrate(c, options, 2), bright_r = calibrate(bright, options, 2);
+  ASSERT_EQ(dim_r.samples, bright_r.samples);
+  EXPECT_NEAR(bright_r.rms_error, dim_r.rms_error, 1e-3 * dim_r.rms_error);
+  EXPECT_NEAR(bright_r.mean_sigma, dim_r.mean_sigma, 1e-3 * dim_r.mean_sigma);
+}
+
+// Ensemble correlation sums the pairs' raw statistics (no pair's error is aligned away by a
+// predictor fitted to all of them): it covers the random error, 0.81 of the RMS error for 4
+// pairs at 5 % noise, and less as the systematic part dominates with more pairs.
+TEST(PivUncertainty, EnsembleOfFourPairs) {
+  const auto truth = [](double, double) { return std::array<double, 2>{2.3, -1.6}; };
+  PivProcessor piv(PivOptions{}, 256, 256);
+  const PairLoader load = [&](std::size_t p, std::vector<float>& a, std::vector<float>& b) {
+    ParticleImageOptions io;
+    io.noise_fraction = 0.05;
+    io.seed = 9000 + static_cast<unsigned>(p);
+    auto pair = make_particle_pair(io, truth);
+    a = std::move(pair.a);
+    b = std::move(pair.b);
+  };
+  const PivField r = piv.process_ensemble(4, load, {}, nullptr);
+  double sq = 0.0, sigma = 0.0;
+  std::size_t n = 0;
+  for (std::size_t k = 0; k < r.field.size(); ++k) {
+    if (!is_valid(r.field.status[k])) continue;
+    ASSERT_TRUE(std::isfinite(r.sigma_u[k]) && r.sigma_u[k] > 0.0f);
+    sq += std::pow(r.field.u[k] - 2.3, 2) + std::pow(r.field.v[k] + 1.6, 2);
+    sigma += r.sigma_u[k] + r.sigma_v[k];
+    n += 2;
+  }
+  ASSERT_GT(n, 1000u);
+  const double ratio = (sigma / n) / std::sqrt(sq / n);
+  std::printf("ensemble of 4 pairs, noise 5 %%: rms %.4f, mean σ %.4f, ratio %.3f\n",
+              std::sqrt(sq / n), sigma / n, ratio);
+  EXPECT_GE(ratio, 0.6);
+  EXPECT_LE(ratio, 1.25);
+}
+
 // The peak-ratio option, fitted by bench/piv_uncertainty_fit on other seeds of the same
 // conditions: over all of them together the mean σ is within 1.25 of the RMS error. It is the
 // coarse option: it sees noise and lost particles only through the peak ratio, so per
@@ -175,49 +221,58 @@ TEST(PivUncertainty, AsymmetryProductsSumToThePeakAsymmetry) {
 }
 
 // The separable lag-window sums against the double sums they stand for, and the choice between
-// them: the flat window unless it is below a quarter of the Bartlett window (never negative).
+// them: the flat window unless it is below a quarter of the tapered one (Bartlett out to twice
+// the lag, never negative).
 TEST(PivUncertainty, LagWindowVariancesAreTheirWeightedDoubleSums) {
+  const auto lag_of = [](int a, int b, int m) {
+    const int d = std::abs(a - b);
+    return std::min(d, m - d);
+  };
+  // Σᵢⱼ w(i − j) xᵢ xⱼ with separable weights w(d) per axis, d the distance around the torus.
+  const auto double_sum = [&](const std::vector<float>& x, int m, auto w) {
+    double sum = 0.0;
+    for (int i = 0; i < m * m; ++i) {
+      for (int j = 0; j < m * m; ++j) {
+        sum += w(lag_of(i % m, j % m, m)) * w(lag_of(i / m, j / m, m)) * x[i] * x[j];
+      }
+    }
+    return sum;
+  };
   for (const int m : {12, 16, 32}) {  // 16 and 32 take the compile-time paths
     std::vector<float> x(m * m), scratch(lag_window_scratch(m));
     std::mt19937 rng(3);
     std::normal_distribution<float> normal;
     for (float& v : x) v = normal(rng);
     for (int lag : {0, 1, 3, 20}) {  // 20: capped at (m − 1)/2
-      double bartlett = 0.0, flat = 0.0;
-      for (int i = 0; i < m * m; ++i) {
-        for (int j = 0; j < m * m; ++j) {
-          const auto lag_of = [m](int a, int b) {
-            const int d = std::abs(a - b);
-            return std::min(d, m - d);
-          };
-          const int l = std::min(lag, (m - 1) / 2);
-          const int dx = lag_of(i % m, j % m), dy = lag_of(i / m, j / m);
-          if (dx > l || dy > l) continue;
-          bartlett += (1.0 - dx / (l + 1.0)) * (1.0 - dy / (l + 1.0)) * x[i] * x[j];
-          flat += x[i] * x[j];
-        }
-      }
+      const int l = std::min(lag, (m - 1) / 2);
+      const double bartlett =
+          double_sum(x, m, [&](int d) { return d > l ? 0.0 : 1.0 - d / (l + 1.0); });
+      const double flat = double_sum(x, m, [&](int d) { return d > l ? 0.0 : 1.0; });
       EXPECT_NEAR(bartlett_variance(x, m, lag, scratch), bartlett, 1e-4 * std::abs(bartlett))
           << m << " px, lag " << lag;
+      const LagWindowEstimate e = lag_window_variance(x, m, lag, scratch);
       EXPECT_NEAR(flat_top_variance(x, m, lag, scratch).variance, flat,
                   1e-4 * std::abs(flat) + 1e-3)
           << m << " px, lag " << lag;
-      const double chosen = flat >= 0.25 * bartlett ? flat : bartlett;
-      EXPECT_NEAR(lag_window_variance(x, m, lag, scratch).variance, chosen,
-                  1e-4 * std::abs(chosen) + 1e-3)
-          << m << " px, lag " << lag;
+      if (2 * l <= (m - 1) / 2) {  // the tapered estimate is Bartlett's out to 2L
+        const double tapered =
+            double_sum(x, m, [&](int d) { return d > 2 * l ? 0.0 : 1.0 - d / (2.0 * l + 1.0); });
+        EXPECT_NEAR(e.tapered, tapered, 1e-4 * std::abs(tapered)) << m << " px, lag " << lag;
+      }
+      const double chosen = flat >= 0.25 * e.tapered ? flat : e.tapered;
+      EXPECT_NEAR(e.variance, chosen, 1e-4 * std::abs(chosen) + 1e-3) << m << " px, lag " << lag;
     }
   }
   // A dipole of products cancels within every flat window that holds both: the flat estimate
-  // is 0, and the Bartlett one (boxes that hold one pole) stands in.
+  // is 0, and the tapered one (boxes that hold one pole) stands in.
   const int m = 16;
   std::vector<float> x(m * m, 0.0f), scratch(lag_window_scratch(m));
   x[5 * m + 5] = 1.0f;
   x[5 * m + 6] = -1.0f;
+  const LagWindowEstimate e = lag_window_variance(x, m, 1, scratch);
   EXPECT_LE(flat_top_variance(x, m, 1, scratch).variance, 0.0);
-  EXPECT_GT(lag_window_variance(x, m, 1, scratch).variance, 0.0);
-  EXPECT_DOUBLE_EQ(lag_window_variance(x, m, 1, scratch).variance,
-                   bartlett_variance(x, m, 1, scratch));
+  EXPECT_GT(e.variance, 0.0);
+  EXPECT_DOUBLE_EQ(e.variance, e.tapered);
 }
 
 // The participation ratio of the flat window's box sums counts compact blobs of products: k

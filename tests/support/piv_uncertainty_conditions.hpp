@@ -2,7 +2,7 @@
 // The conditions of synthetic PIV pairs on which the per-vector uncertainty is judged (issue
 // #15): particle image diameter, density, noise, out-of-plane loss and gradients, each changed
 // from one base condition. Shared by tests/piv/uncertainty_test.cpp and the fit of the
-// peak-ratio model (bench/piv_peak_ratio_fit.cpp), which use different seeds.
+// repeat gain and the peak-ratio model (bench/piv_uncertainty_fit.cpp), which use other seeds.
 
 #include <cmath>
 #include <string>

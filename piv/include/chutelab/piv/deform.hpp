@@ -50,9 +50,9 @@ class PredictorField {
   const VectorField2D* field_;
 };
 
-// The pixels of a deformation whose sample in either frame lay outside that frame
-// ([0, width − 1] × [0, height − 1]), and the border bands that hold them, so that a window
-// far from the border need not look.
+// The pixels of a deformation whose sample in either frame lay outside that frame (more than
+// half a pixel beyond its outermost pixel centres: [−½, width − ½] × [−½, height − ½]), and the
+// border bands that hold them, so that a window far from the border need not look.
 struct OutsidePixels {
   std::vector<std::uint8_t> mask;                // width × height, 1: sampled outside a frame
   int left = 0, right = 0, top = 0, bottom = 0;  // widths of the bands along each side, px

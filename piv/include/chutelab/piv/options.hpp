@@ -108,9 +108,10 @@ struct UncertaintyOptions {
   // (docs/piv_uncertainty.md); larger counts more of the products' spatial correlation.
   double lag_per_width = 2.0;
   // Correlation statistics of a run deformed by a predictor from its own grid (a repeat) read
-  // low: the predictor was measured with the same windows. Their σ is multiplied by this gain,
-  // fitted at the defaults by bench/piv_uncertainty_fit (docs/piv_uncertainty.md).
-  double self_aligned_gain = 0.894;
+  // low: the predictor was measured with the same windows. Each variance gets N/(N − 1) for its
+  // N contributions, and σ this gain on top, fitted at the defaults by bench/piv_uncertainty_fit
+  // (docs/piv_uncertainty.md).
+  double self_aligned_gain = 0.901;
 };
 
 inline constexpr double kMaxHighpassSigmaPx = 1000.0;

@@ -10,21 +10,23 @@
 // For two images that match after deformation every Xᵢ is 0; noise, particles lost out of plane
 // and unresolved motion make them scatter, and their sum is the asymmetry that moves the fitted
 // peak. Its variance is estimated from the one realisation at hand: the Xᵢ are correlated over
-// about a particle image, so the estimator is the lag-window sum Σᵢ Σⱼ w(i − j) Xᵢ Xⱼ with
-// Bartlett weights out to lag L. They keep the estimate ≥ 0 but taper: a correlation at lag k
-// counts (1 − k/(L + 1)) of itself. That is exact for white products (pixel noise) and low
-// where products stay correlated over a few pixels (chance overlaps of unpaired particles:
-// 1.44× low in variance at 10 % out-of-plane loss). L scales with the width σc of the
-// correlation peak, √2 times the particle image's σ: L = ⌈lag_per_width · σc⌉ in [1, 8], and
-// at most (m − 1)/2 so that no lag counts twice around the window. The asymmetry's σ then moves
-// the fit as (R − L) does, R by +δ/2 and L by −δ/2: σx = |∂offset/∂δ|·σ (fit_sensitivity).
-// The same holds along y with e = (0, 1). How the multipass chain uses it: multipass.cpp,
-// FirstRunUncertainty.
+// about a particle image, so the estimator is the lag-window sum Σᵢ Σⱼ w(i − j) Xᵢ Xⱼ with flat
+// weights out to lag L (unbiased where the products are correlated over less than L: 1.00–1.03
+// in single windows with noise or lost particles, where Bartlett weights read 1.43 low). L
+// scales with the width σc of the correlation peak, √2 times the particle image's σ:
+// L = ⌈lag_per_width · σc⌉ in [1, 8], and at most (m − 1)/2 so that no lag counts twice around
+// the window. The asymmetry's σ then moves the fit as (R − L) does, R by +δ/2 and L by −δ/2:
+// σx = |∂offset/∂δ|·σ (fit_sensitivity). The same holds along y with e = (0, 1).
+//
+// A repeat's frames were deformed by a predictor measured with the same windows, which aligns
+// part of each window's error away: its products scatter like residuals about a fitted mean,
+// (N − 1)/N of the variance for N independent contributions (fitted_dof_correction; the gain of
+// UncertaintyOptions on top, multipass.cpp). docs/piv_uncertainty.md has the measurements.
 //
 // The peak-ratio option (Charonko & Vlachos 2013, Meas. Sci. Technol. 24 065301) reads σ off
 // the ratio PR of the highest to the second correlation peak: σ = √[(A·PR^(−B))² + C²], the
 // paper's form without its Gaussian term for PR near 1 (validation leaves none there), with
-// coefficients fitted to chutelab's own errors by bench/piv_peak_ratio_fit.
+// coefficients fitted to chutelab's own errors by bench/piv_uncertainty_fit.
 
 #include <array>
 #include <span>
@@ -43,16 +45,18 @@ void asymmetry_products(std::span<const float> a, std::span<const float> b, int 
                         int ex, int ey, std::span<float> out);
 
 // Lag-window estimates Σᵢ Σⱼ w(i − j) xᵢ xⱼ of the variance of Σᵢ xᵢ on an m×m torus, the lag
-// at most (m − 1)/2 per axis. flat_top_variance: w = 1 out to lag along both axes (unbiased
-// where the products are correlated over less than lag, but a single estimate can be ≤ 0),
-// with the number of independent contributions (blobs of equal weight) it is made of.
-// bartlett_variance: w = (1 − |dx|/(lag + 1))·(1 − |dy|/(lag + 1)), never negative but low
-// where the products are positively correlated. lag_window_variance: the flat one, or where that
-// is below a quarter of the Bartlett one (products of both signs cancelling by chance), the
-// Bartlett one. scratch holds lag_window_scratch(m) floats.
+// L at most (m − 1)/2 per axis. flat_top_variance: w = 1 out to L along both axes (unbiased
+// where the products are correlated over less than L, but a single estimate can be ≤ 0). From
+// the same (2L + 1)² box sums Cₖ: the number of independent contributions (blobs of equal
+// weight) it is made of, and the tapered estimate Σₖ Cₖ² / (2L + 1)², positive as a sum of
+// squares (Bartlett weights out to lag 2L where that does not wrap around the window).
+// bartlett_variance: w = (1 − |dx|/(lag + 1))·(1 − |dy|/(lag + 1)). lag_window_variance: the
+// flat estimate, or where that is below a quarter of the tapered one (products of both signs
+// cancelling by chance), the tapered one. scratch holds lag_window_scratch(m) floats.
 struct LagWindowEstimate {
   double variance = 0.0;
-  double contributions = 0.0;  // participation ratio of the flat window's box sums
+  double contributions = 0.0;  // participation ratio of the box sums
+  double tapered = 0.0;
 };
 std::size_t lag_window_scratch(int m);
 LagWindowEstimate flat_top_variance(std::span<const float> x, int m, int lag,
@@ -97,7 +101,7 @@ VectorUncertainty correlation_statistics(std::span<const float> a, std::span<con
                                          bool self_aligned = false);
 
 // σ of both components from the peak ratio of the final run, px. The coefficients come from
-// bench/piv_peak_ratio_fit (the conditions of the uncertainty tests, other seeds, the defaults):
+// bench/piv_uncertainty_fit (the conditions of the uncertainty tests, other seeds, the defaults):
 // rerun it after changing the PIV chain.
 inline constexpr double kPeakRatioA = 0.3679;  // px
 inline constexpr double kPeakRatioB = 1.757;
