@@ -112,8 +112,8 @@ void asymmetry_products(std::span<const float> a, std::span<const float> b, int 
   });
 }
 
-// Both lag windows are separable sums of box sums on the torus, O(m² b) in whole-row vector
-// loops, with boxes of side b ≤ m so that no lag counts twice around the window.
+// The lag windows are separable sums of box sums on the torus, O(m² b) in whole-row vector
+// loops, with boxes of side b ≤ m.
 namespace {
 
 // sums[k][i] = Σ of x over the b×b box with top-left (i, k), indices wrapping; each row of sums
@@ -147,26 +147,6 @@ void box_sums(const float* x, int m_runtime, int b, float* cols, float* sums) {
       for (int i = 0; i < m; ++i) out[i] += c[i + d];
     }
   }
-}
-
-// Bartlett weights w = (1 − |dx|/b)(1 − |dy|/b), b = lag + 1: each pair (i, j) lies in
-// b − |i − j| boxes per axis, so Σᵢⱼ w(i − j) xᵢ xⱼ = Σₖ Sₖ² / b², never negative.
-template <int M>
-double bartlett_for(std::span<const float> x, int m_runtime, int lag, std::span<float> scratch) {
-  const int m = M > 0 ? M : m_runtime;
-  const int b = std::min(lag, (m - 1) / 2) + 1;
-  const std::size_t m2 = static_cast<std::size_t>(m) * m;
-  float* sums = scratch.data();
-  box_sums<M>(x.data(), m, b, scratch.data() + m2, sums);
-  double total = 0.0;
-  for (int k = 0; k < m; ++k) {
-    const float* c = sums + static_cast<std::size_t>(k) * m;
-    float row = 0.0f;
-#pragma omp simd reduction(+ : row)
-    for (int i = 0; i < m; ++i) row += c[i] * c[i];
-    total += row;
-  }
-  return total / (static_cast<double>(b) * b);
 }
 
 // Flat weights out to lag L: Σᵢ xᵢ·Cᵢ with Cᵢ the sum over the (2L + 1)² box centred on i, which
@@ -210,13 +190,6 @@ LagWindowEstimate flat_top_for(std::span<const float> x, int m_runtime, int lag,
 
 std::size_t lag_window_scratch(int m) {
   return static_cast<std::size_t>(m) * m + static_cast<std::size_t>(m) * (2 * m - 1);
-}
-
-double bartlett_variance(std::span<const float> x, int m, int lag, std::span<float> scratch) {
-  CHUTELAB_ASSERT(lag >= 0 && x.size() >= static_cast<std::size_t>(m) * m &&
-                  scratch.size() >= lag_window_scratch(m));
-  return with_window_side(
-      m, [&](auto side) { return bartlett_for<decltype(side)::value>(x, m, lag, scratch); });
 }
 
 LagWindowEstimate flat_top_variance(std::span<const float> x, int m, int lag,

@@ -245,11 +245,7 @@ TEST(PivUncertainty, LagWindowVariancesAreTheirWeightedDoubleSums) {
     for (float& v : x) v = normal(rng);
     for (int lag : {0, 1, 3, 20}) {  // 20: capped at (m − 1)/2
       const int l = std::min(lag, (m - 1) / 2);
-      const double bartlett =
-          double_sum(x, m, [&](int d) { return d > l ? 0.0 : 1.0 - d / (l + 1.0); });
       const double flat = double_sum(x, m, [&](int d) { return d > l ? 0.0 : 1.0; });
-      EXPECT_NEAR(bartlett_variance(x, m, lag, scratch), bartlett, 1e-4 * std::abs(bartlett))
-          << m << " px, lag " << lag;
       const LagWindowEstimate e = lag_window_variance(x, m, lag, scratch);
       EXPECT_NEAR(flat_top_variance(x, m, lag, scratch).variance, flat,
                   1e-4 * std::abs(flat) + 1e-3)

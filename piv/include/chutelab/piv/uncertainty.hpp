@@ -50,9 +50,9 @@ void asymmetry_products(std::span<const float> a, std::span<const float> b, int 
 // the same (2L + 1)² box sums Cₖ: the number of independent contributions (blobs of equal
 // weight) it is made of, and the tapered estimate Σₖ Cₖ² / (2L + 1)², positive as a sum of
 // squares (Bartlett weights out to lag 2L where that does not wrap around the window).
-// bartlett_variance: w = (1 − |dx|/(lag + 1))·(1 − |dy|/(lag + 1)). lag_window_variance: the
-// flat estimate, or where that is below a quarter of the tapered one (products of both signs
-// cancelling by chance), the tapered one. scratch holds lag_window_scratch(m) floats.
+// lag_window_variance: the flat estimate, or where that is below a quarter of the tapered one
+// (products of both signs cancelling by chance), the tapered one. scratch holds
+// lag_window_scratch(m) floats.
 struct LagWindowEstimate {
   double variance = 0.0;
   double contributions = 0.0;  // participation ratio of the box sums
@@ -61,7 +61,6 @@ struct LagWindowEstimate {
 std::size_t lag_window_scratch(int m);
 LagWindowEstimate flat_top_variance(std::span<const float> x, int m, int lag,
                                     std::span<float> scratch);
-double bartlett_variance(std::span<const float> x, int m, int lag, std::span<float> scratch);
 LagWindowEstimate lag_window_variance(std::span<const float> x, int m, int lag,
                                       std::span<float> scratch);
 
