@@ -1,12 +1,14 @@
-// Fits the two calibrated constants of chutelab's per-vector uncertainty to its own errors, on
+// Fits the calibrated constants of chutelab's per-vector uncertainty (the repeat gain and the
+// peak-ratio model's three coefficients) to its own errors, on
 // the conditions of tests/support/piv_uncertainty_conditions.hpp at the defaults (32 → 16 px,
 // one repeat) with seeds the tests do not use (docs/piv_uncertainty.md). Not a test; run it
 // after changing the PIV chain and copy what it prints into piv/:
 //   build/bench/piv_uncertainty_fit
 //
 // 1. The gain of correlation statistics in a repeat (UncertaintyOptions::self_aligned_gain):
-//    per condition the ratio r of the mean raw σ to the RMS error, and the gain that centres the
-//    extremes, 1/√(r_min·r_max), so that the worst over- and underestimate are equal.
+//    per condition the ratio r of the mean σ without the gain (N/(N − 1) applied) to the RMS
+//    error, and the gain that centres the extremes, 1/√(r_min·r_max), so that the worst over-
+//    and underestimate are equal.
 // 2. The peak-ratio model of Charonko & Vlachos (2013, Meas. Sci. Technol. 24 065301). The
 //    paper's form is σ(PR) = √[(M·exp(−½((PR − N)/s)²))² + (A·PR^(−B))² + C²], PR the ratio of
 //    the highest to the second correlation peak. Its Gaussian term describes peak ratios near

@@ -103,7 +103,8 @@ TEST(PivUncertainty, CorrelationStatisticsMatchTheError) {
 // (box sums of products near 1e10, whose fourth powers overflow a float) give the same σ as
 // 8-bit ones, relative to the same error, and every valid vector has one.
 TEST(PivUncertainty, IndependentOfTheIntensityScale) {
-  const Condition c = uncertainty_conditions()[10];  // out-of-plane loss 10 %: repeats correct most
+  // Out-of-plane loss 10 %, where the repeat's N/(N − 1) is large.
+  const Condition c = uncertainty_conditions()[10];
   PivOptions options;
   Condition bright = c;
   bright.images.peak_intensity = c.images.peak_intensity * 300.0;

@@ -24,7 +24,7 @@ struct ResamplingImage {
   int height = 0;
   Interpolation method = Interpolation::bspline5;
   std::vector<float> data;  // (width + 2·kPad) × (height + 2·kPad)
-  float mean = 0.0f;        // of the samples: deformed pixels whose sample lies outside a frame
+  float mean = 0.0f;        // of the input frame: the value of pixels deformed from outside it
 
   int stride() const { return width + 2 * kPad; }
   // Value at sub-pixel position (x, y); positions are clamped to [−1, width] × [−1, height].

@@ -107,10 +107,10 @@ struct UncertaintyOptions {
   // Lag of the correlation-statistics variance estimate per σ of the correlation peak
   // (docs/piv_uncertainty.md); larger counts more of the products' spatial correlation.
   double lag_per_width = 2.0;
-  // Correlation statistics of a run deformed by a predictor from its own grid (a repeat) read
-  // low: the predictor was measured with the same windows. Each variance gets N/(N − 1) for its
-  // N contributions, and σ this gain on top, fitted at the defaults by bench/piv_uncertainty_fit
-  // (docs/piv_uncertainty.md).
+  // Correlation statistics of a run deformed by a predictor from its own grid (a repeat, or a
+  // pass repeating the one before) read low: the predictor was measured with the same
+  // windows. Each variance gets N/(N − 1) for its N contributions, and σ this gain on top,
+  // fitted at the defaults by bench/piv_uncertainty_fit (docs/piv_uncertainty.md).
   double self_aligned_gain = 0.901;
 };
 

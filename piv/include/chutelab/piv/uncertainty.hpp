@@ -11,7 +11,7 @@
 // and unresolved motion make them scatter, and their sum is the asymmetry that moves the fitted
 // peak. Its variance is estimated from the one realisation at hand: the Xᵢ are correlated over
 // about a particle image, so the estimator is the lag-window sum Σᵢ Σⱼ w(i − j) Xᵢ Xⱼ with flat
-// weights out to lag L (unbiased where the products are correlated over less than L: 1.00–1.03
+// weights out to lag L (unbiased where the products are correlated over less than L: 0.99–1.03
 // in single windows with noise or lost particles, where Bartlett weights read 1.43 low). L
 // scales with the width σc of the correlation peak, √2 times the particle image's σ:
 // L = ⌈lag_per_width · σc⌉ in [1, 8], and at most (m − 1)/2 so that no lag counts twice around
