@@ -23,6 +23,7 @@
 #include "chutelab/piv/deform.hpp"
 #include "chutelab/piv/multipass.hpp"
 #include "chutelab/piv/run.hpp"
+#include "chutelab/piv/uncertainty.hpp"
 
 namespace {
 
@@ -145,6 +146,51 @@ void BM_CorrelateWindow(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_CorrelateWindow)->ArgName("window")->Arg(16)->Arg(32)->Arg(64);
+
+// The peak search alone, with and without the second peak, on a rig window's plane.
+void BM_FindPeak(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const auto& pair = rig_pair();
+  piv::CorrelationPlan plan(n, piv::CorrelationMode::circular);
+  piv::Correlator corr(plan);
+  for (int y = 0; y < n; ++y) {
+    for (int x = 0; x < n; ++x) {
+      corr.window_a()[y * n + x] = pair.a[static_cast<std::size_t>(y + 40) * 1080 + x + 300];
+      corr.window_b()[y * n + x] = pair.b[static_cast<std::size_t>(y + 40) * 1080 + x + 306];
+    }
+  }
+  const auto raw = corr.correlate();
+  for (auto _ : state) {
+    auto peak =
+        piv::find_correlation_peak(raw.plane, plan.size(), n, plan.mode(), 1.0, state.range(1));
+    benchmark::DoNotOptimize(peak);
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_FindPeak)->ArgNames({"window", "second"})->ArgsProduct({{16, 32}, {0, 1}});
+
+// Correlation statistics of one window pair (both directions), as the final run computes them.
+void BM_CorrelationStatistics(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const auto& pair = rig_pair();
+  piv::CorrelationPlan plan(n, piv::CorrelationMode::circular);
+  piv::Correlator corr(plan);
+  for (int y = 0; y < n; ++y) {
+    for (int x = 0; x < n; ++x) {
+      corr.window_a()[y * n + x] = pair.a[static_cast<std::size_t>(y + 40) * 1080 + x + 300];
+      corr.window_b()[y * n + x] = pair.b[static_cast<std::size_t>(y + 40) * 1080 + x + 306];
+    }
+  }
+  const auto raw = corr.correlate();
+  const auto peak = piv::find_correlation_peak(raw.plane, plan.size(), n, plan.mode(), 1.0);
+  for (auto _ : state) {
+    auto sigma = piv::correlation_statistics(corr.mean_free_a(), corr.mean_free_b(), plan.size(),
+                                             peak, 2.0, true);
+    benchmark::DoNotOptimize(sigma);
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_CorrelationStatistics)->ArgName("window")->Arg(16)->Arg(32);
 
 // Resampling both frames of a pair along a predictor: the cost of one deformed pass.
 void BM_DeformPair(benchmark::State& state) {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "chutelab/core/error.hpp"
+#include "window_side.hpp"
 
 namespace chutelab::piv {
 namespace {
@@ -270,29 +271,110 @@ double subpixel_offset(double left, double centre, double right) {
   return 0.0;  // flat: no curvature to fit, the integer position stands
 }
 
+namespace {
+
+// The first index of the plane's maximum: a vectorised max reduction, then a scan for it. The
+// scan stops at once in deformed passes, whose peaks sit at shift (0, 0), index 0.
+template <int M>
+std::size_t index_of_maximum(const float* plane, int m_runtime) {
+  const std::size_t m2 =
+      M > 0 ? static_cast<std::size_t>(M) * M : static_cast<std::size_t>(m_runtime) * m_runtime;
+  // A ternary, not std::max: with -fno-trapping-math GCC vectorises this form of the reduction.
+  float top = -std::numeric_limits<float>::infinity();
+#pragma omp simd reduction(max : top)
+  for (std::size_t k = 0; k < m2; ++k) top = plane[k] > top ? plane[k] : top;
+  std::size_t at = 0;
+  while (at < m2 && plane[at] != top) ++at;
+  return at < m2 ? at : 0;  // all NaN: index 0, whose value fails the caller's `best > 0`
+}
+
+// Whether plane value r at storage (ix, iy) of an m×m plane is a local maximum (≥ its four
+// neighbours, wrapping), for the rows and columns along the plane's edges.
+inline bool is_local_maximum_wrapped(const float* plane, int m, int ix, int iy) {
+  const auto wrap = [m](int s) { return s < 0 ? s + m : (s >= m ? s - m : s); };
+  const auto v = [&](int x, int y) {
+    return plane[static_cast<std::size_t>(wrap(y)) * m + static_cast<std::size_t>(wrap(x))];
+  };
+  const float r = v(ix, iy);
+  return (r >= v(ix - 1, iy)) & (r >= v(ix + 1, iy)) & (r >= v(ix, iy - 1)) & (r >= v(ix, iy + 1));
+}
+
+// The highest local maximum outside the 5×5 neighbourhood of the peak at storage indices
+// (px, py), or 0. The interior rows and columns are one branch-free vector loop reading the
+// plane in place, with a running maximum per column (no reduction per row); the edges, whose
+// neighbours wrap, are checked alone. On random planes the branches of a scalar loop
+// mispredicted, and two integer divisions per column cost more than the search.
+template <int M>
+float second_peak(const float* plane, int m_runtime, int px, int py) {
+  const int m = M > 0 ? M : m_runtime;
+  thread_local std::vector<float> scratch;
+  float fixed[M > 0 ? 3 * M : 1];
+  if (M == 0 && scratch.size() < 3 * static_cast<std::size_t>(m)) scratch.resize(3 * m);
+  float* const keep_far = M > 0 ? fixed : scratch.data();  // 0 at the edge columns, else 1
+  float* const keep_near = keep_far + m;                   // also 0 in the peak's columns
+  float* const best = keep_near + m;                       // running maximum per column
+  // Distances around the plane: the storage wraps, so index 0 neighbours index m − 1.
+  const auto apart = [m](int a, int b) {
+    const int d = a >= b ? a - b : b - a;
+    return std::min(d, m - d);
+  };
+  for (int ix = 0; ix < m; ++ix) {
+    const bool edge = ix == 0 || ix == m - 1;
+    keep_far[ix] = edge ? 0.0f : 1.0f;
+    keep_near[ix] = edge || apart(ix, px) <= 2 ? 0.0f : 1.0f;
+    best[ix] = 0.0f;
+  }
+  for (int iy = 1; iy < m - 1; ++iy) {
+    const float* row = plane + static_cast<std::size_t>(iy) * m;
+    const float* keep = apart(iy, py) <= 2 ? keep_near : keep_far;
+    // Column 0 reads row[−1] and column m − 1 row[m]: inside the plane, and kept out by `keep`.
+#pragma omp simd
+    for (int ix = 0; ix < m; ++ix) {
+      const float r = row[ix];
+      // `&`, not `&&`: all loads unconditional, or the loop does not vectorise.
+      const bool is_max = (r >= row[ix - 1]) & (r >= row[ix + 1]) & (r >= row[ix - m]) &
+                          (r >= row[ix + m]) & (keep[ix] > 0.0f);
+      const float c = is_max ? r : 0.0f;
+      best[ix] = c > best[ix] ? c : best[ix];
+    }
+  }
+  float second = 0.0f;
+  for (int ix = 0; ix < m; ++ix) second = best[ix] > second ? best[ix] : second;
+  const auto consider = [&](int ix, int iy) {
+    if (apart(ix, px) <= 2 && apart(iy, py) <= 2) return;
+    const float r = plane[static_cast<std::size_t>(iy) * m + ix];
+    if (r > second && is_local_maximum_wrapped(plane, m, ix, iy)) second = r;
+  };
+  for (int ix = 0; ix < m; ++ix) {
+    consider(ix, 0);
+    consider(ix, m - 1);
+  }
+  for (int iy = 1; iy < m - 1; ++iy) {
+    consider(0, iy);
+    consider(m - 1, iy);
+  }
+  return second;
+}
+
+}  // namespace
+
 CorrelationPeak find_correlation_peak(std::span<const float> plane, int size, int window,
                                       CorrelationMode mode, double norm, bool want_second) {
   const int m = size;
-  const auto at = [&](int sx, int sy) {  // s in any range, wrapped to the plane's storage
-    const int ix = ((sx % m) + m) % m;
-    const int iy = ((sy % m) + m) % m;
-    return static_cast<double>(plane[static_cast<std::size_t>(iy) * m + ix]);
+  // s in (−m, 2m), wrapped to the plane's storage without a division (idiv costs ~30 cycles).
+  const auto wrap = [m](int s) { return s < 0 ? s + m : (s >= m ? s - m : s); };
+  const auto at = [&](int sx, int sy) {
+    return static_cast<double>(plane[static_cast<std::size_t>(wrap(sy)) * m + wrap(sx)]);
   };
   const auto to_shift = [m](int index) { return index < m / 2 ? index : index - m; };
   // Displacements |s| up to this bound are inside the plane; the bound itself is its border.
   const int border = mode == CorrelationMode::linear ? window - 1 : window / 2;
   CorrelationPeak peak;
-  // Maximum first (a vectorised reduction), then where it is.
-  const std::size_t m2 = static_cast<std::size_t>(m) * m;
-  // A ternary, not std::max: with -fno-trapping-math GCC vectorises this form of the reduction.
-  float top = -std::numeric_limits<float>::infinity();
-#pragma omp simd reduction(max : top)
-  for (std::size_t k = 0; k < m2; ++k) top = plane[k] > top ? plane[k] : top;
-  std::size_t at_top = 0;
-  while (plane[at_top] != top) ++at_top;
+  const std::size_t at_top = detail::with_window_side(
+      m, [&](auto side) { return index_of_maximum<decltype(side)::value>(plane.data(), m); });
   const int best_x = to_shift(static_cast<int>(at_top % m));
   const int best_y = to_shift(static_cast<int>(at_top / m));
-  const double best = top;
+  const double best = plane[at_top];
   if (!(best > 0.0)) return peak;  // flat or anti-correlated window: nothing to fit
   // Circular planes: index −N/2 is the border (and N/2 − 1 neighbours it across the wrap).
   const bool on_border =
@@ -309,40 +391,9 @@ CorrelationPeak find_correlation_peak(std::span<const float> plane, int size, in
   peak.dy = best_y + subpixel_offset(peak.y_samples[0], best, peak.y_samples[2]);
   peak.height = best * norm;
   if (!want_second) return peak;
-  // Second peak: the highest local maximum outside the 5×5 neighbourhood of the first. The
-  // interior columns of a row are one vector loop over its left and right neighbours read in
-  // place; the two edge columns, whose neighbours wrap, are done alone. Excluded columns
-  // weigh 0 in the first peak's rows.
-  thread_local std::vector<float> keep;
-  if (keep.size() < static_cast<std::size_t>(m)) keep.resize(static_cast<std::size_t>(m));
-  float* const outside = keep.data();  // 1 outside the first peak's columns, else 0
-  // Distances around the plane: the storage wraps, so a peak at −N/2 + 1 neighbours N/2 − 1.
-  const auto apart = [m](int a, int b) {
-    const int d = ((a - b) % m + m) % m;
-    return std::min(d, m - d);
-  };
-  for (int ix = 0; ix < m; ++ix) outside[ix] = apart(to_shift(ix), best_x) > 2 ? 1.0f : 0.0f;
-  float second = 0.0f;
-  for (int iy = 0; iy < m; ++iy) {
-    const float* row = plane.data() + static_cast<std::size_t>(iy) * m;
-    const float* up = plane.data() + static_cast<std::size_t>(iy == 0 ? m - 1 : iy - 1) * m;
-    const float* down = plane.data() + static_cast<std::size_t>(iy == m - 1 ? 0 : iy + 1) * m;
-    const bool near_row = apart(to_shift(iy), best_y) <= 2;
-    const auto candidate = [&](int ix, float left, float right) {
-      const float r = row[ix];
-      // `&`, not `&&`: all loads unconditional, or the loop does not vectorise.
-      const bool is_max = (r >= left) & (r >= right) & (r >= up[ix]) & (r >= down[ix]) &
-                          (!near_row | (outside[ix] > 0.0f));
-      return is_max ? r : 0.0f;
-    };
-    second =
-        std::max({second, candidate(0, row[m - 1], row[1]), candidate(m - 1, row[m - 2], row[0])});
-#pragma omp simd reduction(max : second)
-    for (int ix = 1; ix < m - 1; ++ix) {
-      const float c = candidate(ix, row[ix - 1], row[ix + 1]);
-      second = c > second ? c : second;
-    }
-  }
+  const int px = static_cast<int>(at_top % m), py = static_cast<int>(at_top / m);
+  const float second = detail::with_window_side(
+      m, [&](auto side) { return second_peak<decltype(side)::value>(plane.data(), m, px, py); });
   peak.second = second * norm;
   return peak;
 }

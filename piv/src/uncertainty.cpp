@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "chutelab/core/error.hpp"
+#include "window_side.hpp"
 
 namespace chutelab::piv {
 
@@ -36,19 +37,7 @@ void product_difference_row(const float* p, const float* q, int cq, const float*
 
 namespace {
 
-// The window side as a compile-time constant for the common windows: the loops then unroll into
-// a few vector instructions instead of generic loops with run-time trip counts.
-template <class F>
-auto with_window_side(int m, F&& f) {
-  switch (m) {
-    case 16:
-      return f(std::integral_constant<int, 16>{});
-    case 32:
-      return f(std::integral_constant<int, 32>{});
-    default:
-      return f(std::integral_constant<int, 0>{});
-  }
-}
+using detail::with_window_side;
 
 // The fixed sides: the two windows with every row continued periodically to 2M columns, made
 // once per window pair, so each shifted row is one contiguous M-wide load and a row of
@@ -116,79 +105,98 @@ void asymmetry_products(std::span<const float> a, std::span<const float> b, int 
 // loops, with boxes of side b ≤ m.
 namespace {
 
-// sums[k][i] = Σ of x over the b×b box with top-left (i, k), indices wrapping; each row of sums
-// has stride m + b − 1 for pass 2's shifted loads. Pass 1 is written whole before pass 2 reads
-// it: loads of just-stored, differently aligned data stall on store forwarding and once cost
-// half the time.
+// sums[k][i] = Σ of x over the (2L + 1)² box centred on (i, k), indices wrapping. Pass 1 sums
+// down the columns into rows padded by L on either side (stride m + 2L) for pass 2's shifted
+// loads. Pass 1 is written whole before pass 2 reads it: loads of just-stored, differently
+// aligned data stall on store forwarding and once cost half the time.
 template <int M>
-void box_sums(const float* x, int m_runtime, int b, float* cols, float* sums) {
+void centred_box_sums(const float* x, int m_runtime, int L, float* cols, float* sums) {
   const int m = M > 0 ? M : m_runtime;
-  const int stride = m + b - 1;
+  const int stride = m + 2 * L;
   for (int k = 0; k < m; ++k) {  // pass 1, down the columns
-    float* c = cols + static_cast<std::size_t>(k) * stride;
-    const float* first = x + static_cast<std::size_t>(k) * m;
+    float* c = cols + static_cast<std::size_t>(k) * stride + L;
+    const int top = k - L < 0 ? k - L + m : k - L;
+    const float* first = x + static_cast<std::size_t>(top) * m;
+    if constexpr (M > 0) {  // a local row the compiler keeps in registers over the box
+      float acc[M];
+#pragma GCC unroll 64
+      for (int i = 0; i < M; ++i) acc[i] = first[i];
+      for (int d = 1; d <= 2 * L; ++d) {
+        const int r = top + d < m ? top + d : top + d - m;
+        const float* row = x + static_cast<std::size_t>(r) * m;
+#pragma GCC unroll 64
+        for (int i = 0; i < M; ++i) acc[i] += row[i];
+      }
+#pragma GCC unroll 64
+      for (int i = 0; i < M; ++i) c[i] = acc[i];
+    } else {
 #pragma omp simd
-    for (int i = 0; i < m; ++i) c[i] = first[i];
-    for (int d = 1; d < b; ++d) {
-      const int r = k + d < m ? k + d : k + d - m;
-      const float* row = x + static_cast<std::size_t>(r) * m;
+      for (int i = 0; i < m; ++i) c[i] = first[i];
+      for (int d = 1; d <= 2 * L; ++d) {
+        const int r = top + d < m ? top + d : top + d - m;
+        const float* row = x + static_cast<std::size_t>(r) * m;
 #pragma omp simd
-      for (int i = 0; i < m; ++i) c[i] += row[i];
+        for (int i = 0; i < m; ++i) c[i] += row[i];
+      }
     }
-    for (int j = 0; j + 1 < b; ++j) c[m + j] = c[j];
+    for (int j = 0; j < L; ++j) {  // the wrapped columns on either side
+      c[-L + j] = c[m - L + j];
+      c[m + j] = c[j];
+    }
   }
   for (int k = 0; k < m; ++k) {  // pass 2, along the rows from shifted loads
     const float* c = cols + static_cast<std::size_t>(k) * stride;
     float* out = sums + static_cast<std::size_t>(k) * m;
 #pragma omp simd
     for (int i = 0; i < m; ++i) out[i] = c[i];
-    for (int d = 1; d < b; ++d) {
+    for (int d = 1; d <= 2 * L; ++d) {
 #pragma omp simd
       for (int i = 0; i < m; ++i) out[i] += c[i + d];
     }
   }
 }
 
-// Flat weights out to lag L: Σᵢ xᵢ·Cᵢ with Cᵢ the sum over the (2L + 1)² box centred on i, which
-// is the box with top-left i − (L, L). The same boxes count the independent contributions: a
-// compact blob of products lies in (2L + 1)² of them with the same sum, so the participation
-// ratio (Σ C²)²/Σ C⁴ over (2L + 1)² is the number of blobs of equal weight.
+// Flat weights out to lag L: Σᵢ xᵢ·Cᵢ with Cᵢ the sum over the (2L + 1)² box centred on i. The
+// same boxes count the independent contributions: a compact blob of products lies in (2L + 1)²
+// of them with the same sum, so the participation ratio (Σ C²)²/Σ C⁴ over (2L + 1)² is the
+// number of blobs of equal weight. The sums run flat over the plane (no reduction per row), and
+// C is scaled by 1/max|C| before its powers: windows are not normalised, and 16-bit frames give
+// C ~ 1e10, whose fourth power overflows a float.
 template <int M>
 LagWindowEstimate flat_top_for(std::span<const float> x, int m_runtime, int lag,
                                std::span<float> scratch) {
   const int m = M > 0 ? M : m_runtime;
   const int L = std::min(lag, (m - 1) / 2);
-  const std::size_t m2 = static_cast<std::size_t>(m) * m;
-  float* sums = scratch.data();
-  box_sums<M>(x.data(), m, 2 * L + 1, scratch.data() + m2, sums);
-  double total = 0.0, square = 0.0, fourth = 0.0;
-  for (int k = 0; k < m; ++k) {
-    const float* xr = x.data() + static_cast<std::size_t>((k + L) % m) * m;
-    const float* c = sums + static_cast<std::size_t>(k) * m;
-    // C⁴ in double: windows are not normalised, and 16-bit frames give C ~ 1e10.
-    float row = 0.0f;
-    double row2 = 0.0, row4 = 0.0;
-    const int unwrapped = m - L;
-#pragma omp simd reduction(+ : row)
-    for (int i = 0; i < unwrapped; ++i) row += xr[i + L] * c[i];
-    for (int i = unwrapped; i < m; ++i) row += xr[i + L - m] * c[i];
-#pragma omp simd reduction(+ : row2, row4)
-    for (int i = 0; i < m; ++i) {
-      const double c2 = static_cast<double>(c[i]) * c[i];
-      row2 += c2;
-      row4 += c2 * c2;
-    }
-    total += row;
-    square += row2;
-    fourth += row4;
+  const int m2 = m * m;
+  float* const sums = scratch.data();
+  centred_box_sums<M>(x.data(), m, L, scratch.data() + m2, sums);
+  const float* const xs = x.data();
+  float total = 0.0f, largest = 0.0f;
+#pragma omp simd reduction(+ : total) reduction(max : largest)
+  for (int k = 0; k < m2; ++k) {
+    total += xs[k] * sums[k];
+    const float size = std::abs(sums[k]);
+    largest = size > largest ? size : largest;
+  }
+  if (!(largest > 0.0f)) return {total, 0.0, 0.0};
+  const float scale = 1.0f / largest;
+  float square = 0.0f, fourth = 0.0f;
+#pragma omp simd reduction(+ : square, fourth)
+  for (int k = 0; k < m2; ++k) {
+    const float c = sums[k] * scale;
+    const float c2 = c * c;
+    square += c2;
+    fourth += c2 * c2;
   }
   const double box = (2.0 * L + 1.0) * (2.0 * L + 1.0);
-  return {total, fourth > 0.0 ? square * square / fourth / box : 0.0, square / box};
+  const double unscaled = static_cast<double>(largest) * largest;
+  return {total, fourth > 0.0f ? double(square) * square / fourth / box : 0.0,
+          square * unscaled / box};
 }
 
 }  // namespace
 
-std::size_t lag_window_scratch(int m) {
+std::size_t lag_window_scratch(int m) {  // the sums, and pass 1's rows padded by L ≤ (m − 1)/2
   return static_cast<std::size_t>(m) * m + static_cast<std::size_t>(m) * (2 * m - 1);
 }
 
