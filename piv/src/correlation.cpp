@@ -82,6 +82,7 @@ Correlator::Correlator(const CorrelationPlan& plan) : plan_(&plan) {
   cross_ = fftwf_malloc(nc * sizeof(fftwf_complex));
   cross_two_ = fftwf_malloc(m * m * sizeof(fftwf_complex));
   if (!packed_ || !cross_ || !cross_two_) throw std::bad_alloc();
+  split_ = alloc_floats(4 * m * m + 4 * m);
 }
 
 Correlator::~Correlator() {
@@ -92,7 +93,7 @@ Correlator::~Correlator() {
       fftwf_free(p);
     }
   }
-  for (void* p : {packed_, cross_, cross_two_}) fftwf_free(p);
+  for (void* p : {packed_, cross_, cross_two_, static_cast<void*>(split_)}) fftwf_free(p);
 }
 
 namespace {
@@ -161,19 +162,43 @@ double load_mean_free(const float* window, std::span<const std::uint8_t> mask, i
 
 namespace {
 
-// conj(Â)·B̂ at k from Z(k) and Z(−k) (header), with FFTW's factor M² folded into `quarter`.
-struct CrossAt {
-  float quarter;
-  void operator()(const fftwf_complex& z, const fftwf_complex& mirrored, float& re,
-                  float& im) const {
-    const float zr = z[0], zi = z[1];
-    const float wr = mirrored[0], wi = -mirrored[1];  // W = conj(Z(−k))
-    const float sr = zr + wr, si = zi + wi, dr = zr - wr, di = zi - wi;
-    const float qr = sr * dr + si * di, qi = sr * di - si * dr;  // conj(s)·d
-    re = qi * quarter;                                           // −(i/4)·q
-    im = -qr * quarter;
+// conj(Â)·B̂ at k from Z(k) = (zr, zi) and Z(−k) = (mr, mi) (header), with FFTW's factor M²
+// folded into `quarter`.
+inline void cross_at(float zr, float zi, float mr, float mi, float quarter, float& re, float& im) {
+  const float wr = mr, wi = -mi;  // W = conj(Z(−k))
+  const float sr = zr + wr, si = zi + wi, dr = zr - wr, di = zi - wi;
+  const float qr = sr * dr + si * di, qi = sr * di - si * dr;  // conj(s)·d
+  re = qi * quarter;                                           // −(i/4)·q
+  im = -qr * quarter;
+}
+
+// Z split into real and imaginary planes: the stride-2 loads vectorise, and the mirrored reads
+// of cross_row are then plain backward loads.
+void split_spectrum(const fftwf_complex* z, std::size_t m2, float* re, float* im) {
+#pragma omp simd
+  for (std::size_t k = 0; k < m2; ++k) {
+    re[k] = z[k][0];
+    im[k] = z[k][1];
   }
-};
+}
+
+// Row ky of the cross spectrum P = conj(Â)·B̂ from split Z, columns [0, count): Z(−k) is row
+// (M − ky) mod M read backwards from column M − kx (column 0 for kx = 0). The vector loop runs
+// from kx = 0, whose mirrored read lands one past the row (valid memory in Correlator::split_:
+// each plane is followed by another, the last by the row buffers), and column 0 is redone
+// alone: a loop from 1 has a scalar remainder as long as its vector part.
+void cross_row(const float* re, const float* im, int m, int ky, int count, float quarter, float* pr,
+               float* pi) {
+  const float* zr = re + static_cast<std::size_t>(ky) * m;
+  const float* zi = im + static_cast<std::size_t>(ky) * m;
+  const float* mr = re + static_cast<std::size_t>((m - ky) % m) * m;
+  const float* mi = im + static_cast<std::size_t>((m - ky) % m) * m;
+#pragma omp simd
+  for (int kx = 0; kx < count; ++kx) {
+    cross_at(zr[kx], zi[kx], mr[m - kx], mi[m - kx], quarter, pr[kx], pi[kx]);
+  }
+  cross_at(zr[0], zi[0], mr[0], mi[0], quarter, pr[0], pi[0]);
+}
 
 }  // namespace
 
@@ -200,19 +225,25 @@ RawCorrelation Correlator::forward(int s, std::span<const std::uint8_t> mask) {
 RawCorrelation Correlator::correlate(std::span<const std::uint8_t> mask) {
   const RawCorrelation out = forward(0, mask);
   const int m = size();
-  const auto* spectrum = static_cast<const fftwf_complex*>(slot_[0].spectrum);
+  const std::size_t m2 = static_cast<std::size_t>(m) * static_cast<std::size_t>(m);
+  float* const re = split_;
+  float* const im = split_ + m2;
+  float* const pr = split_ + 4 * m2;
+  float* const pi = pr + m;
+  split_spectrum(static_cast<const fftwf_complex*>(slot_[0].spectrum), m2, re, im);
   auto* cross = static_cast<fftwf_complex*>(cross_);
   // R(s) = Σ a(x) b(x + s)  ⇔  R̂ = conj(Â)·B̂ (header), on the half spectrum kx ≤ M/2 that the
   // real inverse reads.
-  const CrossAt cross_at{0.25f / (static_cast<float>(m) * static_cast<float>(m))};
+  const float quarter = 0.25f / (static_cast<float>(m) * static_cast<float>(m));
   const int half = m / 2 + 1;
   for (int ky = 0; ky < m; ++ky) {
-    const fftwf_complex* row = spectrum + static_cast<std::size_t>(ky) * m;
-    const fftwf_complex* mirror = spectrum + static_cast<std::size_t>((m - ky) % m) * m;
+    cross_row(re, im, m, ky, half, quarter, pr, pi);
     fftwf_complex* o = cross + static_cast<std::size_t>(ky) * half;
-    cross_at(row[0], mirror[0], o[0][0], o[0][1]);  // −0 is 0; for kx ≥ 1, −kx is M − kx
 #pragma omp simd
-    for (int kx = 1; kx < half; ++kx) cross_at(row[kx], mirror[m - kx], o[kx][0], o[kx][1]);
+    for (int kx = 0; kx < half; ++kx) {
+      o[kx][0] = pr[kx];
+      o[kx][1] = pi[kx];
+    }
   }
   fftwf_execute_dft_c2r(static_cast<fftwf_plan>(plan_->inverse_), cross, slot_[0].plane);
   return out;
@@ -222,29 +253,33 @@ std::array<RawCorrelation, 2> Correlator::correlate_two(std::span<const std::uin
                                                         std::span<const std::uint8_t> mask1) {
   const std::array<RawCorrelation, 2> out = {forward(0, mask0), forward(1, mask1)};
   const int m = size();
-  const auto* z0 = static_cast<const fftwf_complex*>(slot_[0].spectrum);
-  const auto* z1 = static_cast<const fftwf_complex*>(slot_[1].spectrum);
+  const std::size_t m2 = static_cast<std::size_t>(m) * static_cast<std::size_t>(m);
+  float* const re0 = split_;
+  float* const im0 = split_ + m2;
+  float* const re1 = split_ + 2 * m2;
+  float* const im1 = split_ + 3 * m2;
+  float* const p0r = split_ + 4 * m2;
+  float* const p0i = p0r + m;
+  float* const p1r = p0i + m;
+  float* const p1i = p1r + m;
+  split_spectrum(static_cast<const fftwf_complex*>(slot_[0].spectrum), m2, re0, im0);
+  split_spectrum(static_cast<const fftwf_complex*>(slot_[1].spectrum), m2, re1, im1);
   auto* q = static_cast<fftwf_complex*>(cross_two_);
-  const CrossAt cross_at{0.25f / (static_cast<float>(m) * static_cast<float>(m))};
-  // Q = P₀ + i·P₁ on the whole M×M spectrum: (p0r − p1i) + i·(p0i + p1r).
-  const auto both_at = [&](std::size_t at, std::size_t mirrored, fftwf_complex& o) {
-    float p0r, p0i, p1r, p1i;
-    cross_at(z0[at], z0[mirrored], p0r, p0i);
-    cross_at(z1[at], z1[mirrored], p1r, p1i);
-    o[0] = p0r - p1i;
-    o[1] = p0i + p1r;
-  };
+  const float quarter = 0.25f / (static_cast<float>(m) * static_cast<float>(m));
   for (int ky = 0; ky < m; ++ky) {
-    const std::size_t row = static_cast<std::size_t>(ky) * m;
-    const std::size_t mirror = static_cast<std::size_t>((m - ky) % m) * m;
-    both_at(row, mirror, q[row]);
+    cross_row(re0, im0, m, ky, m, quarter, p0r, p0i);
+    cross_row(re1, im1, m, ky, m, quarter, p1r, p1i);
+    // Q = P₀ + i·P₁ on the whole M×M spectrum: (p0r − p1i) + i·(p0i + p1r).
+    fftwf_complex* o = q + static_cast<std::size_t>(ky) * m;
 #pragma omp simd
-    for (int kx = 1; kx < m; ++kx) both_at(row + kx, mirror + (m - kx), q[row + kx]);
+    for (int kx = 0; kx < m; ++kx) {
+      o[kx][0] = p0r[kx] - p1i[kx];
+      o[kx][1] = p0i[kx] + p1r[kx];
+    }
   }
   // Out of place, as planned: the forward transform's input buffer is free again.
   auto* r = static_cast<fftwf_complex*>(packed_);
   fftwf_execute_dft(static_cast<fftwf_plan>(plan_->inverse_pair_), q, r);
-  const std::size_t m2 = static_cast<std::size_t>(m) * static_cast<std::size_t>(m);
   float* const r0 = slot_[0].plane;
   float* const r1 = slot_[1].plane;
 #pragma omp simd

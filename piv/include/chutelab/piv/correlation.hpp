@@ -107,6 +107,10 @@ class Correlator {
   void* packed_ = nullptr;     // fftwf_complex M×M: a + i·b, the forward transform's input
   void* cross_ = nullptr;      // fftwf_complex M×(M/2+1): conj(Â)·B̂, the real inverse's input
   void* cross_two_ = nullptr;  // fftwf_complex M×M: P₀ + i·P₁ (R₀ + i·R₁ goes to packed_)
+  // Z of each slot split into real and imaginary planes (4 M×M), then four rows of M for the
+  // cross spectra of one row: interleaved and read backwards at −k, the cross spectrum did not
+  // vectorise and cost more than both transforms.
+  float* split_ = nullptr;
 };
 
 // The highest correlation peak with its sub-pixel position and the second-highest peak.
