@@ -102,19 +102,34 @@ namespace {
 // pixels, masked pixels zero. Returns the energy Σ a'².
 double load_mean_free(const float* window, std::span<const std::uint8_t> mask, int n, int m,
                       float* out) {
-  double sum = 0.0;
-  std::size_t count = 0;
   const std::size_t n2 = static_cast<std::size_t>(n) * static_cast<std::size_t>(n);
   if (mask.empty()) {
-#pragma omp simd reduction(+ : sum)
-    for (std::size_t k = 0; k < n2; ++k) sum += window[k];
-    count = n2;
-  } else {
+    // Σx and Σx² in one pass, two independent chains; Σ(x − x̄)² = Σx² − n·x̄² in double holds
+    // ~1e-16 of Σx², well below the float windows' own rounding. A second reduction for the
+    // energy after the mean was a latency-bound chain that cost as much as the first.
+    double sum = 0.0, square = 0.0;
+#pragma omp simd reduction(+ : sum, square)
     for (std::size_t k = 0; k < n2; ++k) {
-      if (mask[k] == 0) {
-        sum += window[k];
-        ++count;
-      }
+      const double v = window[k];
+      sum += v;
+      square += v * v;
+    }
+    const double mean = sum / static_cast<double>(n2);
+    const float shift = static_cast<float>(mean);
+    for (int y = 0; y < n; ++y) {
+      const float* src = window + static_cast<std::size_t>(y) * n;
+      float* dst = out + static_cast<std::size_t>(y) * m;
+#pragma omp simd
+      for (int x = 0; x < n; ++x) dst[x] = src[x] - shift;
+    }
+    return std::max(0.0, square - sum * mean);
+  }
+  double sum = 0.0;
+  std::size_t count = 0;
+  for (std::size_t k = 0; k < n2; ++k) {
+    if (mask[k] == 0) {
+      sum += window[k];
+      ++count;
     }
   }
   if (count == 0) {
@@ -122,36 +137,17 @@ double load_mean_free(const float* window, std::span<const std::uint8_t> mask, i
     return 0.0;
   }
   const float mean = static_cast<float>(sum / static_cast<double>(count));
-  if (m == n && mask.empty()) {  // circular planes: the window is the plane, one flat loop
-    float flat_energy = 0.0f;
-#pragma omp simd reduction(+ : flat_energy)
-    for (std::size_t k = 0; k < n2; ++k) {
-      const float value = window[k] - mean;
-      out[k] = value;
-      flat_energy += value * value;
-    }
-    return flat_energy;
-  }
   double energy = 0.0;
   for (int y = 0; y < n; ++y) {
     const float* src = window + static_cast<std::size_t>(y) * n;
     float* dst = out + static_cast<std::size_t>(y) * m;
+    const std::uint8_t* excluded = mask.data() + static_cast<std::size_t>(y) * n;
     float row_energy = 0.0f;
-    if (mask.empty()) {
 #pragma omp simd reduction(+ : row_energy)
-      for (int x = 0; x < n; ++x) {
-        const float value = src[x] - mean;
-        dst[x] = value;
-        row_energy += value * value;
-      }
-    } else {
-      const std::uint8_t* excluded = mask.data() + static_cast<std::size_t>(y) * n;
-#pragma omp simd reduction(+ : row_energy)
-      for (int x = 0; x < n; ++x) {
-        const float value = excluded[x] ? 0.0f : src[x] - mean;
-        dst[x] = value;
-        row_energy += value * value;
-      }
+    for (int x = 0; x < n; ++x) {
+      const float value = excluded[x] ? 0.0f : src[x] - mean;
+      dst[x] = value;
+      row_energy += value * value;
     }
     energy += row_energy;
   }
