@@ -211,6 +211,21 @@ void BM_DeformPair(benchmark::State& state) {
 }
 BENCHMARK(BM_DeformPair)->ArgName("method")->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
+// The B-spline prefilter of both frames of a pair: once per pair, before the first deformation.
+void BM_PrepareResampling(benchmark::State& state) {
+  const auto& pair = rig_pair();
+  const auto method = static_cast<piv::Interpolation>(state.range(0));
+  piv::ResamplingImage ra, rb;
+  for (auto _ : state) {
+    piv::prepare_resampling(pair.a, 1080, 170, method, ra);
+    piv::prepare_resampling(pair.b, 1080, 170, method, rb);
+    benchmark::DoNotOptimize(ra.data.data());
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.SetLabel(std::string(piv::to_string(method)));
+}
+BENCHMARK(BM_PrepareResampling)->ArgName("method")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
 // A rig frame as the camera stores it: 16 bits, the particle images' peak near 40 000.
 Image to_u16(const std::vector<float>& frame) {
   Image image(1080, 170, 1, PixelType::u16);

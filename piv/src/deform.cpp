@@ -52,11 +52,10 @@ inline void weights6(float t, float* w, std::size_t stride = 1) {
   w[5 * stride] = k * t5;
 }
 
-// One causal + anti-causal pass of the recursive filter 1/((1 − z q)(1 − z/q)) with mirror
-// boundaries (Unser 1999); the gain is applied by the caller.
+// The causal start c⁺[0] of the recursion with pole z on the line c[0 … n − 1] under mirror
+// boundaries (Unser 1999): truncated where z^k decays below 1e-12 within the line, else exact.
 template <class T>
-void apply_pole(std::span<T> c, double z) {
-  const std::size_t n = c.size();
+double causal_start(const T* c, std::size_t n, double z) {
   const std::size_t horizon =
       static_cast<std::size_t>(std::ceil(std::log(1e-12) / std::log(std::abs(z))));
   double sum = 0.0;
@@ -66,16 +65,24 @@ void apply_pole(std::span<T> c, double z) {
       sum += zk * c[k];
       zk *= z;
     }
-  } else {
-    // Exact start for the mirror extension (period P = 2n − 2):
-    // c⁺[0] = [s₀ + z^{n−1} s_{n−1} + Σ_{m=1}^{n−2} (z^m + z^{P−m}) s_m] / (1 − z^P).
-    const double p = static_cast<double>(2 * n - 2);
-    sum = c[0] + std::pow(z, static_cast<double>(n - 1)) * c[n - 1];
-    for (std::size_t m = 1; m + 1 < n; ++m) {
-      sum += (std::pow(z, static_cast<double>(m)) + std::pow(z, p - static_cast<double>(m))) * c[m];
-    }
-    sum /= 1.0 - std::pow(z, p);
+    return sum;
   }
+  // Exact start for the mirror extension (period P = 2n − 2):
+  // c⁺[0] = [s₀ + z^{n−1} s_{n−1} + Σ_{m=1}^{n−2} (z^m + z^{P−m}) s_m] / (1 − z^P).
+  const double p = static_cast<double>(2 * n - 2);
+  sum = c[0] + std::pow(z, static_cast<double>(n - 1)) * c[n - 1];
+  for (std::size_t m = 1; m + 1 < n; ++m) {
+    sum += (std::pow(z, static_cast<double>(m)) + std::pow(z, p - static_cast<double>(m))) * c[m];
+  }
+  return sum / (1.0 - std::pow(z, p));
+}
+
+// One causal + anti-causal pass of the recursive filter 1/((1 − z q)(1 − z/q)) with mirror
+// boundaries (Unser 1999); the gain is applied by the caller.
+template <class T>
+void apply_pole(std::span<T> c, double z) {
+  const std::size_t n = c.size();
+  const double sum = causal_start(c.data(), n, z);
   // The recursion runs in double whatever T is: float storage, no error build-up.
   c[0] = static_cast<T>(sum);
   double prev = sum;
@@ -174,21 +181,49 @@ void prefilter_columns(float* data, int width, int height, int stride, int degre
   }
 }
 
-// Rows eight at a time: independent recursions interleaved, so their latencies overlap.
+// The same recursion along rows, kRows rows at a time in place: the rows' independent
+// recursions interleave (their latencies overlap) with each row's running value in a
+// register, and every row is read and written in order. Transposing blocks of rows into
+// columns and back cost more than the filtering.
 void prefilter_rows(float* data, int width, int height, int stride, int degree) {
-  constexpr int kBlock = 8;
-  std::vector<float> block(static_cast<std::size_t>(kBlock) * width);
-  for (int y0 = 0; y0 < height; y0 += kBlock) {
-    const int rows = std::min(kBlock, height - y0);
-    // Transpose the block so its rows become columns of a narrow image.
-    for (int r = 0; r < rows; ++r) {
-      const float* src = data + static_cast<std::size_t>(y0 + r) * stride;
-      for (int x = 0; x < width; ++x) block[static_cast<std::size_t>(x) * kBlock + r] = src[x];
+  if (width < 2) return;
+  double poles[2], gain = 1.0;
+  const int count = bspline_poles(degree, poles, gain);
+  const float g = static_cast<float>(gain);
+  constexpr int kRows = 8;
+  for (int y0 = 0; y0 < height; y0 += kRows) {
+    const int rows = std::min(kRows, height - y0);
+    float* r[kRows];
+    for (int k = 0; k < kRows; ++k) {  // a short last block repeats its last row (no writes)
+      r[k] = data + static_cast<std::size_t>(y0 + std::min(k, rows - 1)) * stride;
     }
-    prefilter_columns(block.data(), rows, width, kBlock, degree);
-    for (int r = 0; r < rows; ++r) {
-      float* dst = data + static_cast<std::size_t>(y0 + r) * stride;
-      for (int x = 0; x < width; ++x) dst[x] = block[static_cast<std::size_t>(x) * kBlock + r];
+    for (int k = 0; k < rows; ++k) {
+#pragma omp simd
+      for (int x = 0; x < width; ++x) r[k][x] *= g;
+    }
+    for (int p = 0; p < count; ++p) {
+      const double z = poles[p];
+      const float zf = static_cast<float>(z);
+      float carry[kRows];
+      for (int k = 0; k < kRows; ++k) {
+        carry[k] = static_cast<float>(causal_start(r[k], width, z));
+      }
+      for (int k = 0; k < rows; ++k) r[k][0] = carry[k];
+      for (int x = 1; x < width; ++x) {
+#pragma GCC unroll 8
+        for (int k = 0; k < kRows; ++k) carry[k] = r[k][x] + zf * carry[k];
+#pragma GCC unroll 8
+        for (int k = 0; k < rows; ++k) r[k][x] = carry[k];
+      }
+      const float end_gain = static_cast<float>(z / (z * z - 1.0));
+      for (int k = 0; k < kRows; ++k) carry[k] = end_gain * (zf * r[k][width - 2] + carry[k]);
+      for (int k = 0; k < rows; ++k) r[k][width - 1] = carry[k];
+      for (int x = width - 2; x >= 0; --x) {
+#pragma GCC unroll 8
+        for (int k = 0; k < kRows; ++k) carry[k] = zf * (carry[k] - r[k][x]);
+#pragma GCC unroll 8
+        for (int k = 0; k < rows; ++k) r[k][x] = carry[k];
+      }
     }
   }
 }
