@@ -394,76 +394,116 @@ struct PredictorRows {
 };
 
 struct RowScratch {
-  std::vector<int> ox, oy;    // integer stencil offsets per pixel
-  std::vector<float> wx, wy;  // K weights per pixel, stored K rows of width
+  std::vector<int> base_x, base_y;    // frame B's first stencil tap, relative to x / absolute
+  std::vector<int> base_xa, base_ya;  // frame A's
+  std::vector<int> key;               // equal for neighbours that share all four offsets
+  std::vector<float> wx, wy;          // K weights per pixel (frame B's), K rows of width
   explicit RowScratch(int width, int k)
-      : ox(width),
-        oy(width),
+      : base_x(width),
+        base_y(width),
+        base_xa(width),
+        base_ya(width),
+        key(width),
         wx(static_cast<std::size_t>(k) * width),
         wy(static_cast<std::size_t>(k) * width) {}
 };
 
-// Resamples row y of img at (x + sign·hu[x], y + sign·hv[x]). The stencil's integer offset is
-// constant over long runs of pixels (the predictor is smooth), and within a run every tap
-// reads contiguous memory, so the inner loops vectorise. Same arithmetic as sample().
+// One run of n pixels whose stencils share their offsets: base is the first tap of the first
+// pixel, weight row i of pixel q is at w[i·width + q], taken in reverse order for frame A.
+template <int K, bool kReversed>
+void resample_run(const float* base, int stride, const float* wx, const float* wy,
+                  std::size_t width, int n, float* out) {
+  // All K×K taps of a pixel in registers, pixels across the vector lanes: each tap is one
+  // contiguous load, with no partial sums going through memory.
+#pragma omp simd
+  for (int q = 0; q < n; ++q) {
+    float sum = 0.0f;
+#pragma GCC unroll 6
+    for (int j = 0; j < K; ++j) {
+      const float* row = base + static_cast<std::size_t>(j) * stride + q;
+      float part = 0.0f;
+#pragma GCC unroll 6
+      for (int i = 0; i < K; ++i) {
+        const int wi = kReversed ? K - 1 - i : i;
+        part += wx[static_cast<std::size_t>(wi) * width + q] * row[i];
+      }
+      const int wj = kReversed ? K - 1 - j : j;
+      sum += wy[static_cast<std::size_t>(wj) * width + q] * part;
+    }
+    out[q] = sum;
+  }
+}
+
+// Resamples row y of both frames, A at (x − hu[x], y − hv[x]) and B at (x + hu[x], y + hv[x]).
+// The kernels are symmetric, so A's stencil is B's mirrored about the pixel: its taps start at
+// 2x − b − (K − 1) for B's first tap b, with B's weights in reverse order, and one set of
+// weights serves both frames (computing them was a third of the resampling). The stencil
+// offsets are constant over long runs of pixels (the predictor is smooth), A's with B's, and
+// within a run every tap reads contiguous memory, so the inner loops vectorise. Where B's
+// position is clamped to [−1, width] × [−1, height], or A's mirrored stencil to the padded
+// image, the pixel lies outside that frame and fill_outside_row overwrites it. Same arithmetic
+// as sample() up to the float rounding of positions.
 template <int K>
-void resample_row(const ResamplingImage& img, int y, float sign, const float* hu, const float* hv,
-                  float* out, RowScratch& s) {
-  const int w = img.width;
-  const float xmax = static_cast<float>(img.width), ymax = static_cast<float>(img.height);
+void resample_pair_row(const ResamplingImage& a, const ResamplingImage& b, int y, const float* hu,
+                       const float* hv, float* out_a, float* out_b, RowScratch& s) {
+  const int w = b.width;
+  const float xmax = static_cast<float>(b.width), ymax = static_cast<float>(b.height);
+  constexpr int h = K / 2 - 1;  // taps left of (and above) the sample
+  constexpr int P = ResamplingImage::kPad;
+  // A stencil's first tap lies in [−P, size + P − K] inside the padded image.
+  const int max_x = b.width + P - K, max_y = b.height + P - K;
+  const int rows = b.height + 2 * P;
   // Plain pointers: the vectoriser does not hoist loads of the vectors' own pointers.
-  int* const ox = s.ox.data();
-  int* const oy = s.oy.data();
+  int* const bx = s.base_x.data();
+  int* const by = s.base_y.data();
+  int* const ax = s.base_xa.data();
+  int* const ay = s.base_ya.data();
+  int* const key = s.key.data();
   float* const wxs = s.wx.data();
   float* const wys = s.wy.data();
 #pragma omp simd
   for (int x = 0; x < w; ++x) {
     // By value, not std::clamp: its reference result blocks vectorisation.
-    const float ux = static_cast<float>(x) + sign * hu[x],
-                uy = static_cast<float>(y) + sign * hv[x];
+    const float ux = static_cast<float>(x) + hu[x], uy = static_cast<float>(y) + hv[x];
     const float px = ux < -1.0f ? -1.0f : (ux > xmax ? xmax : ux);
     const float py = uy < -1.0f ? -1.0f : (uy > ymax ? ymax : uy);
     // floor as truncation of a positive number (p ≥ −1): floorf itself does not vectorise.
     const int ix = static_cast<int>(px + 2.0f) - 2, iy = static_cast<int>(py + 2.0f) - 2;
     const float fx = static_cast<float>(ix), fy = static_cast<float>(iy);
-    ox[x] = ix - x;
-    oy[x] = iy;
+    const int tap_x = ix - h, tap_y = iy - h;
+    const int mirror_x = 2 * x - tap_x - (K - 1), mirror_y = 2 * y - tap_y - (K - 1);
+    const int tap_xa = mirror_x < -P ? -P : (mirror_x > max_x ? max_x : mirror_x);
+    const int tap_ya = mirror_y < -P ? -P : (mirror_y > max_y ? max_y : mirror_y);
+    bx[x] = tap_x - x;
+    by[x] = tap_y;
+    ax[x] = tap_xa - x;
+    ay[x] = tap_ya;
+    // Along a run A's offset is −(B's) − (K − 1), constant too, unless clamped: a clamped
+    // pixel is a run of its own.
+    const bool clamped = (tap_xa != mirror_x) | (tap_ya != mirror_y);
+    key[x] = clamped ? -1 - x : (tap_x - x + 2 * w) * rows + (tap_y + P);
     const auto row = static_cast<std::size_t>(w);
     if constexpr (K == 6) {
       weights6(px - fx, wxs + x, row);
       weights6(py - fy, wys + x, row);
     } else {
-      weights4(img.method, px - fx, wxs + x, row);
-      weights4(img.method, py - fy, wys + x, row);
+      weights4(b.method, px - fx, wxs + x, row);
+      weights4(b.method, py - fy, wys + x, row);
     }
   }
-  constexpr int h = K / 2 - 1;  // taps left of (and above) the sample
-  const int stride = img.stride();
-  constexpr int P = ResamplingImage::kPad;
+  const int stride = b.stride();
+  const auto first_tap = [stride](const ResamplingImage& img, int tap_x, int tap_y) {
+    return img.data.data() + static_cast<std::size_t>(tap_y + P) * stride + (tap_x + P);
+  };
+  const auto width = static_cast<std::size_t>(w);
   for (int x = 0; x < w;) {
     int end = x + 1;
-    while (end < w && s.ox[end] == s.ox[x] && s.oy[end] == s.oy[x]) ++end;
-    const float* base = img.data.data() + static_cast<std::size_t>(s.oy[x] - h + P) * stride +
-                        (x + s.ox[x] - h + P);
+    while (end < w && key[end] == key[x]) ++end;
     const int n = end - x;
-    float* acc = out + x;
-    const float* wx = s.wx.data() + x;
-    const float* wy = s.wy.data() + x;
-    // All K×K taps of a pixel in registers, pixels across the vector lanes: each tap is one
-    // contiguous load, with no partial sums going through memory.
-#pragma omp simd
-    for (int q = 0; q < n; ++q) {
-      float sum = 0.0f;
-#pragma GCC unroll 6
-      for (int j = 0; j < K; ++j) {
-        const float* row = base + static_cast<std::size_t>(j) * stride + q;
-        float part = 0.0f;
-#pragma GCC unroll 6
-        for (int i = 0; i < K; ++i) part += wx[static_cast<std::size_t>(i) * w + q] * row[i];
-        sum += wy[static_cast<std::size_t>(j) * w + q] * part;
-      }
-      acc[q] = sum;
-    }
+    resample_run<K, false>(first_tap(b, x + bx[x], by[x]), stride, wxs + x, wys + x, width, n,
+                           out_b + x);
+    resample_run<K, true>(first_tap(a, x + ax[x], ay[x]), stride, wxs + x, wys + x, width, n,
+                          out_a + x);
     x = end;
   }
 }
@@ -537,15 +577,6 @@ void fill_outside_row(const ResamplingImage& a, const ResamplingImage& b, int y,
   fill_outside_pixels(a, b, y, w - strip, w, hu, hv, out_a, out_b, mask, bands);
 }
 
-void resample_row_any(const ResamplingImage& img, int y, float sign, const float* hu,
-                      const float* hv, float* out, RowScratch& s) {
-  if (img.method == Interpolation::bspline5) {
-    resample_row<6>(img, y, sign, hu, hv, out, s);
-  } else {
-    resample_row<4>(img, y, sign, hu, hv, out, s);
-  }
-}
-
 }  // namespace
 
 void deform_symmetric(const ResamplingImage& a, const ResamplingImage& b,
@@ -570,8 +601,13 @@ void deform_symmetric(const ResamplingImage& a, const ResamplingImage& b,
     for (int y = 0; y < h; ++y) {
       rows.half_row(y, w, hu.data(), hv.data(), nu.data(), nv.data());
       const std::size_t row = static_cast<std::size_t>(y) * w;
-      resample_row_any(a, y, -1.0f, hu.data(), hv.data(), out_a.data() + row, scratch);
-      resample_row_any(b, y, +1.0f, hu.data(), hv.data(), out_b.data() + row, scratch);
+      if (k == 6) {
+        resample_pair_row<6>(a, b, y, hu.data(), hv.data(), out_a.data() + row, out_b.data() + row,
+                             scratch);
+      } else {
+        resample_pair_row<4>(a, b, y, hu.data(), hv.data(), out_a.data() + row, out_b.data() + row,
+                             scratch);
+      }
       fill_outside_row(a, b, y, hu.data(), hv.data(), out_a.data() + row, out_b.data() + row,
                        outside ? outside->mask.data() + row : mask_row.data(), thread_bands);
     }
