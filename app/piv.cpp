@@ -21,7 +21,7 @@ struct PivFlags {
   std::string pairing = "ab";
   std::string interpolation = "bspline5";
   std::string correlation = "circular";
-  std::string replacement = "median";
+  std::string replacement = "fit";
   std::string dry_mask = "off";
   std::string background = "off";
   std::string uncertainty = "statistics";
@@ -172,7 +172,9 @@ Action add_piv_command(CLI::App& sub) {
       ->capture_default_str();
   sub.add_option("--limits", f->limits, "Global displacement limits umin,umax,vmin,vmax, px")
       ->delimiter(',');
-  sub.add_option("--replace", f->replacement, "Replacement of rejected vectors: median or idw")
+  sub.add_option("--replace", f->replacement,
+                 "Replacement of rejected vectors: fit (local quadratic where smooth, else "
+                 "median), median or idw")
       ->capture_default_str();
   sub.add_option("--mask", o.mask, "Mask image of the frames' size; nonzero pixels are excluded");
   sub.add_option("--dry-mask", f->dry_mask, "Mask dry regions: off, pair or sequence")

@@ -192,7 +192,7 @@ double max_change(const VectorField2D& before, const VectorField2D& after) {
 bool finish_pass(const PivOptions& options, int run, int passes, PassOutput&& out, PivField& result,
                  VectorField2D& dense) {
   validate_vectors(out.field, out.ratio, out.coefficient, options.validation);
-  replace_outliers(out.field, options.replacement);
+  replace_outliers(out.field, options.replacement, options.validation.median.epsilon_px);
   for (std::size_t k = 0; k < out.field.size(); ++k) {  // an uncertainty only for measurements
     if (!is_valid(out.field.status[k])) out.sigma_u[k] = out.sigma_v[k] = kNaN;
   }

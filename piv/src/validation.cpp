@@ -65,14 +65,22 @@ MedianResidual median_residual(double centre, double* values, int n) {
   return {std::abs(centre - um), median_of(dev, n)};
 }
 
-// One component's deviation from a robust local polynomial of the valid vectors in the 5×5
-// neighbourhood (centre excluded), and the median of the fit's residuals: a quadratic with
-// ≥ 10 of them, a plane with 5–9.
-// The fit runs twice, the second time without the neighbours whose residual exceeds
-// 3·(median |r| + ε), so a spurious neighbour cannot bend it. NaN with fewer than 5.
-MedianResidual local_fit_residual(const Grid2D& g, const std::vector<double>& values,
-                                  const std::vector<std::uint32_t>& status, int i, int j,
-                                  double epsilon) {
+// A robust local polynomial of one component over the 5×5 neighbourhood (centre excluded) of
+// the nodes `take` accepts: a quadratic with ≥ 10 of them, a plane with 5–9. The fit runs
+// twice, the second time without the neighbours whose residual exceeds 3·(median |r| + ε), so
+// a spurious neighbour cannot bend it. `centre` is its value at the node and `scale` the median
+// of its residuals; both NaN with fewer than 5 neighbours.
+// A neighbourhood is smooth where the fit's median residual is within this many ε.
+constexpr double kSmooth = 3.0;
+
+struct LocalFit {
+  double centre = std::numeric_limits<double>::quiet_NaN();
+  double scale = std::numeric_limits<double>::quiet_NaN();
+};
+
+template <class Take>
+LocalFit robust_local_fit(const Grid2D& g, const std::vector<double>& values, Take take, int i,
+                          int j, double epsilon) {
   constexpr int kRadius = 2, kMax = (2 * kRadius + 1) * (2 * kRadius + 1) - 1;
   double xs[kMax], ys[kMax], vs[kMax], rs[kMax];
   bool use[kMax];
@@ -82,7 +90,7 @@ MedianResidual local_fit_residual(const Grid2D& g, const std::vector<double>& va
       const int ni = i + di, nj = j + dj;
       if ((di == 0 && dj == 0) || ni < 0 || nj < 0 || ni >= g.nx || nj >= g.ny) continue;
       const std::size_t k = g.index(ni, nj);
-      if (!is_valid(status[k])) continue;
+      if (!take(k)) continue;
       xs[n] = di;
       ys[n] = dj;
       vs[n] = values[k];
@@ -90,26 +98,36 @@ MedianResidual local_fit_residual(const Grid2D& g, const std::vector<double>& va
       ++n;
     }
   }
-  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-  if (n < 5) return {kNaN, kNaN};
-  double centre_fit = 0.0, scale = 0.0;
+  LocalFit fit;
+  if (n < 5) return fit;
   for (int round = 0; round < 2; ++round) {
     int used = 0;
     for (int k = 0; k < n; ++k) used += use[k] ? 1 : 0;
-    const int p = used >= 10 ? 6 : 3;  // terms 1, x, y (, x², xy, y²)
-    if (used < p + 2) break;           // too few left for the refit: keep the first
-    Eigen::Matrix<double, 6, 6> normal = Eigen::Matrix<double, 6, 6>::Zero();
-    Eigen::Matrix<double, 6, 1> rhs = Eigen::Matrix<double, 6, 1>::Zero();
-    for (int k = 0; k < n; ++k) {
-      if (!use[k]) continue;
-      const double row[6] = {1.0, xs[k], ys[k], xs[k] * xs[k], xs[k] * ys[k], ys[k] * ys[k]};
-      for (int a = 0; a < p; ++a) {
-        rhs(a) += row[a] * vs[k];
-        for (int b = 0; b < p; ++b) normal(a, b) += row[a] * row[b];
+    int p = used >= 10 ? 6 : 3;  // terms 1, x, y (, x², xy, y²)
+    if (used < p + 2) break;     // too few left for the refit: keep the first
+    Eigen::Matrix<double, 6, 1> c;
+    for (;; p = 3) {
+      Eigen::Matrix<double, 6, 6> normal = Eigen::Matrix<double, 6, 6>::Zero();
+      Eigen::Matrix<double, 6, 1> rhs = Eigen::Matrix<double, 6, 1>::Zero();
+      for (int k = 0; k < n; ++k) {
+        if (!use[k]) continue;
+        const double row[6] = {1.0, xs[k], ys[k], xs[k] * xs[k], xs[k] * ys[k], ys[k] * ys[k]};
+        for (int a = 0; a < p; ++a) {
+          rhs(a) += row[a] * vs[k];
+          for (int b = 0; b < p; ++b) normal(a, b) += row[a] * row[b];
+        }
       }
+      for (int a = p; a < 6; ++a) normal(a, a) = 1.0;  // unused terms: coefficient 0
+      // Neighbours on one or two lines (a node whose rows beside it are a hole) leave the
+      // quadratic, or even the plane, undetermined: its pivots vanish.
+      const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(normal);
+      const auto pivots = ldlt.vectorD().cwiseAbs();
+      if (pivots.minCoeff() > 1e-9 * pivots.maxCoeff()) {
+        c = ldlt.solve(rhs);
+        break;
+      }
+      if (p == 3) return LocalFit{};
     }
-    for (int a = p; a < 6; ++a) normal(a, a) = 1.0;  // unused terms: coefficient 0
-    const Eigen::Matrix<double, 6, 1> c = normal.ldlt().solve(rhs);
     int m = 0;
     double abs_r[kMax];
     for (int k = 0; k < n; ++k) {
@@ -118,18 +136,28 @@ MedianResidual local_fit_residual(const Grid2D& g, const std::vector<double>& va
       if (use[k]) abs_r[m++] = std::abs(rs[k]);
     }
     std::nth_element(abs_r, abs_r + m / 2, abs_r + m);
-    scale = abs_r[m / 2];
-    centre_fit = c(0);
+    fit.scale = abs_r[m / 2];
+    fit.centre = c(0);
     bool dropped = false;
     for (int k = 0; k < n; ++k) {
-      if (use[k] && std::abs(rs[k]) > 3.0 * (scale + epsilon)) {
+      if (use[k] && std::abs(rs[k]) > 3.0 * (fit.scale + epsilon)) {
         use[k] = false;
         dropped = true;
       }
     }
     if (!dropped) break;
   }
-  return {std::abs(values[g.index(i, j)] - centre_fit), scale};
+  return fit;
+}
+
+// One component's deviation from the robust local fit of the valid neighbours, and the fit's
+// residual scale (NaN with fewer than 5 valid neighbours).
+MedianResidual local_fit_residual(const Grid2D& g, const std::vector<double>& values,
+                                  const std::vector<std::uint32_t>& status, int i, int j,
+                                  double epsilon) {
+  const LocalFit fit = robust_local_fit(
+      g, values, [&](std::size_t k) { return is_valid(status[k]); }, i, j, epsilon);
+  return {std::abs(values[g.index(i, j)] - fit.centre), fit.scale};
 }
 
 }  // namespace
@@ -168,7 +196,6 @@ int normalized_median_test(VectorField2D& field, const MedianTestOptions& option
       // their errors of a few tenths of a pixel.
       if (options.local_fit) {
         constexpr double kExplained = 0.5;
-        constexpr double kSmooth = 3.0;
         const bool interior = i > 0 && j > 0 && i + 1 < g.nx && j + 1 < g.ny;
         const auto passes = [&](const MedianResidual& fit, const MedianResidual& median) {
           if (median.normalised(eps) <= threshold) return true;  // this component was fine
@@ -233,7 +260,7 @@ int validate_vectors(VectorField2D& field, std::span<const float> peak_ratio,
          normalized_median_test(field, options.median);
 }
 
-int replace_outliers(VectorField2D& field, const ReplacementOptions& options) {
+int replace_outliers(VectorField2D& field, const ReplacementOptions& options, double epsilon_px) {
   const Grid2D& g = field.grid;
   const auto needs_value = [&](std::size_t k) {
     return !is_masked(field.status[k]) && !has_value(field.status[k]);
@@ -258,8 +285,19 @@ int replace_outliers(VectorField2D& field, const ReplacementOptions& options) {
               ++n;
             });
         if (n < min_neighbours) continue;
+        // The robust local fit where it is smooth (residuals within kSmooth·ε, as the median
+        // test asks before it excuses a vector), else the median: the median of a one-sided
+        // ring on the grid's border, or of a ring about an extremum, lags a resolved gradient
+        // by most of a node's change.
+        const auto fit_or_median = [&](const std::vector<double>& values, double* ring) {
+          const LocalFit fit = robust_local_fit(
+              g, values, [&](std::size_t k) { return has_value(before[k]); }, i, j, epsilon_px);
+          return fit.scale <= kSmooth * epsilon_px ? fit.centre : median_of(ring, n);
+        };
         std::array<double, 2> value{};
-        if (options.method == Replacement::median) {
+        if (options.method == Replacement::local_fit) {
+          value = {fit_or_median(field.u, us), fit_or_median(field.v, vs)};
+        } else if (options.method == Replacement::median) {
           value = {median_of(us, n), median_of(vs, n)};
         } else {
           double su = 0, sv = 0, sw = 0;

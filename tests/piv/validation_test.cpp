@@ -99,7 +99,7 @@ TEST(Replacement, IsolatedHolesInALinearFieldAreFilledExactly) {
     f.u[g.index(i, j)] = 99.0;
     f.status[g.index(i, j)] = kFailedMedian;
   }
-  EXPECT_EQ(replace_outliers(f, ReplacementOptions{}), 0);
+  EXPECT_EQ(replace_outliers(f, ReplacementOptions{}, 0.1), 0);
   for (std::size_t k = 0; k < g.size(); ++k) {
     EXPECT_NEAR(f.u[k], truth.u[k], 1e-12);  // median of symmetric neighbours of a plane
     EXPECT_NEAR(f.v[k], truth.v[k], 1e-12);
@@ -116,9 +116,9 @@ TEST(Replacement, HolesFillInwardsAndMaskedNodesStayEmpty) {
     for (int i = 3; i < 8; ++i) f.status[g.index(i, j)] = kNoPeak;  // a 5×5 hole
   }
   for (int j = 0; j < 12; ++j) f.status[g.index(11, j)] = kMasked;
-  for (auto method : {Replacement::median, Replacement::inverse_distance}) {
+  for (auto method : {Replacement::local_fit, Replacement::median, Replacement::inverse_distance}) {
     VectorField2D r = f;
-    EXPECT_EQ(replace_outliers(r, ReplacementOptions{method, 20}), 0);
+    EXPECT_EQ(replace_outliers(r, ReplacementOptions{method, 20}, 0.1), 0);
     for (int j = 3; j < 8; ++j) {
       for (int i = 3; i < 8; ++i) {
         EXPECT_NEAR(r.u[g.index(i, j)], 1.0, 1e-12);

@@ -24,6 +24,8 @@ enum class Interpolation {
              // particles
 };
 enum class Replacement {
+  local_fit,         // robust local quadratic of the 5×5 neighbours where they are smooth,
+                     // else the median: follows gradients along the border and at extrema
   median,            // median of the valid 3×3 neighbours
   inverse_distance,  // inverse-distance weighted mean of the valid 3×3 neighbours
 };
@@ -91,7 +93,7 @@ struct ValidationOptions {
 };
 
 struct ReplacementOptions {
-  Replacement method = Replacement::median;
+  Replacement method = Replacement::local_fit;
   int max_iterations = 20;  // sweeps into holes; each fills nodes next to a valid one
 };
 
@@ -164,8 +166,8 @@ struct chutelab::EnumNames<chutelab::piv::Interpolation> {
 template <>
 struct chutelab::EnumNames<chutelab::piv::Replacement> {
   using E = chutelab::piv::Replacement;
-  static constexpr std::array<std::pair<E, std::string_view>, 2> table{
-      {{E::median, "median"}, {E::inverse_distance, "idw"}}};
+  static constexpr std::array<std::pair<E, std::string_view>, 3> table{
+      {{E::local_fit, "fit"}, {E::median, "median"}, {E::inverse_distance, "idw"}}};
 };
 template <>
 struct chutelab::EnumNames<chutelab::piv::DryMask> {

@@ -42,8 +42,10 @@ int validate_vectors(VectorField2D& field, std::span<const float> peak_ratio,
 // Fills rejected vectors from neighbours that have a value (valid or already replaced),
 // sweeping into holes: a sweep first fills nodes with ≥ 3 such neighbours, and asks for fewer
 // only when nothing else can be filled. Masked nodes are never filled nor used. Replaced nodes
-// get kReplaced. Returns the number of rejected nodes left without a value.
-int replace_outliers(VectorField2D& field, const ReplacementOptions& options);
+// get kReplaced. Returns the number of rejected nodes left without a value. epsilon_px is the
+// vectors' noise level ε (MedianTestOptions): Replacement::local_fit takes the fit where its
+// residuals stay within 3ε.
+int replace_outliers(VectorField2D& field, const ReplacementOptions& options, double epsilon_px);
 
 // A copy in which every node has a value, for interpolating a predictor: nodes without one
 // (masked or unfilled) take the mean of their neighbours, sweeping outwards; a field with no
