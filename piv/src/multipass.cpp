@@ -187,12 +187,27 @@ double max_change(const VectorField2D& before, const VectorField2D& after) {
   return change;
 }
 
+// The validation of run `run`: the median test's ε grows with the pass's window over the final
+// one. ε stands for what a vector may be off without being wrong, and a coarse window also
+// averages away structure finer than itself: on a 1.5 px, 64 px sinusoid the 32 px pass's
+// extrema failed the 0.1 px test, and their replacements steered the final vectors there
+// (validated error +1.6 % over the test-off error; +0.4 % with ε scaled).
+ValidationOptions pass_validation(const PivOptions& options, int run) {
+  ValidationOptions validation = options.validation;
+  const std::size_t p =
+      std::min<std::size_t>(static_cast<std::size_t>(run), options.passes.size() - 1);
+  validation.median.epsilon_px *=
+      static_cast<double>(options.passes[p].window) / options.passes.back().window;
+  return validation;
+}
+
 // What passes share after their correlations: validation, replacement, the convergence check
 // of repeats, and the predictor of the next pass. Returns true when no further pass is needed.
 bool finish_pass(const PivOptions& options, int run, int passes, PassOutput&& out, PivField& result,
                  VectorField2D& dense) {
-  validate_vectors(out.field, out.ratio, out.coefficient, options.validation);
-  replace_outliers(out.field, options.replacement, options.validation.median.epsilon_px);
+  const ValidationOptions validation = pass_validation(options, run);
+  validate_vectors(out.field, out.ratio, out.coefficient, validation);
+  replace_outliers(out.field, options.replacement, validation.median.epsilon_px);
   for (std::size_t k = 0; k < out.field.size(); ++k) {  // an uncertainty only for measurements
     if (!is_valid(out.field.status[k])) out.sigma_u[k] = out.sigma_v[k] = kNaN;
   }
