@@ -83,6 +83,7 @@ Correlator::Correlator(const CorrelationPlan& plan) : plan_(&plan) {
   cross_two_ = fftwf_malloc(m * m * sizeof(fftwf_complex));
   if (!packed_ || !cross_ || !cross_two_) throw std::bad_alloc();
   split_ = alloc_floats(4 * m * m + 4 * m);
+  std::fill(split_, split_ + 4 * m * m + 4 * m, 0.0f);  // cross_row's discarded reads: defined
 }
 
 Correlator::~Correlator() {
@@ -99,7 +100,8 @@ Correlator::~Correlator() {
 namespace {
 
 // Copies an N×N window into the top-left of the M×M FFT input, mean-free over unmasked
-// pixels, masked pixels zero. Returns the energy Σ a'².
+// pixels, masked pixels zero. Returns the energy Σ (a − ā)² about the mean (0 for a flat
+// window).
 double load_mean_free(const float* window, std::span<const std::uint8_t> mask, int n, int m,
                       float* out) {
   const std::size_t n2 = static_cast<std::size_t>(n) * static_cast<std::size_t>(n);
@@ -122,7 +124,10 @@ double load_mean_free(const float* window, std::span<const std::uint8_t> mask, i
 #pragma omp simd
       for (int x = 0; x < n; ++x) dst[x] = src[x] - shift;
     }
-    return std::max(0.0, square - sum * mean);
+    // A flat window leaves only the rounding of Σx² (≤ n2·2⁻⁵³ of it): exactly 0, so that its
+    // vector is kNoPeak, as with the two-pass sum before.
+    const double energy = square - sum * mean;
+    return energy > 1e-12 * square ? energy : 0.0;
   }
   double sum = 0.0;
   std::size_t count = 0;

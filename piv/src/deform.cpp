@@ -396,7 +396,7 @@ struct PredictorRows {
 struct RowScratch {
   std::vector<int> base_x, base_y;    // frame B's first stencil tap, relative to x / absolute
   std::vector<int> base_xa, base_ya;  // frame A's
-  std::vector<int> key;               // equal for neighbours that share all four offsets
+  std::vector<std::int64_t> key;      // equal for neighbours that share all four offsets
   std::vector<float> wx, wy;          // K weights per pixel (frame B's), K rows of width
   explicit RowScratch(int width, int k)
       : base_x(width),
@@ -458,7 +458,7 @@ void resample_pair_row(const ResamplingImage& a, const ResamplingImage& b, int y
   int* const by = s.base_y.data();
   int* const ax = s.base_xa.data();
   int* const ay = s.base_ya.data();
-  int* const key = s.key.data();
+  std::int64_t* const key = s.key.data();
   float* const wxs = s.wx.data();
   float* const wys = s.wy.data();
 #pragma omp simd
@@ -481,7 +481,9 @@ void resample_pair_row(const ResamplingImage& a, const ResamplingImage& b, int y
     // Along a run A's offset is −(B's) − (K − 1), constant too, unless clamped: a clamped
     // pixel is a run of its own.
     const bool clamped = (tap_xa != mirror_x) | (tap_ya != mirror_y);
-    key[x] = clamped ? -1 - x : (tap_x - x + 2 * w) * rows + (tap_y + P);
+    // 64 bits: (3w)·(h + 2P) overflows an int from about 27 000 × 27 000 px.
+    key[x] = clamped ? std::int64_t{-1} - x
+                     : static_cast<std::int64_t>(tap_x - x + 2 * w) * rows + (tap_y + P);
     const auto row = static_cast<std::size_t>(w);
     if constexpr (K == 6) {
       weights6(px - fx, wxs + x, row);

@@ -65,11 +65,6 @@ MedianResidual median_residual(double centre, double* values, int n) {
   return {std::abs(centre - um), median_of(dev, n)};
 }
 
-// A robust local polynomial of one component over the 5×5 neighbourhood (centre excluded) of
-// the nodes `take` accepts: a quadratic with ≥ 10 of them, a plane with 5–9. The fit runs
-// twice, the second time without the neighbours whose residual exceeds 3·(median |r| + ε), so
-// a spurious neighbour cannot bend it. `centre` is its value at the node and `scale` the median
-// of its residuals; both NaN with fewer than 5 neighbours.
 // A neighbourhood is smooth where the fit's median residual is within this many ε.
 constexpr double kSmooth = 3.0;
 
@@ -77,6 +72,14 @@ struct LocalFit {
   double centre = std::numeric_limits<double>::quiet_NaN();
   double scale = std::numeric_limits<double>::quiet_NaN();
 };
+
+// A robust local polynomial of one component over the 5×5 neighbourhood (centre excluded) of
+// the nodes `take` accepts: a quadratic with ≥ 10 of them, a plane with 5–9, and the plane too
+// where the quadratic is undetermined. The fit runs twice, the second time without the
+// neighbours whose residual exceeds 3·(median |r| + ε), so a spurious neighbour cannot bend it;
+// a refit that is undetermined keeps the first, as one with too few neighbours left does.
+// `centre` is its value at the node and `scale` the median of its residuals; both NaN with
+// fewer than 5 neighbours or when even the first plane is undetermined.
 
 template <class Take>
 LocalFit robust_local_fit(const Grid2D& g, const std::vector<double>& values, Take take, int i,
@@ -126,7 +129,7 @@ LocalFit robust_local_fit(const Grid2D& g, const std::vector<double>& values, Ta
         c = ldlt.solve(rhs);
         break;
       }
-      if (p == 3) return LocalFit{};
+      if (p == 3) return fit;  // NaN in the first round, else the first round's fit
     }
     int m = 0;
     double abs_r[kMax];

@@ -41,7 +41,7 @@ TEST(PivOptions, EnumsRoundTripThroughTheirNameTable) {
   for (auto v : {CorrelationMode::circular, CorrelationMode::linear}) {
     EXPECT_EQ(enum_from_string<CorrelationMode>(to_string(v)), v);
   }
-  for (auto v : {Replacement::median, Replacement::inverse_distance}) {
+  for (auto v : {Replacement::local_fit, Replacement::median, Replacement::inverse_distance}) {
     EXPECT_EQ(enum_from_string<Replacement>(to_string(v)), v);
   }
   for (auto v : {DryMask::off, DryMask::pair, DryMask::sequence}) {

@@ -101,11 +101,54 @@ TEST(Replacement, IsolatedHolesInALinearFieldAreFilledExactly) {
   }
   EXPECT_EQ(replace_outliers(f, ReplacementOptions{}, 0.1), 0);
   for (std::size_t k = 0; k < g.size(); ++k) {
-    EXPECT_NEAR(f.u[k], truth.u[k], 1e-12);  // median of symmetric neighbours of a plane
+    EXPECT_NEAR(f.u[k], truth.u[k], 1e-12);  // the local fit of a plane is the plane
     EXPECT_NEAR(f.v[k], truth.v[k], 1e-12);
   }
   EXPECT_EQ(f.status[g.index(2, 2)], kFailedMedian | kReplaced);
   EXPECT_EQ(csv_flag(f.status[g.index(2, 2)]), 1);
+}
+
+// On the grid's border and in its corners the 3×3 ring lies on one side of the node, so its
+// median lags a gradient by most of a node's change. Along an edge the local quadratic of a
+// quadratic field is exact; a corner's 8 neighbours give a plane, which misses only the
+// curvature. A node whose valid neighbours lie on two rows only (beside a hole) leaves the
+// quadratic undetermined: the fit falls back to the plane, exact for a linear field.
+TEST(Replacement, TheLocalFitFollowsGradientsOnTheBorder) {
+  const Grid2D g{10, 10, 0, 0, 8, 8};
+  const auto truth = [](int i, int j) { return 0.3 * i + 0.02 * i * i - 0.1 * j; };
+  VectorField2D f = VectorField2D::zeros(g);
+  for (int j = 0; j < g.ny; ++j) {
+    for (int i = 0; i < g.nx; ++i) f.u[g.index(i, j)] = truth(i, j);
+  }
+  const std::pair<int, int> edges[] = {{0, 5}, {4, 9}}, corners[] = {{0, 0}, {9, 9}};
+  for (auto [i, j] : edges) f.status[g.index(i, j)] = kFailedMedian;
+  for (auto [i, j] : corners) f.status[g.index(i, j)] = kFailedMedian;
+  VectorField2D by_fit = f, by_median = f;
+  EXPECT_EQ(replace_outliers(by_fit, ReplacementOptions{}, 0.1), 0);
+  EXPECT_EQ(replace_outliers(by_median, ReplacementOptions{Replacement::median, 20}, 0.1), 0);
+  const auto error = [&](const VectorField2D& r, int i, int j) {
+    return std::abs(r.u[g.index(i, j)] - truth(i, j));
+  };
+  for (auto [i, j] : edges) {
+    EXPECT_NEAR(error(by_fit, i, j), 0.0, 1e-9) << i << "," << j;
+    EXPECT_GT(error(by_median, i, j), 0.05) << i << "," << j;  // what the fit is for
+  }
+  for (auto [i, j] : corners) {
+    // The plane's error is the curvature's, about 0.012; the median's is 0.22 and 0.54.
+    EXPECT_LT(error(by_fit, i, j), 0.02) << i << "," << j;
+    EXPECT_GT(error(by_median, i, j), 3.0 * error(by_fit, i, j)) << i << "," << j;
+  }
+
+  // Rows 2–9 a hole: row 2's nodes see rows 0 and 1 only. The field is linear along each row.
+  VectorField2D hole = VectorField2D::zeros(g);
+  for (int j = 0; j < g.ny; ++j) {
+    for (int i = 0; i < g.nx; ++i) {
+      hole.u[g.index(i, j)] = 0.3 * i - 0.1 * j;
+      if (j >= 2) hole.status[g.index(i, j)] = kNoPeak;
+    }
+  }
+  EXPECT_EQ(replace_outliers(hole, ReplacementOptions{}, 0.1), 0);
+  for (int i = 0; i < g.nx; ++i) EXPECT_NEAR(hole.u[g.index(i, 2)], 0.3 * i - 0.2, 1e-9) << i;
 }
 
 TEST(Replacement, HolesFillInwardsAndMaskedNodesStayEmpty) {

@@ -132,8 +132,8 @@ struct CorrelationPeak {
 // Integer maximum, 3-point Gaussian fit in x and y (parabolic where a value is ≤ 0), and the
 // second peak outside the 5×5 neighbourhood of the first. norm scales the plane to
 // coefficients (1/√(Ea·Eb)). window is N: for circular planes displacements ±N/2 and for
-// linear planes ±(N−1) lie on the border. The second peak costs as much as the rest of the
-// search; without want_second it is left at 0 (peak ratio infinite).
+// linear planes ±(N−1) lie on the border. Without want_second the second peak is left at 0
+// (peak ratio infinite); it costs about 0.12 µs on a 16 × 16 plane (bench/piv_bench).
 CorrelationPeak find_correlation_peak(std::span<const float> plane, int size, int window,
                                       CorrelationMode mode, double norm, bool want_second = true);
 
