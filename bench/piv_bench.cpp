@@ -126,18 +126,26 @@ BENCHMARK(BM_PivSequence)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 
+// Loads the windows at (300, 40) of a rig pair into the correlator, B's shifted by shift_x px.
+// The flow there moves 7.1 px: a shift of 6 leaves the peak near (1, 0), as in deformed passes,
+// and 0 leaves it at the flow's displacement, as in the first pass.
+void fill_rig_windows(piv::Correlator& corr, int n, int shift_x) {
+  const auto& pair = rig_pair();
+  for (int y = 0; y < n; ++y) {
+    for (int x = 0; x < n; ++x) {
+      const std::size_t row = static_cast<std::size_t>(y + 40) * 1080;
+      corr.window_a()[y * n + x] = pair.a[row + x + 300];
+      corr.window_b()[y * n + x] = pair.b[row + x + 300 + shift_x];
+    }
+  }
+}
+
 // One window correlation with peak search: the innermost step.
 void BM_CorrelateWindow(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
-  const auto& pair = rig_pair();
   piv::CorrelationPlan plan(n, piv::CorrelationMode::circular);
   piv::Correlator corr(plan);
-  for (int y = 0; y < n; ++y) {
-    for (int x = 0; x < n; ++x) {
-      corr.window_a()[y * n + x] = pair.a[static_cast<std::size_t>(y + 40) * 1080 + x + 300];
-      corr.window_b()[y * n + x] = pair.b[static_cast<std::size_t>(y + 40) * 1080 + x + 300];
-    }
-  }
+  fill_rig_windows(corr, n, 0);
   for (auto _ : state) {
     const auto raw = corr.correlate();
     auto peak = piv::find_correlation_peak(raw.plane, plan.size(), n, plan.mode(), 1.0);
@@ -150,15 +158,9 @@ BENCHMARK(BM_CorrelateWindow)->ArgName("window")->Arg(16)->Arg(32)->Arg(64);
 // The peak search alone, with and without the second peak, on a rig window's plane.
 void BM_FindPeak(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
-  const auto& pair = rig_pair();
   piv::CorrelationPlan plan(n, piv::CorrelationMode::circular);
   piv::Correlator corr(plan);
-  for (int y = 0; y < n; ++y) {
-    for (int x = 0; x < n; ++x) {
-      corr.window_a()[y * n + x] = pair.a[static_cast<std::size_t>(y + 40) * 1080 + x + 300];
-      corr.window_b()[y * n + x] = pair.b[static_cast<std::size_t>(y + 40) * 1080 + x + 306];
-    }
-  }
+  fill_rig_windows(corr, n, 6);
   const auto raw = corr.correlate();
   for (auto _ : state) {
     auto peak =
@@ -172,15 +174,9 @@ BENCHMARK(BM_FindPeak)->ArgNames({"window", "second"})->ArgsProduct({{16, 32}, {
 // Correlation statistics of one window pair (both directions), as the final run computes them.
 void BM_CorrelationStatistics(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
-  const auto& pair = rig_pair();
   piv::CorrelationPlan plan(n, piv::CorrelationMode::circular);
   piv::Correlator corr(plan);
-  for (int y = 0; y < n; ++y) {
-    for (int x = 0; x < n; ++x) {
-      corr.window_a()[y * n + x] = pair.a[static_cast<std::size_t>(y + 40) * 1080 + x + 300];
-      corr.window_b()[y * n + x] = pair.b[static_cast<std::size_t>(y + 40) * 1080 + x + 306];
-    }
-  }
+  fill_rig_windows(corr, n, 6);
   const auto raw = corr.correlate();
   const auto peak = piv::find_correlation_peak(raw.plane, plan.size(), n, plan.mode(), 1.0);
   for (auto _ : state) {
