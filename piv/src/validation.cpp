@@ -80,7 +80,6 @@ struct LocalFit {
 // a refit that is undetermined keeps the first, as one with too few neighbours left does.
 // `centre` is its value at the node and `scale` the median of its residuals; both NaN with
 // fewer than 5 neighbours or when even the first plane is undetermined.
-
 template <class Take>
 LocalFit robust_local_fit(const Grid2D& g, const std::vector<double>& values, Take take, int i,
                           int j, double epsilon) {
@@ -288,14 +287,25 @@ int replace_outliers(VectorField2D& field, const ReplacementOptions& options, do
               ++n;
             });
         if (n < min_neighbours) continue;
-        // The robust local fit where it is smooth (residuals within kSmooth·ε, as the median
-        // test asks before it excuses a vector), else the median: the median of a one-sided
-        // ring on the grid's border, or of a ring about an extremum, lags a resolved gradient
-        // by most of a node's change.
-        const auto fit_or_median = [&](const std::vector<double>& values, double* ring) {
-          const LocalFit fit = robust_local_fit(
-              g, values, [&](std::size_t k) { return has_value(before[k]); }, i, j, epsilon_px);
-          return fit.scale <= kSmooth * epsilon_px ? fit.centre : median_of(ring, n);
+        // An isolated outlier (every unmasked ring neighbour valid) gets the robust local fit
+        // where it is smooth (residuals within kSmooth·ε, as the median test asks before it
+        // excuses a vector), anything else the median: the median of a one-sided ring on the
+        // grid's border, or of a ring about an extremum, lags a resolved gradient by most of a
+        // node's change, but where rejected vectors cluster (the edge of a seeded bed, a hole)
+        // the fit reaches across them from one side, and on the rig's synthetic run such fits
+        // steered the next pass: 660 final vectors off by > 0.5 px against 243 with the median.
+        int ring = 0;
+        for_each_neighbour(
+            g, i, j, [&](std::size_t k) { return !is_masked(before[k]); },
+            [&](std::size_t, int, int) { ++ring; });
+        const bool isolated = n == ring && sweep == 0;
+        const auto fit_or_median = [&](const std::vector<double>& values, double* ring_values) {
+          if (isolated) {
+            const LocalFit fit = robust_local_fit(
+                g, values, [&](std::size_t k) { return is_valid(before[k]); }, i, j, epsilon_px);
+            if (fit.scale <= kSmooth * epsilon_px) return fit.centre;
+          }
+          return median_of(ring_values, n);
         };
         std::array<double, 2> value{};
         if (options.method == Replacement::local_fit) {

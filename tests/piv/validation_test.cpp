@@ -85,6 +85,29 @@ TEST(MedianTest, ResidualFollowsWesterweelScarano) {
   }
 }
 
+// A node whose valid neighbours lie on two rows (its own row and those below it lost) leaves the
+// local quadratic undetermined. The fit falls back to a plane: in a field u = 1 − y it explains
+// the node exactly, so it stands although its ring's median is a whole pixel off. (Solving the
+// singular quadratic gave an arbitrary value instead.)
+TEST(MedianTest, LocalFitFallsBackToAPlaneWhereTheQuadraticIsUndetermined) {
+  const Grid2D g{9, 9, 0, 0, 8, 8};
+  VectorField2D f = VectorField2D::zeros(g);
+  for (int j = 0; j < g.ny; ++j) {
+    for (int i = 0; i < g.nx; ++i) {
+      f.u[g.index(i, j)] = 1.0 - 1.0 * j;
+      if (j >= 4 && j <= 6 && !(i == 4 && j == 4)) f.status[g.index(i, j)] = kNoPeak;
+    }
+  }
+  MedianTestOptions local;
+  MedianTestOptions alone;
+  alone.local_fit = false;
+  VectorField2D judged = f, by_median = f;
+  normalized_median_test(by_median, alone);
+  normalized_median_test(judged, local);
+  EXPECT_TRUE(by_median.status[g.index(4, 4)] & kFailedMedian);  // the ring is row 3 alone
+  EXPECT_EQ(judged.status[g.index(4, 4)], 0u);
+}
+
 TEST(Replacement, IsolatedHolesInALinearFieldAreFilledExactly) {
   const Grid2D g{9, 7, 0, 0, 8, 8};
   VectorField2D f = VectorField2D::zeros(g);
@@ -111,8 +134,8 @@ TEST(Replacement, IsolatedHolesInALinearFieldAreFilledExactly) {
 // On the grid's border and in its corners the 3×3 ring lies on one side of the node, so its
 // median lags a gradient by most of a node's change. Along an edge the local quadratic of a
 // quadratic field is exact; a corner's 8 neighbours give a plane, which misses only the
-// curvature. A node whose valid neighbours lie on two rows only (beside a hole) leaves the
-// quadratic undetermined: the fit falls back to the plane, exact for a linear field.
+// curvature. Where the neighbours lie on two rows only the quadratic is undetermined and the
+// fit falls back to the plane.
 TEST(Replacement, TheLocalFitFollowsGradientsOnTheBorder) {
   const Grid2D g{10, 10, 0, 0, 8, 8};
   const auto truth = [](int i, int j) { return 0.3 * i + 0.02 * i * i - 0.1 * j; };
@@ -139,16 +162,16 @@ TEST(Replacement, TheLocalFitFollowsGradientsOnTheBorder) {
     EXPECT_GT(error(by_median, i, j), 3.0 * error(by_fit, i, j)) << i << "," << j;
   }
 
-  // Rows 2–9 a hole: row 2's nodes see rows 0 and 1 only. The field is linear along each row.
-  VectorField2D hole = VectorField2D::zeros(g);
-  for (int j = 0; j < g.ny; ++j) {
-    for (int i = 0; i < g.nx; ++i) {
-      hole.u[g.index(i, j)] = 0.3 * i - 0.1 * j;
-      if (j >= 2) hole.status[g.index(i, j)] = kNoPeak;
-    }
+  // A grid two rows high: every neighbour lies on two rows, the quadratic is undetermined and
+  // the plane stands in, exact for a linear field.
+  const Grid2D flat{10, 2, 0, 0, 8, 8};
+  VectorField2D strip = VectorField2D::zeros(flat);
+  for (int j = 0; j < flat.ny; ++j) {
+    for (int i = 0; i < flat.nx; ++i) strip.u[flat.index(i, j)] = 0.3 * i - 0.1 * j;
   }
-  EXPECT_EQ(replace_outliers(hole, ReplacementOptions{}, 0.1), 0);
-  for (int i = 0; i < g.nx; ++i) EXPECT_NEAR(hole.u[g.index(i, 2)], 0.3 * i - 0.2, 1e-9) << i;
+  strip.status[flat.index(4, 0)] = kFailedMedian;
+  EXPECT_EQ(replace_outliers(strip, ReplacementOptions{}, 0.1), 0);
+  EXPECT_NEAR(strip.u[flat.index(4, 0)], 1.2, 1e-9);
 }
 
 TEST(Replacement, HolesFillInwardsAndMaskedNodesStayEmpty) {
