@@ -173,8 +173,8 @@ Action add_piv_command(CLI::App& sub) {
   sub.add_option("--limits", f->limits, "Global displacement limits umin,umax,vmin,vmax, px")
       ->delimiter(',');
   sub.add_option("--replace", f->replacement,
-                 "Replacement of rejected vectors: fit (local quadratic where smooth, else "
-                 "median), median or idw")
+                 "Replacement of rejected vectors: fit (an isolated one from a local quadratic "
+                 "where smooth, else median), median or idw")
       ->capture_default_str();
   sub.add_option("--mask", o.mask, "Mask image of the frames' size; nonzero pixels are excluded");
   sub.add_option("--dry-mask", f->dry_mask, "Mask dry regions: off, pair or sequence")

@@ -24,8 +24,9 @@ enum class Interpolation {
              // particles
 };
 enum class Replacement {
-  local_fit,         // robust local quadratic of the 5×5 neighbours where they are smooth,
-                     // else the median: follows gradients along the border and at extrema
+  local_fit,         // an isolated vector from the robust local quadratic of its 5×5
+                     // neighbours where they are smooth, else the median: follows gradients
+                     // along the border
   median,            // median of the valid 3×3 neighbours
   inverse_distance,  // inverse-distance weighted mean of the valid 3×3 neighbours
 };
