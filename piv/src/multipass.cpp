@@ -191,7 +191,7 @@ double max_change(const VectorField2D& before, const VectorField2D& after) {
 // one. ε stands for what a vector may be off without being wrong, and a coarse window also
 // averages away structure finer than itself: on a 1.5 px, 64 px sinusoid the 32 px pass's
 // extrema failed the 0.1 px test, and their replacements steered the final vectors there
-// (validated error +1.6 % over the test-off error; +0.4 % with ε scaled).
+// (docs/piv_validation.md has the figures).
 ValidationOptions pass_validation(const PivOptions& options, int run) {
   ValidationOptions validation = options.validation;
   const std::size_t p =
