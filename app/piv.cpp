@@ -56,6 +56,7 @@ constexpr FieldInput kPivFlags[] = {
     {"repeat_tolerance_px", "--tolerance"},
     {"validation.median.epsilon_px", "--median-epsilon"},
     {"validation.median.threshold", "--median-threshold"},
+    {"validation.median.keep_correlation", "--keep-correlation"},
     {"validation.min_peak_ratio", "--min-peak-ratio"},
     {"validation.min_correlation", "--min-correlation"},
     {"validation.limits", "--limits"},
@@ -163,6 +164,10 @@ Action add_piv_command(CLI::App& sub) {
       ->capture_default_str();
   sub.add_option("--median-epsilon", o.piv.validation.median.epsilon_px,
                  "Median test noise level, px")
+      ->capture_default_str();
+  sub.add_option("--keep-correlation", o.piv.validation.median.keep_correlation,
+                 "Passes before the final one keep flagged vectors whose peak correlation "
+                 "coefficient reaches this, for the predictor (0: off)")
       ->capture_default_str();
   sub.add_option("--min-peak-ratio", o.piv.validation.min_peak_ratio,
                  "Reject vectors whose first/second peak ratio is lower (1: off)")

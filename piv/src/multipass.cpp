@@ -203,10 +203,11 @@ ValidationOptions pass_validation(const PivOptions& options, int run) {
 
 // What passes share after their correlations: validation, replacement, the convergence check
 // of repeats, and the predictor of the next pass. Returns true when no further pass is needed.
-bool finish_pass(const PivOptions& options, int run, int passes, PassOutput&& out, PivField& result,
-                 VectorField2D& dense) {
+bool finish_pass(const PivOptions& options, int run, int passes, bool may_be_final,
+                 PassOutput&& out, PivField& result, VectorField2D& dense) {
   const ValidationOptions validation = pass_validation(options, run);
   validate_vectors(out.field, out.ratio, out.coefficient, validation);
+  if (!may_be_final) keep_correlated_vectors(out.field, out.coefficient, validation.median);
   replace_outliers(out.field, options.replacement, validation.median.epsilon_px);
   for (std::size_t k = 0; k < out.field.size(); ++k) {  // an uncertainty only for measurements
     if (!is_valid(out.field.status[k])) out.sigma_u[k] = out.sigma_v[k] = kNaN;
@@ -437,8 +438,8 @@ PivField PivProcessor::process_pair(std::span<const float> a, std::span<const fl
         }
       }
     }
-    if (finish_pass(options_, run, static_cast<int>(passes_.size()), std::move(out), result,
-                    dense)) {
+    if (finish_pass(options_, run, static_cast<int>(passes_.size()), may_be_final(run),
+                    std::move(out), result, dense)) {
       break;
     }
     have_predictor = true;
@@ -573,8 +574,8 @@ PivField PivProcessor::process_ensemble(std::size_t pairs, const PairLoader& loa
                 fit_sensitivity(peak.y_samples, lag_per_width).per_asymmetry * std::sqrt(var_y)});
       }
     }
-    if (finish_pass(options_, run, static_cast<int>(passes_.size()), std::move(out), result,
-                    dense)) {
+    if (finish_pass(options_, run, static_cast<int>(passes_.size()), may_be_final(run),
+                    std::move(out), result, dense)) {
       break;
     }
     have_predictor = true;

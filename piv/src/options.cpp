@@ -28,6 +28,10 @@ std::optional<FieldError> PivOptions::validate() const {
   if (!(m.threshold > 0.0 && std::isfinite(m.threshold))) {
     return field_error("validation.median.threshold", m.threshold, "must be finite and > 0");
   }
+  if (!(m.keep_correlation >= 0.0 && m.keep_correlation <= 1.0)) {
+    return field_error("validation.median.keep_correlation", m.keep_correlation,
+                       "must be in [0, 1] (0 disables)");
+  }
   if (!(validation.min_peak_ratio >= 1.0 && std::isfinite(validation.min_peak_ratio))) {
     return field_error("validation.min_peak_ratio", validation.min_peak_ratio,
                        "must be finite and ≥ 1 (1 disables)");

@@ -221,6 +221,19 @@ int normalized_median_test(VectorField2D& field, const MedianTestOptions& option
   return count;
 }
 
+int keep_correlated_vectors(VectorField2D& field, std::span<const float> correlation,
+                            const MedianTestOptions& options) {
+  if (options.keep_correlation <= 0.0) return 0;
+  int count = 0;
+  for (std::size_t k = 0; k < field.size(); ++k) {
+    // Only the median's verdict is reconsidered: a vector another test rejected stays so.
+    if (field.status[k] != kFailedMedian || !(correlation[k] >= options.keep_correlation)) continue;
+    field.status[k] = 0;
+    ++count;
+  }
+  return count;
+}
+
 int peak_tests(VectorField2D& field, std::span<const float> peak_ratio,
                std::span<const float> correlation, const ValidationOptions& options) {
   int count = 0;

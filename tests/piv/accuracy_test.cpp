@@ -116,9 +116,11 @@ namespace {
 
 // Issue #15: on resolved gradients the default validation must not replace good vectors. On
 // sinusoids of 1–1.5 px amplitude and 64–128 px wavelength (32 → 16 px, defaults) fewer than
-// 1 % are replaced. The RMS error over every vector with a value is within 5 % of that with the
-// median test off: the 32 px pass, 4 nodes per 64 px wavelength, still loses a few extrema
-// that its neighbours cannot describe (+2–4 %, docs/piv_validation.md).
+// 1 % are replaced, and the RMS error over every vector with a value is no worse than with the
+// median test off, to 0.2 % (10⁻⁴ px at 64 px: what a single border vector can move). The
+// passes before the final one keep their well-correlated extrema for the predictor
+// (keep_correlated_vectors); without that, their replacements steered the final vectors and
+// left +0.4 % and +0.7 % at 64 px (docs/piv_validation.md).
 TEST(PivAccuracy, SinusoidsKeepTheirExtremes) {
   for (double amplitude : {1.0, 1.5}) {
     for (double wavelength : {64.0, 128.0}) {
@@ -154,10 +156,10 @@ TEST(PivAccuracy, SinusoidsKeepTheirExtremes) {
         rms[median] = std::sqrt(sq / (2.0 * n));
         if (median == 1) replaced = static_cast<double>(failed) / total;
       }
-      std::printf("sinusoid %.1f px, %.0f px: replaced %.2f %%, rms %.4f (median off %.4f)\n",
+      std::printf("sinusoid %.1f px, %.0f px: replaced %.2f %%, rms %.5f (median off %.5f)\n",
                   amplitude, wavelength, 100.0 * replaced, rms[1], rms[0]);
       EXPECT_LT(replaced, 0.01) << amplitude << " px, " << wavelength << " px";
-      EXPECT_LE(rms[1], rms[0] * 1.05) << amplitude << " px, " << wavelength << " px";
+      EXPECT_LE(rms[1], rms[0] * 1.002) << amplitude << " px, " << wavelength << " px";
     }
   }
 }

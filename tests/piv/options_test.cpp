@@ -27,6 +27,9 @@ TEST(PivOptions, BadValuesNameTheFieldAndRule) {
   o.validation.min_peak_ratio = 0.5;
   EXPECT_EQ(error(o), "validation.min_peak_ratio: 0.5 must be finite and ≥ 1 (1 disables)");
   o = PivOptions{};
+  o.validation.median.keep_correlation = 1.5;
+  EXPECT_EQ(error(o), "validation.median.keep_correlation: 1.5 must be in [0, 1] (0 disables)");
+  o = PivOptions{};
   o.preprocess.highpass_sigma_px = 1e6;  // would need gigabytes for the blur kernel
   EXPECT_EQ(o.validate()->field, "preprocess.highpass_sigma_px");
   o = PivOptions{};

@@ -212,6 +212,23 @@ TEST(Validation, PeakAndLimitTestsAddTheirReasons) {
   EXPECT_EQ(describe_status(kFailedMedian | kReplaced), "failed median, replaced");
 }
 
+// Only the median's verdict is reconsidered, and only for a well-correlated window.
+TEST(Validation, CorrelatedVectorsKeptForThePredictor) {
+  VectorField2D f = VectorField2D::zeros(Grid2D{5, 1, 0, 0, 1, 1});
+  f.status = {kFailedMedian, kFailedMedian, kFailedMedian | kFailedPeakRatio, 0u, kFailedMedian};
+  const std::vector<float> corr = {0.9f, 0.5f, 0.9f, 0.9f, std::nanf("")};
+  MedianTestOptions o;
+  o.keep_correlation = 0.8;
+  EXPECT_EQ(keep_correlated_vectors(f, corr, o), 1);
+  const std::vector<std::uint32_t> expected = {0u, kFailedMedian, kFailedMedian | kFailedPeakRatio,
+                                               0u, kFailedMedian};
+  EXPECT_EQ(f.status, expected);
+  o.keep_correlation = 0.0;  // off
+  f.status[0] = kFailedMedian;
+  EXPECT_EQ(keep_correlated_vectors(f, corr, o), 0);
+  EXPECT_EQ(f.status[0], kFailedMedian);
+}
+
 TEST(DensePredictor, GivesEveryNodeAValue) {
   VectorField2D f = VectorField2D::zeros(Grid2D{5, 5, 0, 0, 1, 1});
   for (std::size_t k = 0; k < f.size(); ++k) {

@@ -80,6 +80,9 @@ struct MedianTestOptions {
   // Re-judge each flagged vector against a robust local quadratic of its 5×5 neighbourhood
   // (validation.hpp): keeps resolved gradients and extrema that the 3×3 median cuts off.
   bool local_fit = true;
+  // In a run that is not final, a flagged vector whose peak correlation coefficient reaches
+  // this is kept for the next run's predictor (validation.hpp); 0 disables.
+  double keep_correlation = 0.8;
 };
 
 struct ValidationOptions {

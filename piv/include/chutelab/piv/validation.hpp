@@ -27,6 +27,16 @@ namespace chutelab::piv {
 // Returns the number of vectors rejected.
 int normalized_median_test(VectorField2D& field, const MedianTestOptions& options);
 
+// For a run that is not final: the vectors the median test alone rejected whose peak
+// correlation coefficient reaches options.keep_correlation (when > 0) are valid again, and the
+// next run's predictor follows them. Such windows match well, and what the median test sees in
+// them is structure the run's grid cannot describe: the 32 px pass, four nodes per 64 px
+// wavelength, flags a sinusoid's extrema, and their replacements steered the final vectors
+// (docs/piv_validation.md). Vectors near empty or particle-poor windows correlate weakly and
+// stay rejected. The final run keeps every verdict. Returns the number of vectors kept.
+int keep_correlated_vectors(VectorField2D& field, std::span<const float> correlation,
+                            const MedianTestOptions& options);
+
 // Peak ratio and correlation thresholds on per-node values (NaN where no peak was found).
 int peak_tests(VectorField2D& field, std::span<const float> peak_ratio,
                std::span<const float> correlation, const ValidationOptions& options);
