@@ -52,29 +52,53 @@ inline void weights6(float t, float* w, std::size_t stride = 1) {
   w[5 * stride] = k * t5;
 }
 
-// The causal start c⁺[0] of the recursion with pole z on the line c[0 … n − 1] under mirror
-// boundaries (Unser 1999): truncated where z^k decays below 1e-12 within the line, else exact.
-template <class T>
-double causal_start(const T* c, std::size_t n, double z) {
+// The weights w[m] of the causal start c⁺[0] = Σ w[m]·c[m] of the recursion with pole z on a
+// line of n samples under mirror boundaries (Unser 1999): z^m, truncated where it decays below
+// 1e-12 within the line; else exact for the mirror extension of period P = 2n − 2,
+// (z^m + z^{P−m}) / (1 − z^P), with the single term z^m at m = 0 and m = n − 1.
+void causal_start_weights(std::size_t n, double z, std::vector<double>& w) {
   const std::size_t horizon =
       static_cast<std::size_t>(std::ceil(std::log(1e-12) / std::log(std::abs(z))));
-  double sum = 0.0;
-  if (horizon < n) {  // z^k has decayed below 1e-12: the truncated sum is exact enough
+  w.clear();
+  if (horizon < n) {
     double zk = 1.0;
-    for (std::size_t k = 0; k < horizon; ++k) {
-      sum += zk * c[k];
-      zk *= z;
-    }
-    return sum;
+    for (std::size_t k = 0; k < horizon; ++k, zk *= z) w.push_back(zk);
+    return;
   }
-  // Exact start for the mirror extension (period P = 2n − 2):
-  // c⁺[0] = [s₀ + z^{n−1} s_{n−1} + Σ_{m=1}^{n−2} (z^m + z^{P−m}) s_m] / (1 − z^P).
-  const double p = static_cast<double>(2 * n - 2);
-  sum = c[0] + std::pow(z, static_cast<double>(n - 1)) * c[n - 1];
-  for (std::size_t m = 1; m + 1 < n; ++m) {
-    sum += (std::pow(z, static_cast<double>(m)) + std::pow(z, p - static_cast<double>(m))) * c[m];
+  const double period = static_cast<double>(2 * n - 2);
+  const double norm = 1.0 / (1.0 - std::pow(z, period));
+  for (std::size_t m = 0; m < n; ++m) {
+    double c = std::pow(z, static_cast<double>(m));
+    if (m > 0 && m + 1 < n) c += std::pow(z, period - static_cast<double>(m));
+    w.push_back(c * norm);
   }
-  return sum / (1.0 - std::pow(z, p));
+}
+
+template <class T>
+double causal_start(const T* c, const std::vector<double>& w) {
+  double sum = 0.0;
+  for (std::size_t m = 0; m < w.size(); ++m) sum += w[m] * c[m];
+  return sum;
+}
+
+// The recursion's steps, shared by the line, column and row filters: causal
+// c⁺[k] = c[k] + z·c⁺[k−1]; the anti-causal start c⁻[n−1] = z/(z² − 1)·(c⁺[n−1] + z·c⁺[n−2])
+// (end_gain = z/(z² − 1)); and c⁻[k] = z·(c⁻[k+1] − c⁺[k]).
+template <class T>
+inline T causal_step(T c, T z, T previous) {
+  return c + z * previous;
+}
+template <class T>
+inline T anticausal_start(T end_gain, T z, T before_last, T last) {
+  return end_gain * (z * before_last + last);
+}
+template <class T>
+inline T anticausal_step(T z, T next, T c) {
+  return z * (next - c);
+}
+
+double end_gain(double z) {
+  return z / (z * z - 1.0);
 }
 
 // One causal + anti-causal pass of the recursive filter 1/((1 − z q)(1 − z/q)) with mirror
@@ -82,18 +106,19 @@ double causal_start(const T* c, std::size_t n, double z) {
 template <class T>
 void apply_pole(std::span<T> c, double z) {
   const std::size_t n = c.size();
-  const double sum = causal_start(c.data(), n, z);
+  std::vector<double> w;
+  causal_start_weights(n, z, w);
   // The recursion runs in double whatever T is: float storage, no error build-up.
-  c[0] = static_cast<T>(sum);
-  double prev = sum;
+  double prev = causal_start(c.data(), w);
+  c[0] = static_cast<T>(prev);
   for (std::size_t k = 1; k < n; ++k) {
-    prev = c[k] + z * prev;
+    prev = causal_step<double>(c[k], z, prev);
     c[k] = static_cast<T>(prev);
   }
-  double next = (z / (z * z - 1.0)) * (z * static_cast<double>(c[n - 2]) + prev);
+  double next = anticausal_start<double>(end_gain(z), z, c[n - 2], prev);
   c[n - 1] = static_cast<T>(next);
   for (std::size_t k = n - 1; k-- > 0;) {
-    next = z * (next - c[k]);
+    next = anticausal_step<double>(z, next, c[k]);
     c[k] = static_cast<T>(next);
   }
 }
@@ -135,48 +160,32 @@ void prefilter_columns(float* data, int width, int height, int stride, int degre
     float* r = row(y);
     for (int x = 0; x < width; ++x) r[x] *= g;
   }
-  std::vector<double> start(static_cast<std::size_t>(width));
+  std::vector<double> start(static_cast<std::size_t>(width)), w;
   for (int p = 0; p < count; ++p) {
     const double z = poles[p];
     const float zf = static_cast<float>(z);
-    // Causal start: the same truncated or exact mirror sum as apply_pole, per column.
-    const std::size_t n = static_cast<std::size_t>(height);
-    const std::size_t horizon =
-        static_cast<std::size_t>(std::ceil(std::log(1e-12) / std::log(std::abs(z))));
+    // Causal start: apply_pole's weighted sum, for every column at once.
+    causal_start_weights(static_cast<std::size_t>(height), z, w);
     std::fill(start.begin(), start.end(), 0.0);
-    if (horizon < n) {
-      double zk = 1.0;
-      for (std::size_t k = 0; k < horizon; ++k) {
-        const float* r = row(static_cast<int>(k));
-        for (int x = 0; x < width; ++x) start[x] += zk * r[x];
-        zk *= z;
-      }
-    } else {
-      const double period = static_cast<double>(2 * n - 2);
-      for (std::size_t m = 0; m < n; ++m) {
-        double c = std::pow(z, static_cast<double>(m));
-        if (m > 0 && m + 1 < n) c += std::pow(z, period - static_cast<double>(m));
-        const float* r = row(static_cast<int>(m));
-        for (int x = 0; x < width; ++x) start[x] += c * r[x];
-      }
-      const double norm = 1.0 / (1.0 - std::pow(z, period));
-      for (double& v : start) v *= norm;
+    for (std::size_t m = 0; m < w.size(); ++m) {
+      const float* r = row(static_cast<int>(m));
+      for (int x = 0; x < width; ++x) start[x] += w[m] * r[x];
     }
     float* r0 = row(0);
     for (int x = 0; x < width; ++x) r0[x] = static_cast<float>(start[x]);
     for (int y = 1; y < height; ++y) {
       float* r = row(y);
       const float* prev = row(y - 1);
-      for (int x = 0; x < width; ++x) r[x] += zf * prev[x];
+      for (int x = 0; x < width; ++x) r[x] = causal_step(r[x], zf, prev[x]);
     }
-    const float end_gain = static_cast<float>(z / (z * z - 1.0));
+    const float gain_end = static_cast<float>(end_gain(z));
     float* last = row(height - 1);
     const float* before = row(height - 2);
-    for (int x = 0; x < width; ++x) last[x] = end_gain * (zf * before[x] + last[x]);
+    for (int x = 0; x < width; ++x) last[x] = anticausal_start(gain_end, zf, before[x], last[x]);
     for (int y = height - 2; y >= 0; --y) {
       float* r = row(y);
       const float* next = row(y + 1);
-      for (int x = 0; x < width; ++x) r[x] = zf * (next[x] - r[x]);
+      for (int x = 0; x < width; ++x) r[x] = anticausal_step(zf, next[x], r[x]);
     }
   }
 }
@@ -191,6 +200,9 @@ void prefilter_rows(float* data, int width, int height, int stride, int degree) 
   const int count = bspline_poles(degree, poles, gain);
   const float g = static_cast<float>(gain);
   constexpr int kRows = 8;
+  std::vector<double> w[2];
+  for (int p = 0; p < count; ++p)
+    causal_start_weights(static_cast<std::size_t>(width), poles[p], w[p]);
   for (int y0 = 0; y0 < height; y0 += kRows) {
     const int rows = std::min(kRows, height - y0);
     float* r[kRows];
@@ -202,25 +214,24 @@ void prefilter_rows(float* data, int width, int height, int stride, int degree) 
       for (int x = 0; x < width; ++x) r[k][x] *= g;
     }
     for (int p = 0; p < count; ++p) {
-      const double z = poles[p];
-      const float zf = static_cast<float>(z);
+      const float zf = static_cast<float>(poles[p]);
       float carry[kRows];
-      for (int k = 0; k < kRows; ++k) {
-        carry[k] = static_cast<float>(causal_start(r[k], width, z));
-      }
+      for (int k = 0; k < kRows; ++k) carry[k] = static_cast<float>(causal_start(r[k], w[p]));
       for (int k = 0; k < rows; ++k) r[k][0] = carry[k];
       for (int x = 1; x < width; ++x) {
 #pragma GCC unroll 8
-        for (int k = 0; k < kRows; ++k) carry[k] = r[k][x] + zf * carry[k];
+        for (int k = 0; k < kRows; ++k) carry[k] = causal_step(r[k][x], zf, carry[k]);
 #pragma GCC unroll 8
         for (int k = 0; k < rows; ++k) r[k][x] = carry[k];
       }
-      const float end_gain = static_cast<float>(z / (z * z - 1.0));
-      for (int k = 0; k < kRows; ++k) carry[k] = end_gain * (zf * r[k][width - 2] + carry[k]);
+      const float gain_end = static_cast<float>(end_gain(poles[p]));
+      for (int k = 0; k < kRows; ++k) {
+        carry[k] = anticausal_start(gain_end, zf, r[k][width - 2], carry[k]);
+      }
       for (int k = 0; k < rows; ++k) r[k][width - 1] = carry[k];
       for (int x = width - 2; x >= 0; --x) {
 #pragma GCC unroll 8
-        for (int k = 0; k < kRows; ++k) carry[k] = zf * (carry[k] - r[k][x]);
+        for (int k = 0; k < kRows; ++k) carry[k] = anticausal_step(zf, carry[k], r[k][x]);
 #pragma GCC unroll 8
         for (int k = 0; k < rows; ++k) r[k][x] = carry[k];
       }
