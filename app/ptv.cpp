@@ -24,6 +24,7 @@ constexpr FieldInput kPtvFlags[] = {
     {"particles_csv", "--particles-csv"},
     {"fps", "--fps"},
     {"apparent_height_offset_m", "--height-offset"},
+    {"position_smoothing_points", "--position-smoothing"},
     {"detection.tracers", "--tracers"},
     {"detection.background_frames", "--background-frames"},
     {"detection.highpass_block_px", "--highpass"},
@@ -79,6 +80,10 @@ Action add_ptv_command(CLI::App& sub) {
   sub.add_option("--height-offset", p.apparent_height_offset_m,
                  "How far above its centre a lit tracer's image centre lies (m), subtracted "
                  "from every height (docs/ptv.md)")
+      ->capture_default_str();
+  sub.add_option("--position-smoothing", p.position_smoothing_points,
+                 "Positions of the local quadratic along a track that gives each tracked "
+                 "particle its position (odd; 1: the triangulated positions)")
       ->capture_default_str();
   sub.add_option("--csv", f->o.out_csv, "Also the tracks as CSV track,frame,x,y,z (m)");
   sub.add_option("--particles-csv", f->o.particles_csv,

@@ -8,6 +8,7 @@ chutelab_add_library(ptv
     src/preprocess.cpp
     src/run.cpp
     src/score.cpp
+    src/smooth.cpp
     src/track.cpp
     src/tracks_file.cpp
   PUBLIC_DEPS

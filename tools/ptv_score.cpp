@@ -1,6 +1,6 @@
-// ptv_score TRUTH.h5 TRACKS.h5 [--tolerance M]: how well `chutelab ptv` found the tracers of a
-// `chutelab synth ptv` sequence (ptv/score.hpp, docs/ptv.md "Scoring"). The tests and
-// bench/ptv_bench.sh use the same scorer.
+// ptv_score TRUTH.h5 TRACKS.h5 [--tolerance M] [--visible F] [--triangulated]: how well `chutelab
+// ptv` found the tracers of a `chutelab synth ptv` sequence (ptv/score.hpp, docs/ptv.md "Scoring").
+// The tests and bench/ptv_command.sh use the same scorer.
 #include <cstdio>
 #include <exception>
 #include <string>
@@ -11,21 +11,31 @@
 int main(int argc, char** argv) {
   if (argc == 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
     std::printf(
-        "usage: ptv_score TRUTH.h5 TRACKS.h5 [--tolerance METRES] [--visible FRACTION]\n"
+        "usage: ptv_score TRUTH.h5 TRACKS.h5 [--tolerance METRES] [--visible FRACTION] "
+        "[--triangulated]\n"
         "Scores a chutelab ptv run against the truth of chutelab synth ptv (docs/ptv.md).\n"
-        "  --tolerance  distance within which a reconstruction finds a tracer (0.0003)\n"
-        "  --visible    fraction of its disc each camera must see for a tracer to count (0.5)\n");
+        "  --tolerance     distance within which a reconstruction finds a tracer (0.0003)\n"
+        "  --visible       fraction of its disc each camera must see for a tracer to count (0.5)\n"
+        "  --triangulated  score the particles as triangulated, not smoothed along their tracks\n");
     return 0;
   }
-  if (argc < 3 || argc % 2 == 0) {
+  if (argc < 3) {
     std::fprintf(stderr,
-                 "usage: ptv_score TRUTH.h5 TRACKS.h5 [--tolerance METRES] [--visible FRACTION]\n");
+                 "usage: ptv_score TRUTH.h5 TRACKS.h5 [--tolerance METRES] [--visible FRACTION] "
+                 "[--triangulated]\n");
     return 1;
   }
   try {
     chutelab::ptv::ScoreOptions o;
-    for (int k = 3; k + 1 < argc; k += 2) {
+    bool triangulated = false;
+    for (int k = 3; k < argc; k += 2) {
       const std::string flag = argv[k];
+      if (flag == "--triangulated") {
+        triangulated = true;
+        --k;  // a flag without a value
+        continue;
+      }
+      if (k + 1 >= argc) throw chutelab::UserError("needs a value", flag);
       const double v = std::stod(argv[k + 1]);
       if (flag == "--tolerance" && v > 0.0) {
         o.tolerance_m = v;
@@ -36,7 +46,8 @@ int main(int argc, char** argv) {
                                   flag);
       }
     }
-    const chutelab::ptv::TrackSet tracks = chutelab::ptv::read_tracks(argv[2]);
+    chutelab::ptv::TrackSet tracks = chutelab::ptv::read_tracks(argv[2]);
+    if (triangulated) tracks.particle_position = tracks.particle_triangulated;
     const chutelab::ptv::PtvScore s = chutelab::ptv::score_tracks(argv[1], tracks, o);
     std::fputs(chutelab::ptv::score_text(s).c_str(), stdout);
     return 0;

@@ -128,7 +128,85 @@ AnalyticBed::AnalyticBed(const PtvCase& c) : bed_(c.bed), tracks_(c.tracks) {
   }
 }
 
-FrameScene AnalyticBed::frame(double t) const {
+namespace {
+
+// Beads on analytic tracks pass through each other: shear and hops move neighbours at different
+// speeds, where real beads would touch and push. A bead inside a tracer would cut the tracer's
+// image for many frames and shift its centre in one camera and not another (the 400-tracer
+// sequence had 46 % of its tracers cut so, and found a fifth fewer of them within 0.3 mm). So
+// two tracers that reach into each other are both pushed back along their line of centres until
+// they touch (their truth is where they are drawn), and then each glass bead that reaches into
+// a tracer is pushed out until it touches it; two sweeps catch one pushed into a second tracer.
+// Glass beads may still pass through each other: they only hide.
+Eigen::Vector3d away_from(const Eigen::Vector3d& apart, double distance) {
+  // Concentric beads have no line of centres: apart straight up.
+  return distance > 0.0 ? Eigen::Vector3d(apart / distance) : Eigen::Vector3d::UnitY();
+}
+
+void push_tracers_apart(std::vector<Eigen::Vector3d>& centre,
+                        const std::vector<std::uint8_t>& tracer, double diameter) {
+  std::vector<std::size_t> tracers;
+  for (std::size_t b = 0; b < centre.size(); ++b) {
+    if (tracer[b]) tracers.push_back(b);
+  }
+  std::sort(tracers.begin(), tracers.end(),
+            [&](std::size_t a, std::size_t b) { return centre[a].z() < centre[b].z(); });
+  for (std::size_t i = 0; i < tracers.size(); ++i) {
+    for (std::size_t j = i + 1; j < tracers.size(); ++j) {
+      Eigen::Vector3d& a = centre[tracers[i]];
+      Eigen::Vector3d& b = centre[tracers[j]];
+      if (b.z() > a.z() + 2.0 * diameter) break;  // pushes move a bead by under a radius
+      const Eigen::Vector3d apart = b - a;
+      const double distance = apart.norm();
+      if (distance >= diameter) continue;
+      const Eigen::Vector3d half = 0.5 * (diameter - distance) * away_from(apart, distance);
+      a -= half;
+      b += half;
+    }
+  }
+}
+
+void push_glass_out_of_tracers(std::vector<Eigen::Vector3d>& centre,
+                               const std::vector<std::uint8_t>& tracer, double diameter) {
+  const double radius = 0.5 * diameter;
+  std::vector<std::size_t> by_z(centre.size());
+  std::vector<double> z_sorted(centre.size());
+  for (std::size_t b = 0; b < by_z.size(); ++b) by_z[b] = b;
+  for (int sweep = 0; sweep < 2; ++sweep) {
+    // Searched in the sweep's starting heights along z: a push moves a bead by less than a
+    // diameter, and the search reaches a diameter further.
+    std::sort(by_z.begin(), by_z.end(),
+              [&](std::size_t a, std::size_t b) { return centre[a].z() < centre[b].z(); });
+    for (std::size_t k = 0; k < by_z.size(); ++k) z_sorted[k] = centre[by_z[k]].z();
+    for (std::size_t t = 0; t < centre.size(); ++t) {
+      if (!tracer[t]) continue;
+      const double z = centre[t].z();
+      const auto lo = std::lower_bound(z_sorted.begin(), z_sorted.end(), z - 2.0 * diameter);
+      const auto hi = std::upper_bound(lo, z_sorted.end(), z + 2.0 * diameter);
+      for (auto k = lo - z_sorted.begin(); k < hi - z_sorted.begin(); ++k) {
+        const std::size_t g = by_z[static_cast<std::size_t>(k)];
+        if (tracer[g]) continue;
+        const Eigen::Vector3d apart = centre[g] - centre[t];
+        const double distance = apart.norm();
+        if (distance >= diameter) continue;
+        centre[g] = centre[t] + diameter * away_from(apart, distance);
+        // Not through the base: along it instead, to where the bead touches both.
+        if (centre[g].y() < radius) {
+          const Eigen::Vector2d across(apart.x(), apart.z());
+          const Eigen::Vector2d way =
+              across.norm() > 0.0 ? Eigen::Vector2d(across.normalized()) : Eigen::Vector2d(1, 0);
+          const double dy = centre[t].y() - radius;
+          const double reach = std::sqrt(std::max(0.0, diameter * diameter - dy * dy));
+          centre[g] = {centre[t].x() + reach * way.x(), radius, centre[t].z() + reach * way.y()};
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+
+FrameScene AnalyticBed::free_frame(double t) const {
   const std::size_t n = start_.size();
   const double r = 0.5 * bed_.bead_diameter_m, half = 0.5 * bed_.chute_width_m - r;
   const double length = bed_.chute_length_m,
@@ -162,6 +240,29 @@ FrameScene AnalyticBed::frame(double t) const {
     fs.spheres.velocity[b] = {vx, tracks_.hop_amplitude_m * omega * std::cos(s),
                               vz0 + tracks_.acceleration_m_s2 * t};
   }
+  return fs;
+}
+
+// The pushes of push_tracers_apart and push_glass_out_of_tracers, then back into the chute: a
+// push may reach over the base, a wall or the chute's end, where the free tracks never go.
+// Clamped at the ends, not wrapped: a wrap would carry the bead's lap, and so its id, with it.
+void AnalyticBed::resolve_contacts(std::vector<Eigen::Vector3d>& centre) const {
+  const double d = bed_.bead_diameter_m, r = 0.5 * d, half = 0.5 * bed_.chute_width_m - r;
+  push_tracers_apart(centre, tracer_, d);
+  push_glass_out_of_tracers(centre, tracer_, d);
+  for (Eigen::Vector3d& p : centre) {
+    p.x() = std::clamp(p.x(), -half, half);
+    p.y() = std::max(p.y(), r);
+    p.z() = std::clamp(p.z(), 0.0, std::nextafter(bed_.chute_length_m, 0.0));
+  }
+}
+
+// A pushed bead keeps its track's velocity (the motion blur and the truth's velocities): a
+// push follows the free track's geometry, and a glass bead's push can swing round a tracer in
+// a few frames, which as a velocity would smear it over the image.
+FrameScene AnalyticBed::frame(double t) const {
+  FrameScene fs = free_frame(t);
+  resolve_contacts(fs.spheres.centre);
   return fs;
 }
 

@@ -53,6 +53,7 @@ std::string describe_options(const PivRunOptions& o) {
   line("median_epsilon_px", num(v.median.epsilon_px));
   line("median_threshold", num(v.median.threshold));
   line("median_local_fit", v.median.local_fit ? "true" : "false");
+  line("median_keep_correlation", num(v.median.keep_correlation));
   line("min_peak_ratio", num(v.min_peak_ratio));
   line("min_correlation", num(v.min_correlation));
   line("limits_px", "[" + num(v.u_min_px) + ", " + num(v.u_max_px) + ", " + num(v.v_min_px) + ", " +

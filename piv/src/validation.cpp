@@ -9,6 +9,7 @@
 
 #include <Eigen/Dense>
 
+#include "chutelab/core/error.hpp"
 #include "chutelab/piv/status.hpp"
 
 namespace chutelab::piv {
@@ -223,6 +224,7 @@ int normalized_median_test(VectorField2D& field, const MedianTestOptions& option
 
 int keep_correlated_vectors(VectorField2D& field, std::span<const float> correlation,
                             const MedianTestOptions& options) {
+  CHUTELAB_ASSERT(correlation.size() == field.size());
   if (options.keep_correlation <= 0.0) return 0;
   int count = 0;
   for (std::size_t k = 0; k < field.size(); ++k) {

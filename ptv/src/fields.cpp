@@ -37,41 +37,6 @@ std::optional<FieldError> FieldOptions::validate() const {
   return std::nullopt;
 }
 
-SmoothedTrack smooth_track(const Track& track, double fps, int points, int order) {
-  const int n = static_cast<int>(track.size());
-  SmoothedTrack s;
-  s.position.resize(n);
-  s.velocity.resize(n);
-  if (n < 2) {
-    // One position has no velocity.
-    s.position = track.position;
-    s.velocity.assign(static_cast<std::size_t>(n), Eigen::Vector3d::Constant(std::nan("")));
-    return s;
-  }
-  const int window = std::min(points, n);
-  const int p = std::min(order, window - 1);
-  const int half = window / 2;
-  for (int i = 0; i < n; ++i) {
-    // The window keeps its length at the ends of the track, shifted inwards.
-    const int lo = std::clamp(i - half, 0, n - window);
-    Eigen::MatrixXd a(window, p + 1);
-    Eigen::MatrixXd b(window, 3);
-    const double reach = std::max(i - lo, lo + window - 1 - i) + 1.0;
-    for (int k = 0; k < window; ++k) {
-      const double t = lo + k - i;
-      const double u = std::abs(t) / reach;
-      const double w = std::sqrt(std::pow(1.0 - u * u * u, 3.0));  // √ of the tricube weight
-      double tp = 1.0;
-      for (int j = 0; j <= p; ++j, tp *= t) a(k, j) = w * tp;
-      b.row(k) = w * track.position[lo + k].transpose();
-    }
-    const Eigen::MatrixXd c = a.colPivHouseholderQr().solve(b);
-    s.position[i] = c.row(0).transpose();
-    s.velocity[i] = c.row(1).transpose() * fps;  // d/dt = fps · d/d(frame)
-  }
-  return s;
-}
-
 namespace {
 
 int bin(double v, double lo, double hi, int n) {
@@ -128,8 +93,11 @@ SurfaceFields surface_fields(const TrackSet& set, const FieldOptions& o) {
   f.height_tracks.assign(nh, 0);
   std::vector<std::int64_t> last_v(nv, -1), last_h(nh, -1);
   for (std::size_t t = 0; t < set.tracks.size(); ++t) {
-    const SmoothedTrack s =
-        smooth_track(set.tracks[t], set.fps, o.smoothing_points, o.smoothing_order);
+    // From the triangulated positions: the filter of §4.5 is this one, not on top of the
+    // tracks' own smoothing.
+    const Track& tr = set.tracks[t];
+    const SmoothedTrack s = smooth_track(tr.triangulated.empty() ? tr.position : tr.triangulated,
+                                         tr.flag, set.fps, o.smoothing_points, o.smoothing_order);
     for (std::size_t i = 0; i < s.position.size(); ++i) {
       const Eigen::Vector3d& p = s.position[i];
       const int iz = bin(p.z(), z0, z1, vz), ix = bin(p.x(), x0, x1, vx);

@@ -5,6 +5,7 @@
 #include "chutelab/core/parallel.hpp"
 #include "chutelab/core/progress.hpp"
 #include "chutelab/ptv/preprocess.hpp"
+#include "chutelab/ptv/smooth.hpp"
 
 namespace chutelab::ptv {
 
@@ -15,6 +16,17 @@ constexpr std::size_t kBlock = 64;  // frames read and matched together
 // A median needs frames enough that a frame is not most of its own background: below this the
 // minimum is used.
 constexpr std::size_t kMinMedianFrames = 8;
+
+// A kept track's positions become the local quadratic's estimate (ptv/smooth.hpp), the
+// triangulated ones kept beside them: the triangulations' errors are nearly independent from
+// frame to frame (the images' noise, the pixel phase), and along the track they average out.
+void smooth_positions(Track& track, int points) {
+  track.triangulated = track.position;
+  if (points <= 1) return;
+  // A quadratic: a tracer between collisions falls and decelerates smoothly.
+  constexpr int kOrder = 2;
+  track.position = smooth_track(track.triangulated, track.flag, 1.0, points, kOrder).position;
+}
 
 struct Backgrounds {
   std::vector<Image> image;        // per camera (empty: none)
@@ -164,13 +176,17 @@ TrackSet track_sequence(std::span<const Camera> cameras, std::size_t frames,
     for (Eigen::Vector3d& p : t.position) p -= shift;
   }
   out.particle_track.assign(out.particle_position.size(), -1);
+  out.particle_triangulated = out.particle_position;
   for (std::size_t t = 0; t < out.tracks.size(); ++t) {
-    const Track& tr = out.tracks[t];
+    Track& tr = out.tracks[t];
+    smooth_positions(tr, o.position_smoothing_points);
     for (std::size_t i = 0; i < tr.size(); ++i) {
       if (tr.particle[i] < 0) continue;
       const auto frame = static_cast<std::size_t>(tr.first_frame) + i;
-      out.particle_track[static_cast<std::size_t>(out.particle_offset[frame]) +
-                         static_cast<std::size_t>(tr.particle[i])] = static_cast<std::int32_t>(t);
+      const std::size_t q = static_cast<std::size_t>(out.particle_offset[frame]) +
+                            static_cast<std::size_t>(tr.particle[i]);
+      out.particle_track[q] = static_cast<std::int32_t>(t);
+      out.particle_position[q] = tr.position[i];
     }
   }
   st.dropped_short = tracker.dropped_short();

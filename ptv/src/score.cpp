@@ -66,8 +66,8 @@ TruthFrame read_truth_frame(const H5Reader& in, std::size_t f, std::size_t cams,
     t.position.emplace_back(pos[3 * b], pos[3 * b + 1], pos[3 * b + 2]);
     t.seen.push_back(all ? 1 : 0);
   }
-  // The analytic scene lets beads of different layers pass through each other; two tracers
-  // that overlap are one image in every camera and have no identity to keep.
+  // Two tracers that overlap (an analytic scene's beads passing through each other) are one
+  // image in every camera and have no identity to keep.
   t.by_z.resize(t.id.size());
   for (std::size_t i = 0; i < t.by_z.size(); ++i) t.by_z[i] = static_cast<std::int32_t>(i);
   std::sort(t.by_z.begin(), t.by_z.end(),

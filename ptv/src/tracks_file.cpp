@@ -35,19 +35,24 @@ void write_tracks(H5Writer& out, const TrackSet& s) {
   std::vector<std::int64_t> first(nt), offset(nt);
   std::vector<std::int32_t> length(nt), track(np);
   std::vector<std::int64_t> frame(np);
-  std::vector<double> position(3 * np);
+  std::vector<double> position(3 * np), triangulated(3 * np);
   std::vector<float> residual(np);
   std::vector<std::uint8_t> flag(np);
   std::size_t k = 0;
   for (std::size_t t = 0; t < nt; ++t) {
     const Track& tr = s.tracks[t];
+    CHUTELAB_ASSERT(tr.triangulated.empty() || tr.triangulated.size() == tr.size());
     first[t] = tr.first_frame;
     offset[t] = static_cast<std::int64_t>(k);
     length[t] = static_cast<std::int32_t>(tr.size());
     for (std::size_t i = 0; i < tr.size(); ++i, ++k) {
       track[k] = static_cast<std::int32_t>(t);
       frame[k] = tr.first_frame + static_cast<std::int64_t>(i);
-      for (int a = 0; a < 3; ++a) position[3 * k + a] = tr.position[i][a];
+      const Eigen::Vector3d& raw = tr.triangulated.empty() ? tr.position[i] : tr.triangulated[i];
+      for (int a = 0; a < 3; ++a) {
+        position[3 * k + a] = tr.position[i][a];
+        triangulated[3 * k + a] = raw[a];
+      }
       residual[k] = tr.residual_px[i];
       flag[k] = tr.flag[i];
     }
@@ -58,19 +63,30 @@ void write_tracks(H5Writer& out, const TrackSet& s) {
                           {"", "index of each track's first point in points/"});
   out.write<std::int32_t>("points/track", track, {np}, {"", "track of each point"});
   out.write<std::int64_t>("points/frame", frame, {np}, {"", "frame of each point, from 0"});
-  out.write<double>("points/position", position, {np, 3}, {"m", "x, y, z, chute frame"});
+  out.write<double>("points/position", position, {np, 3},
+                    {"m", "x, y, z, chute frame: the track's estimate (--position-smoothing)"});
+  out.write<double>("points/triangulated", triangulated, {np, 3},
+                    {"m", "x, y, z, chute frame, as triangulated (bridged: the prediction)"});
   out.write<float>("points/residual", residual, {np},
                    {"px", "RMS reprojection residual of the triangulation (NaN: bridged)"});
   const std::size_t nq = s.particle_position.size();
-  std::vector<double> qpos(3 * nq);
+  CHUTELAB_ASSERT(s.particle_triangulated.empty() || s.particle_triangulated.size() == nq);
+  std::vector<double> qpos(3 * nq), qraw(3 * nq);
   for (std::size_t i = 0; i < nq; ++i) {
-    for (int a = 0; a < 3; ++a) qpos[3 * i + a] = s.particle_position[i][a];
+    const Eigen::Vector3d& raw =
+        s.particle_triangulated.empty() ? s.particle_position[i] : s.particle_triangulated[i];
+    for (int a = 0; a < 3; ++a) {
+      qpos[3 * i + a] = s.particle_position[i][a];
+      qraw[3 * i + a] = raw[a];
+    }
   }
   out.write<std::int64_t>(
       "particles/frame_offset", s.particle_offset, {nf + 1},
       {"", "frame f's particles are rows frame_offset[f] to frame_offset[f+1]"});
   out.write<double>("particles/position", qpos, {nq, 3},
-                    {"m", "every particle triangulated, x, y, z, chute frame"});
+                    {"m", "every particle, x, y, z, chute frame: its track's where it has one"});
+  out.write<double>("particles/triangulated", qraw, {nq, 3},
+                    {"m", "every particle, x, y, z, chute frame, as triangulated"});
   out.write<float>("particles/residual", s.particle_residual, {nq},
                    {"px", "RMS reprojection residual of the triangulation"});
   out.write<std::uint8_t>("particles/recovered", s.particle_recovered, {nq},
@@ -85,7 +101,9 @@ void write_tracks(H5Writer& out, const TrackSet& s) {
 
 TrackSet read_tracks(const std::filesystem::path& path) {
   H5Reader in(path);
-  if (!in.has_attribute("/", "format") || in.attribute_string("/", "format") != kTracksFormat)
+  const std::string format =
+      in.has_attribute("/", "format") ? in.attribute_string("/", "format") : std::string();
+  if (format != kTracksFormat && format != kTracksFormatV1)
     throw UserError(
         "this is not a PTV tracks file (no format '" + std::string(kTracksFormat) + "')",
         path.string());
@@ -111,8 +129,14 @@ TrackSet read_tracks(const std::filesystem::path& path) {
   if (s.particle_offset.front() != 0 || s.particle_offset.back() != nq ||
       !std::is_sorted(s.particle_offset.begin(), s.particle_offset.end()))
     throw UserError("particles/frame_offset does not index particles/position", path.string());
-  for (std::int64_t i = 0; i < nq; ++i)
+  // Files written before the tracks were smoothed hold the triangulated positions alone.
+  const auto qraw = in.exists("particles/triangulated")
+                        ? in.read<double>("particles/triangulated", {nq, 3})
+                        : qpos;
+  for (std::int64_t i = 0; i < nq; ++i) {
     s.particle_position.emplace_back(qpos[3 * i], qpos[3 * i + 1], qpos[3 * i + 2]);
+    s.particle_triangulated.emplace_back(qraw[3 * i], qraw[3 * i + 1], qraw[3 * i + 2]);
+  }
   s.particle_residual = in.read<float>("particles/residual", {nq});
   s.particle_recovered = in.read<std::uint8_t>("particles/recovered", {nq});
   s.particle_track = in.read<std::int32_t>("particles/track", {nq});
@@ -122,6 +146,8 @@ TrackSet read_tracks(const std::filesystem::path& path) {
   const auto offset = in.read<std::int64_t>("tracks/offset", {nt});
   const auto position = in.read<double>("points/position", {kAnyExtent, 3});
   const auto np = static_cast<std::int64_t>(position.size() / 3);
+  const auto raw =
+      in.exists("points/triangulated") ? in.read<double>("points/triangulated", {np, 3}) : position;
   const auto residual = in.read<float>("points/residual", {np});
   const auto flag = in.read<std::uint8_t>("points/flag", {np});
   s.tracks.resize(static_cast<std::size_t>(nt));
@@ -135,7 +161,9 @@ TrackSet read_tracks(const std::filesystem::path& path) {
     tr.first_frame = first[t];
     for (std::int64_t i = o; i < o + n; ++i) {
       tr.position.emplace_back(position[3 * i], position[3 * i + 1], position[3 * i + 2]);
-      if (!tr.position.back().allFinite() || flag[i] > kRecovered)
+      tr.triangulated.emplace_back(raw[3 * i], raw[3 * i + 1], raw[3 * i + 2]);
+      if (!tr.position.back().allFinite() || !tr.triangulated.back().allFinite() ||
+          flag[i] > kRecovered)
         throw UserError("point " + std::to_string(i) +
                             " has a position that is not a number or "
                             "an unknown flag",

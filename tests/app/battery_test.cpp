@@ -823,6 +823,7 @@ TEST_F(Battery, PtvInputs) {
       {"--max-gap 11", ok + " --max-gap 11", "--max-gap"},
       {"--max-speed 0", ok + " --max-speed 0", "--max-speed"},
       {"--height-offset 1", ok + " --height-offset 1", "--height-offset"},
+      {"--position-smoothing 4", ok + " --position-smoothing 4", "--position-smoothing"},
       {"--background-frames 0", ok + " --background-frames 0", "--background-frames"},
   };
   // ptv fields

@@ -54,6 +54,44 @@ TEST(RigCameras, ThreeCamerasEachSeeTheWholeChuteWithTheLongSideDownstream) {
   for (std::size_t k : {0u, 2u}) EXPECT_LT(std::acos(-axis(k).y()), 0.3);  // "slightly tilted"
 }
 
+// Beads of `scene` within a diameter (and a nanometre) of a tracer: where the pushes act.
+std::vector<std::uint8_t> touching_a_tracer(const FrameScene& scene, double diameter) {
+  const auto& c = scene.spheres.centre;
+  std::vector<std::uint8_t> touching(c.size(), 0);
+  for (std::size_t t = 0; t < c.size(); ++t) {
+    if (!scene.spheres.tracer[t]) continue;
+    for (std::size_t b = 0; b < c.size(); ++b) {
+      if (b != t && (c[b] - c[t]).norm() < diameter + 1e-9) touching[b] = touching[t] = 1;
+    }
+  }
+  return touching;
+}
+
+// Real beads touch where these tracks would pass through each other: after the pushes no bead
+// reaches into a tracer, but for a few pushed into one tracer by another, or back by a wall.
+TEST(AnalyticBed, NoBeadReachesIntoATracer) {
+  const PtvCase c = rig_case();
+  const AnalyticBed bed(c);
+  const double d = c.bed.bead_diameter_m;
+  std::size_t tracers = 0, inside = 0, touching = 0;
+  for (double t : {0.0, 0.02, 0.05}) {
+    const FrameScene s = bed.frame(t);
+    const auto& p = s.spheres.centre;
+    for (std::size_t a = 0; a < p.size(); ++a) {
+      if (!s.spheres.tracer[a]) continue;
+      ++tracers;
+      for (std::size_t b = 0; b < p.size(); ++b) {
+        const double distance = (p[b] - p[a]).norm();
+        if (b == a || distance >= d + 1e-9) continue;
+        ++(distance < d - 1e-9 ? inside : touching);
+      }
+    }
+  }
+  EXPECT_GT(tracers, 500u);
+  EXPECT_GT(touching, tracers / 10);  // the pushes were needed
+  EXPECT_LE(inside, tracers / 200);
+}
+
 TEST(AnalyticBed, TracksAreContinuousWithTheirVelocitiesAndStayInTheChute) {
   PtvCase c = rig_case();
   c.tracks.spanwise_m_s = 0.3;  // reflections at the walls within the test's times
@@ -63,6 +101,8 @@ TEST(AnalyticBed, TracksAreContinuousWithTheirVelocitiesAndStayInTheChute) {
   std::size_t checked = 0, wrapped = 0;
   for (double t : {0.0, 0.01, 0.137, 0.4}) {
     const FrameScene before = bed.frame(t - h), at = bed.frame(t), after = bed.frame(t + h);
+    // A pushed bead keeps its track's velocity: its position follows the push.
+    const auto pushed = touching_a_tracer(at, c.bed.bead_diameter_m);
     for (std::size_t b = 0; b < bed.size(); ++b) {
       const Eigen::Vector3d p = at.spheres.centre[b];
       EXPECT_GE(p.y() - r, -1e-12);                                       // above the base
@@ -75,6 +115,7 @@ TEST(AnalyticBed, TracksAreContinuousWithTheirVelocitiesAndStayInTheChute) {
         ++wrapped;
         continue;
       }
+      if (pushed[b]) continue;
       const Eigen::Vector3d v = at.spheres.velocity[b];
       const Eigen::Vector3d fd = (after.spheres.centre[b] - before.spheres.centre[b]) / (2 * h);
       // A reflection inside the ±h interval breaks the difference in x only.

@@ -4,6 +4,8 @@ chutelab_add_test(ptv_tests
     correspond_test.cpp
     detect_test.cpp
     fields_test.cpp
+    smooth_test.cpp
+    tracks_file_test.cpp
     track_test.cpp
   DEPS chutelab::ptv chutelab::data_synthetic chutelab::calib chutelab::dem
 )

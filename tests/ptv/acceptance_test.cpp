@@ -113,15 +113,22 @@ TEST_F(RigPtv, FourHundredTracersOverAHundredFrames) {
   // Accuracy. Across the chute (x) and along it (z) an image centre error of σ px is σ mm here
   // (1 px ≈ 1 mm); in height the cameras 0.3 m apart at 1.65 m see a millimetre of height as
   // 0.18 px of parallax, so σ_y ≈ σ / (0.18 √2) ≈ 4σ. With the centroid's 0.035 px on lit,
-  // blurred, partly hidden 3 px beads (detect_test gives 0.035 px on clean Gaussians) that is
-  // 0.14 mm in height and 0.04 mm across; 0.1 d (0.3 mm) then holds for about 80 % of the
-  // particles, not the 98 % the issue asks (docs/ptv.md "Accuracy").
-  EXPECT_LE(s.rms_error_xyz_m[0], 0.06e-3);
-  EXPECT_LE(s.rms_error_xyz_m[2], 0.06e-3);
-  EXPECT_LE(s.rms_error_xyz_m[1], 0.20e-3);
+  // blurred 3 px beads (detect_test gives 0.035 px on clean Gaussians) a triangulation is
+  // 0.14 mm off in height. Those errors hardly correlate from frame to frame, so the local
+  // quadratic over 11 positions of a track (0.49σ for white noise, smooth_test) takes the
+  // particles in tracks to about 0.11 mm; what is left comes from tracers partly hidden by a
+  // neighbour, whose image centre is off for as long as they stay hidden (docs/ptv.md).
+  EXPECT_LE(s.rms_error_xyz_m[0], 0.05e-3);
+  EXPECT_LE(s.rms_error_xyz_m[2], 0.05e-3);
+  EXPECT_LE(s.rms_error_xyz_m[1], 0.13e-3);
   // The derived apparent-centre offset leaves no bias beyond a tenth of the height scatter.
   EXPECT_LE(std::abs(s.mean_error_xyz_m[1]), 0.04e-3);
-  EXPECT_GE(s.found_fraction(), 0.75);
+  EXPECT_GE(s.found_fraction(), 0.90);
+  // The smoothing is what brings them within 0.3 mm: as triangulated, 10 points fewer.
+  TrackSet raw = tracks;
+  raw.particle_position = raw.particle_triangulated;
+  const PtvScore r = score_tracks(dir_->path / "seq400" / "truth.h5", raw);
+  EXPECT_GE(s.found_fraction(), r.found_fraction() + 0.05);
 }
 
 // The flowing bed of examples/dem_ptv_bed.toml (3 mm glass, about 7.4 mm deep, 1.07 m/s at the

@@ -1,4 +1,4 @@
-// Track smoothing and the Eulerian fields (ptv/fields.hpp).
+// The Eulerian fields of tracks (ptv/fields.hpp).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,34 +8,6 @@
 
 namespace chutelab::ptv {
 namespace {
-
-// A local quadratic is exact on a quadratic path: positions and velocities to rounding.
-TEST(Fields, LocalPolynomialIsExactOnAQuadratic) {
-  Track t;
-  const double fps = 2000.0;
-  for (int k = 0; k < 30; ++k) {
-    const double s = k / fps;
-    t.position.emplace_back(0.01 + 0.1 * s, 0.004, 0.3 + 1.5 * s + 0.5 * 9.0 * s * s);
-  }
-  const SmoothedTrack sm = smooth_track(t, fps, 7, 2);
-  for (int k = 0; k < 30; ++k) {
-    const double s = k / fps;
-    EXPECT_NEAR((sm.position[k] - t.position[k]).norm(), 0.0, 1e-10);
-    EXPECT_NEAR(sm.velocity[k].x(), 0.1, 1e-7);
-    EXPECT_NEAR(sm.velocity[k].y(), 0.0, 1e-7);
-    EXPECT_NEAR(sm.velocity[k].z(), 1.5 + 9.0 * s, 1e-7);
-  }
-}
-
-// A single position has no velocity: NaN, not a value read past the fit.
-TEST(Fields, OnePositionHasNoVelocity) {
-  Track t;
-  t.position.emplace_back(0.0, 0.004, 0.5);
-  const SmoothedTrack sm = smooth_track(t, 2000.0, 7, 2);
-  ASSERT_EQ(sm.velocity.size(), 1u);
-  EXPECT_TRUE(std::isnan(sm.velocity[0].z()));
-  EXPECT_EQ(sm.position[0], t.position[0]);
-}
 
 // Tracks at a known height h with 0.2 mm of noise, moving at a known velocity: per column the
 // bed height within the quoted uncertainty (3σ) and the velocity within 4 standard errors.
@@ -55,6 +27,7 @@ TEST(Fields, BedHeightAndVelocityOfKnownTracks) {
     for (int f = 0; f < 20; ++f) {
       const Eigen::Vector3d p = start + v * (f / set.fps);
       t.position.push_back(p + Eigen::Vector3d(0.0, noise(rng), 0.0));
+      t.flag.push_back(kMeasured);
     }
     set.tracks.push_back(std::move(t));
   }

@@ -72,9 +72,14 @@ class AnalyticBed {
  public:
   explicit AnalyticBed(const PtvCase& c);
   std::size_t size() const { return start_.size(); }
+  // The beads at `time`: on their tracks, then pushed out of each other where a tracer is
+  // involved (ptv_scene.cpp: real beads touch; these would pass through each other).
   FrameScene frame(double time) const;
 
  private:
+  FrameScene free_frame(double time) const;
+  void resolve_contacts(std::vector<Eigen::Vector3d>& centre) const;
+
   BedOptions bed_;
   AnalyticTracks tracks_;
   double y_top_ = 0.0;

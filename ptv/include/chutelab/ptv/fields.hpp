@@ -15,6 +15,7 @@
 
 #include "chutelab/core/field_error.hpp"
 #include "chutelab/core/hdf5.hpp"
+#include "chutelab/ptv/smooth.hpp"
 #include "chutelab/ptv/tracks_file.hpp"
 
 namespace chutelab::ptv {
@@ -35,14 +36,6 @@ struct FieldOptions {
 
   std::optional<FieldError> validate() const;
 };
-
-struct SmoothedTrack {
-  std::vector<Eigen::Vector3d> position;  // m
-  std::vector<Eigen::Vector3d> velocity;  // m/s
-};
-
-// Tracks shorter than the window are fitted with one polynomial over all their points.
-SmoothedTrack smooth_track(const Track& track, double fps, int points, int order);
 
 struct SurfaceFields {
   // Velocity columns: centres, and per column [z × x] the mean velocity (3 components), its

@@ -13,9 +13,10 @@
 // which every camera sees a tracer (occlusion by a passing bead ends a run); it is recovered if
 // one kept track, without an identity swap, holds the tracer in at least `track_coverage` of
 // those frames (and in min_track_frames at least). A kept track swaps if its points match two
-// different tracer ids (in two frames or more each). The analytic scene lets beads of different
-// layers pass through each other: tracers closer than a diameter to another are left out of the
-// track scores in those frames (they end a run and match no track point).
+// different tracer ids (in two frames or more each). Tracers closer than a diameter to another
+// (beads passing through each other: older analytic scenes, or the few the pushes of
+// synth ptv leave) are left out of the track scores in those frames (they end a run and match
+// no track point).
 
 #include <filesystem>
 

@@ -26,8 +26,11 @@ namespace chutelab::ptv {
 struct Track {
   std::int64_t first_frame = 0;
   std::vector<Eigen::Vector3d> position;  // m, one per frame from first_frame
-  std::vector<float> residual_px;         // of the triangulation; NaN for a bridged frame
-  std::vector<std::uint8_t> flag;         // kMeasured, kBridged or kRecovered
+  // The triangulated positions, when `position` holds their smoothed estimate (chutelab ptv's
+  // tracks); empty while tracking.
+  std::vector<Eigen::Vector3d> triangulated;
+  std::vector<float> residual_px;      // of the triangulation; NaN for a bridged frame
+  std::vector<std::uint8_t> flag;      // kMeasured, kBridged or kRecovered
   std::vector<std::int32_t> particle;  // index in its frame's particles; −1 for a bridged frame
   std::size_t size() const { return position.size(); }
 };

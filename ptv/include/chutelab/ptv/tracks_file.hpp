@@ -22,16 +22,21 @@ struct TrackSet {
   std::vector<std::int32_t> particles_per_frame;  // [frame]: triangulated (recovered included)
   std::vector<std::int32_t> recovered_per_frame;  // [frame]: of those, found at predictions
   // Every particle triangulated, frame by frame (frame f: particle_offset[f] up to
-  // particle_offset[f + 1]), with the kept track it belongs to (−1: none).
+  // particle_offset[f + 1]), with the kept track it belongs to (−1: none). Its position is its
+  // track's where it has one (the smoothed estimate), else the triangulated one.
   std::vector<std::int64_t> particle_offset;
   std::vector<Eigen::Vector3d> particle_position;
+  std::vector<Eigen::Vector3d> particle_triangulated;
   std::vector<float> particle_residual;
   std::vector<std::uint8_t> particle_recovered;
   std::vector<std::int32_t> particle_track;
   std::size_t points() const;
 };
 
-inline constexpr const char* kTracksFormat = "chutelab-ptv-tracks 1";
+// Version 2: positions smoothed along tracks, the triangulated ones beside them. Version 1 files
+// (triangulated positions alone) are read too, their positions taken for both.
+inline constexpr const char* kTracksFormat = "chutelab-ptv-tracks 2";
+inline constexpr const char* kTracksFormatV1 = "chutelab-ptv-tracks 1";
 
 void write_tracks(H5Writer& out, const TrackSet& tracks);
 // A file that is not a tracks file (or is damaged) is a UserError naming it.

@@ -1,0 +1,112 @@
+#include "chutelab/ptv/smooth.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "chutelab/core/error.hpp"
+#include "chutelab/ptv/track.hpp"
+
+namespace chutelab::ptv {
+
+namespace {
+
+struct Window {
+  int lo = 0;          // first point
+  double reach = 1.0;  // the tricube's half width, frames
+};
+
+// The window of point i: it keeps its length at the ends of the track, shifted inwards.
+Window window_of(int i, int n, int window) {
+  const int lo = std::clamp(i - window / 2, 0, n - window);
+  return {lo, std::max(i - lo, lo + window - 1 - i) + 1.0};
+}
+
+// The weighted design of point i's fit: row k is √w(t)·(1, t, …, t^p) for t = lo + k − i, with
+// the tricube weight w (so the normal equations weigh by it), 0 for a bridged point.
+int fill_design(int i, Window win, int p, std::span<const std::uint8_t> flag, Eigen::MatrixXd& a,
+                Eigen::VectorXd& w) {
+  int measured = 0;
+  for (int k = 0; k < a.rows(); ++k) {
+    const double t = win.lo + k - i;
+    const double u = std::abs(t) / win.reach;
+    w(k) = flag[win.lo + k] == kBridged ? 0.0 : std::sqrt(std::pow(1.0 - u * u * u, 3.0));
+    measured += w(k) > 0.0 ? 1 : 0;
+    double tp = 1.0;
+    for (int j = 0; j <= p; ++j, tp *= t) a(k, j) = w(k) * tp;
+  }
+  return measured;
+}
+
+SmoothedTrack unsmoothed(std::span<const Eigen::Vector3d> position) {
+  SmoothedTrack s;
+  s.position.assign(position.begin(), position.end());
+  s.velocity.assign(position.size(),
+                    Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN()));
+  return s;
+}
+
+}  // namespace
+
+SmoothedTrack smooth_track_reference(std::span<const Eigen::Vector3d> position,
+                                     std::span<const std::uint8_t> flag, double fps, int points,
+                                     int order) {
+  CHUTELAB_ASSERT(position.size() == flag.size() && points >= 2 && order >= 1);
+  const int n = static_cast<int>(position.size());
+  SmoothedTrack s = unsmoothed(position);
+  if (n < 2) return s;  // one position has no velocity
+  const int window = std::min(points, n), p = std::min(order, window - 1);
+  Eigen::MatrixXd a(window, p + 1), b(window, 3);
+  Eigen::VectorXd w(window);
+  for (int i = 0; i < n; ++i) {
+    const Window win = window_of(i, n, window);
+    if (fill_design(i, win, p, flag, a, w) < p + 1) continue;
+    for (int k = 0; k < window; ++k) b.row(k) = w(k) * position[win.lo + k].transpose();
+    const Eigen::MatrixXd c = a.colPivHouseholderQr().solve(b);
+    s.position[i] = c.row(0).transpose();
+    s.velocity[i] = c.row(1).transpose() * fps;  // d/dt = fps · d/d(frame)
+  }
+  return s;
+}
+
+// Where every point of a window weighs in, the fit at offset i − lo is one linear filter of the
+// window's positions, the same for every such window of the track: its rows for the value and
+// the slope are solved once per offset, and each point costs a dot product. Windows holding a
+// bridged point are solved as in smooth_track_reference.
+SmoothedTrack smooth_track(std::span<const Eigen::Vector3d> position,
+                           std::span<const std::uint8_t> flag, double fps, int points, int order) {
+  CHUTELAB_ASSERT(position.size() == flag.size() && points >= 2 && order >= 1);
+  const int n = static_cast<int>(position.size());
+  SmoothedTrack s = unsmoothed(position);
+  if (n < 2) return s;
+  const int window = std::min(points, n), p = std::min(order, window - 1);
+  Eigen::MatrixXd a(window, p + 1), b(window, 3);
+  Eigen::VectorXd w(window);
+  std::vector<Eigen::MatrixXd> filter(static_cast<std::size_t>(window));  // [offset]: 2 × window
+  for (int i = 0; i < n; ++i) {
+    const Window win = window_of(i, n, window);
+    const int measured = fill_design(i, win, p, flag, a, w);
+    if (measured < p + 1) continue;
+    if (measured < window) {
+      for (int k = 0; k < window; ++k) b.row(k) = w(k) * position[win.lo + k].transpose();
+      const Eigen::MatrixXd c = a.colPivHouseholderQr().solve(b);
+      s.position[i] = c.row(0).transpose();
+      s.velocity[i] = c.row(1).transpose() * fps;
+      continue;
+    }
+    Eigen::MatrixXd& f = filter[static_cast<std::size_t>(i - win.lo)];
+    if (f.size() == 0)
+      f = a.colPivHouseholderQr().solve(Eigen::MatrixXd(w.asDiagonal())).topRows(2);
+    Eigen::Vector3d value = Eigen::Vector3d::Zero(), slope = Eigen::Vector3d::Zero();
+    for (int k = 0; k < window; ++k) {
+      value += f(0, k) * position[win.lo + k];
+      slope += f(1, k) * position[win.lo + k];
+    }
+    s.position[i] = value;
+    s.velocity[i] = slope * fps;
+  }
+  return s;
+}
+
+}  // namespace chutelab::ptv
