@@ -83,7 +83,7 @@ Action add_ptv_command(CLI::App& sub) {
       ->capture_default_str();
   sub.add_option("--position-smoothing", p.position_smoothing_points,
                  "Positions of the local quadratic along a track that gives each tracked "
-                 "particle its position (odd; 1: the triangulated positions)")
+                 "particle its position (odd, 5-101; 1: the triangulated positions)")
       ->capture_default_str();
   sub.add_option("--csv", f->o.out_csv, "Also the tracks as CSV track,frame,x,y,z (m)");
   sub.add_option("--particles-csv", f->o.particles_csv,

@@ -17,10 +17,12 @@ std::optional<FieldError> PtvOptions::validate() const {
   if (!(std::abs(apparent_height_offset_m) <= 0.01))
     return field_error("apparent_height_offset_m", apparent_height_offset_m,
                        "must be within ±0.01 m");
-  if (position_smoothing_points < 1 || position_smoothing_points > 101 ||
-      position_smoothing_points % 2 == 0)
+  // A quadratic through 3 positions passes through them: 5 is the least that smooths.
+  if (position_smoothing_points != 1 &&
+      (position_smoothing_points < 5 || position_smoothing_points > 101 ||
+       position_smoothing_points % 2 == 0))
     return field_error("position_smoothing_points", position_smoothing_points,
-                       "must be odd, in [1, 101] (1: the triangulated positions)");
+                       "must be 1 (the triangulated positions) or odd, in [5, 101]");
   const DetectionOptions& d = detection;
   if (d.background_frames < 1 || d.background_frames > 10000)
     return field_error("detection.background_frames", d.background_frames, "must be in [1, 10000]");

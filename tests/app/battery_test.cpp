@@ -824,6 +824,7 @@ TEST_F(Battery, PtvInputs) {
       {"--max-speed 0", ok + " --max-speed 0", "--max-speed"},
       {"--height-offset 1", ok + " --height-offset 1", "--height-offset"},
       {"--position-smoothing 4", ok + " --position-smoothing 4", "--position-smoothing"},
+      {"--position-smoothing 3", ok + " --position-smoothing 3", "--position-smoothing"},
       {"--background-frames 0", ok + " --background-frames 0", "--background-frames"},
   };
   // ptv fields

@@ -70,7 +70,7 @@ struct PtvOptions {
   // estimator (docs/ptv.md "Apparent centre"). Subtracted from every particle's height.
   double apparent_height_offset_m = 0.0;
   // Positions of the local quadratic along a track (ptv/smooth.hpp) that gives each tracked
-  // particle its position; odd, 1 keeps the triangulated positions (docs/ptv.md).
+  // particle its position; odd, 5–101, or 1 to keep the triangulated positions (docs/ptv.md).
   int position_smoothing_points = 11;
 
   std::optional<FieldError> validate() const;
