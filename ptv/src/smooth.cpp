@@ -47,39 +47,17 @@ SmoothedTrack unsmoothed(std::span<const Eigen::Vector3d> position) {
   return s;
 }
 
-}  // namespace
-
-SmoothedTrack smooth_track_reference(std::span<const Eigen::Vector3d> position,
-                                     std::span<const std::uint8_t> flag, double fps, int points,
-                                     int order) {
+// The fit of every point; with `cached`, where every point of a window weighs in, the fit at
+// offset i − lo is one linear filter of the window's positions, the same for every such window
+// of the track: its rows for the value and the slope are solved once per offset, and each point
+// costs a dot product. Windows holding a bridged point, and every window without `cached`, are
+// solved afresh.
+SmoothedTrack smooth(std::span<const Eigen::Vector3d> position, std::span<const std::uint8_t> flag,
+                     double fps, int points, int order, bool cached) {
   CHUTELAB_ASSERT(position.size() == flag.size() && points >= 2 && order >= 1);
   const int n = static_cast<int>(position.size());
   SmoothedTrack s = unsmoothed(position);
   if (n < 2) return s;  // one position has no velocity
-  const int window = std::min(points, n), p = std::min(order, window - 1);
-  Eigen::MatrixXd a(window, p + 1), b(window, 3);
-  Eigen::VectorXd w(window);
-  for (int i = 0; i < n; ++i) {
-    const Window win = window_of(i, n, window);
-    if (fill_design(i, win, p, flag, a, w) < p + 1) continue;
-    for (int k = 0; k < window; ++k) b.row(k) = w(k) * position[win.lo + k].transpose();
-    const Eigen::MatrixXd c = a.colPivHouseholderQr().solve(b);
-    s.position[i] = c.row(0).transpose();
-    s.velocity[i] = c.row(1).transpose() * fps;  // d/dt = fps · d/d(frame)
-  }
-  return s;
-}
-
-// Where every point of a window weighs in, the fit at offset i − lo is one linear filter of the
-// window's positions, the same for every such window of the track: its rows for the value and
-// the slope are solved once per offset, and each point costs a dot product. Windows holding a
-// bridged point are solved as in smooth_track_reference.
-SmoothedTrack smooth_track(std::span<const Eigen::Vector3d> position,
-                           std::span<const std::uint8_t> flag, double fps, int points, int order) {
-  CHUTELAB_ASSERT(position.size() == flag.size() && points >= 2 && order >= 1);
-  const int n = static_cast<int>(position.size());
-  SmoothedTrack s = unsmoothed(position);
-  if (n < 2) return s;
   const int window = std::min(points, n), p = std::min(order, window - 1);
   Eigen::MatrixXd a(window, p + 1), b(window, 3);
   Eigen::VectorXd w(window);
@@ -88,11 +66,11 @@ SmoothedTrack smooth_track(std::span<const Eigen::Vector3d> position,
     const Window win = window_of(i, n, window);
     const int measured = fill_design(i, win, p, flag, a, w);
     if (measured < p + 1) continue;
-    if (measured < window) {
+    if (!cached || measured < window) {
       for (int k = 0; k < window; ++k) b.row(k) = w(k) * position[win.lo + k].transpose();
       const Eigen::MatrixXd c = a.colPivHouseholderQr().solve(b);
       s.position[i] = c.row(0).transpose();
-      s.velocity[i] = c.row(1).transpose() * fps;
+      s.velocity[i] = c.row(1).transpose() * fps;  // d/dt = fps · d/d(frame)
       continue;
     }
     Eigen::MatrixXd& f = filter[static_cast<std::size_t>(i - win.lo)];
@@ -107,6 +85,19 @@ SmoothedTrack smooth_track(std::span<const Eigen::Vector3d> position,
     s.velocity[i] = slope * fps;
   }
   return s;
+}
+
+}  // namespace
+
+SmoothedTrack smooth_track_reference(std::span<const Eigen::Vector3d> position,
+                                     std::span<const std::uint8_t> flag, double fps, int points,
+                                     int order) {
+  return smooth(position, flag, fps, points, order, false);
+}
+
+SmoothedTrack smooth_track(std::span<const Eigen::Vector3d> position,
+                           std::span<const std::uint8_t> flag, double fps, int points, int order) {
+  return smooth(position, flag, fps, points, order, true);
 }
 
 }  // namespace chutelab::ptv
