@@ -32,6 +32,8 @@ find_package(nlohmann_json REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+# PNG's IDAT stream is inflated by libdeflate (2–3× zlib's speed: PTV decodes three frames a step).
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 
 add_subdirectory(core)
 add_subdirectory(piv)

@@ -39,5 +39,5 @@ chutelab_add_library(core
     OpenMP::OpenMP_CXX
   PRIVATE_DEPS
     opencv_core opencv_imgproc TIFF::TIFF PNG::PNG JPEG::JPEG
-    hdf5::hdf5 ZLIB::ZLIB
+    hdf5::hdf5 ZLIB::ZLIB PkgConfig::LIBDEFLATE
 )

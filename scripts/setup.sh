@@ -21,7 +21,7 @@ done
 packages=(
   cmake ninja-build g++ pkg-config git clang-format
   libopencv-dev libeigen3-dev libceres-dev libfftw3-dev libhdf5-dev hdf5-tools zlib1g-dev
-  libtiff-dev libpng-dev libjpeg-dev
+  libtiff-dev libpng-dev libjpeg-dev libdeflate-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libtomlplusplus-dev nlohmann-json3-dev
   python3-matplotlib chromium
 )

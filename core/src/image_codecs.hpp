@@ -38,6 +38,7 @@ inline void require_plausible_size(double width, double height, double bytes_per
   }
 }
 
+// The bytes of a PNG whose chunks image_io has checked (lengths, CRCs): not checked again.
 Image decode_png(std::span<const unsigned char> bytes, const std::string& name);
 std::vector<unsigned char> encode_png(const Image& image, const std::string& name);
 

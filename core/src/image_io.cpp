@@ -2,7 +2,7 @@
 
 #include <glob.h>
 
-#include <zlib.h>
+#include <libdeflate.h>
 
 #include <algorithm>
 #include <cctype>
@@ -107,10 +107,11 @@ std::vector<unsigned char> checked_png_bytes(const std::filesystem::path& path) 
                                  (std::uint32_t{bytes[at + 2]} << 8) | bytes[at + 3];
     if (length > bytes.size() - at - 12) throw UserError("damaged PNG: truncated", path.string());
     const unsigned char* type = &bytes[at + 4];
-    const uLong crc = crc32(crc32(0L, Z_NULL, 0), type, 4 + length);
+    const std::uint32_t crc = libdeflate_crc32(0, type, 4 + length);
     const unsigned char* stored = type + 4 + length;
-    const uLong expected = (uLong{stored[0]} << 24) | (uLong{stored[1]} << 16) |
-                           (uLong{stored[2]} << 8) | uLong{stored[3]};
+    const std::uint32_t expected = (std::uint32_t{stored[0]} << 24) |
+                                   (std::uint32_t{stored[1]} << 16) |
+                                   (std::uint32_t{stored[2]} << 8) | stored[3];
     if (crc != expected) {
       throw UserError("damaged PNG: checksum of chunk " + chunk_name(type) + " at byte " +
                           std::to_string(at) + " does not match",

@@ -1,13 +1,20 @@
-// PNG through libpng's classic API (the simplified API converts 16-bit samples as linear light).
+// PNG through libpng's classic API (the simplified API converts 16-bit samples as linear light),
+// with a direct path for what cameras and our own commands write (PNG spec §9, filtering).
 // libpng reports errors by longjmp: the functions that call setjmp hold only trivially
 // destructible locals, so the jump skips no destructor.
 
+#include <libdeflate.h>
 #include <png.h>
 
+#include <algorithm>
 #include <bit>
 #include <csetjmp>
+#include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <memory>
+#include <optional>
 
 #include "image_codecs.hpp"
 
@@ -125,9 +132,151 @@ struct PngWriter {
   ~PngWriter() { png_destroy_write_struct(&png, info ? &info : nullptr); }
 };
 
+// The direct path: non-interlaced 8- or 16-bit gray or RGB. The IDAT stream is inflated whole
+// by libdeflate (2–3× zlib's speed; decoding was most of a PTV command's time) and the rows are
+// unfiltered here. Nothing if the file is of another kind or anything is amiss: libpng then
+// decodes it, or says what is wrong.
+std::uint32_t big_endian32(const unsigned char* p) {
+  return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) |
+         p[3];
+}
+
+// Paeth's predictor (PNG spec §9.4): whichever of left, up and up-left is nearest left + up −
+// up-left.
+unsigned char paeth(int a, int b, int c) {
+  const int p = a + b - c, pa = std::abs(p - a), pb = std::abs(p - b), pc = std::abs(p - c);
+  return static_cast<unsigned char>(pa <= pb && pa <= pc ? a : (pb <= pc ? b : c));
+}
+
+// Sub: each byte adds the byte a pixel to its left. The left pixel is carried in registers:
+// through memory each step would wait for the store before it (most of the decoding time).
+template <std::size_t Bpp>
+void unfilter_sub(const unsigned char* in, unsigned char* out, std::size_t n) {
+  unsigned char left[Bpp] = {};
+  for (std::size_t i = 0; i + Bpp <= n; i += Bpp) {
+    for (std::size_t k = 0; k < Bpp; ++k) {
+      left[k] = static_cast<unsigned char>(left[k] + in[i + k]);
+      out[i + k] = left[k];
+    }
+  }
+}
+
+// Undoes one row's filter from `in` into `out`; `up` is the row above, unfiltered (zeros for the
+// first).
+bool unfilter_row(int filter, const unsigned char* in, unsigned char* out, const unsigned char* up,
+                  std::size_t n, std::size_t bpp) {
+  switch (filter) {
+    case 0:
+      std::memcpy(out, in, n);
+      return true;
+    case 1:
+      switch (bpp) {
+        case 1:
+          unfilter_sub<1>(in, out, n);
+          return true;
+        case 2:
+          unfilter_sub<2>(in, out, n);
+          return true;
+        case 3:
+          unfilter_sub<3>(in, out, n);
+          return true;
+        default:
+          unfilter_sub<6>(in, out, n);
+          return true;
+      }
+    case 2:
+      for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<unsigned char>(in[i] + up[i]);
+      return true;
+    case 3:
+      for (std::size_t i = 0; i < n; ++i) {
+        const int left = i >= bpp ? out[i - bpp] : 0;
+        out[i] = static_cast<unsigned char>(in[i] + ((left + up[i]) >> 1));
+      }
+      return true;
+    case 4:
+      for (std::size_t i = 0; i < n; ++i) {
+        const int left = i >= bpp ? out[i - bpp] : 0, corner = i >= bpp ? up[i - bpp] : 0;
+        out[i] = static_cast<unsigned char>(in[i] + paeth(left, up[i], corner));
+      }
+      return true;
+    default:
+      return false;
+  }
+}
+
+struct DecompressorDeleter {
+  void operator()(libdeflate_decompressor* d) const { libdeflate_free_decompressor(d); }
+};
+
+std::optional<Image> decode_png_direct(std::span<const unsigned char> bytes,
+                                       const std::string& name) {
+  // Chunks: IHDR first, then the IDAT data gathered (it may be split over many chunks).
+  std::size_t at = 8;
+  std::uint32_t width = 0, height = 0;
+  int depth = 0, colour = -1;
+  thread_local std::vector<unsigned char> idat;
+  idat.clear();
+  while (at + 12 <= bytes.size()) {
+    const std::uint32_t length = big_endian32(&bytes[at]);
+    const unsigned char* type = &bytes[at + 4];
+    const unsigned char* data = type + 4;
+    if (length > bytes.size() - at - 12) return std::nullopt;
+    if (at == 8) {
+      if (!std::equal(type, type + 4, "IHDR") || length != 13) return std::nullopt;
+      width = big_endian32(data);
+      height = big_endian32(data + 4);
+      depth = data[8];
+      colour = data[9];
+      // Compression and filter method 0, no interlace.
+      if (data[10] != 0 || data[11] != 0 || data[12] != 0) return std::nullopt;
+    } else if (std::equal(type, type + 4, "IDAT")) {
+      idat.insert(idat.end(), data, data + length);
+    } else if (std::equal(type, type + 4, "tRNS")) {
+      return std::nullopt;
+    } else if (std::equal(type, type + 4, "IEND")) {
+      break;
+    }
+    at += 12 + length;
+  }
+  if ((depth != 8 && depth != 16) || (colour != 0 && colour != 2) || width == 0 || height == 0 ||
+      width > 0x7fffffffu || height > 0x7fffffffu)
+    return std::nullopt;
+  const int channels = colour == 2 ? 3 : 1;
+  require_plausible_size(width, height, channels * (depth / 8), static_cast<double>(bytes.size()),
+                         1100.0, "PNG", name);
+  const std::size_t bpp = static_cast<std::size_t>(channels * depth / 8);
+  const std::size_t row_bytes = bpp * width, filtered = (row_bytes + 1) * height;
+  thread_local std::unique_ptr<libdeflate_decompressor, DecompressorDeleter> inflater(
+      libdeflate_alloc_decompressor());
+  thread_local std::vector<unsigned char> raw;
+  if (!inflater) return std::nullopt;
+  raw.resize(filtered);
+  std::size_t got = 0;
+  if (libdeflate_zlib_decompress(inflater.get(), idat.data(), idat.size(), raw.data(), filtered,
+                                 &got) != LIBDEFLATE_SUCCESS ||
+      got != filtered)
+    return std::nullopt;
+  Image image(static_cast<int>(width), static_cast<int>(height), channels,
+              depth == 16 ? PixelType::u16 : PixelType::u8);
+  const std::vector<unsigned char> zeros(row_bytes, 0);
+  auto* out = reinterpret_cast<unsigned char*>(image.bytes().data());
+  for (std::size_t y = 0; y < height; ++y) {
+    const unsigned char* in = raw.data() + y * (row_bytes + 1);
+    unsigned char* row = out + y * row_bytes;
+    if (!unfilter_row(in[0], in + 1, row, y == 0 ? zeros.data() : row - row_bytes, row_bytes, bpp))
+      return std::nullopt;
+  }
+  // PNG's 16-bit samples are big-endian.
+  if (depth == 16 && std::endian::native == std::endian::little) {
+    for (std::size_t i = 0; i + 1 < height * row_bytes; i += 2) std::swap(out[i], out[i + 1]);
+  }
+  return image;
+}
+
 }  // namespace
 
 Image decode_png(std::span<const unsigned char> bytes, const std::string& name) {
+  if (std::optional<Image> direct = decode_png_direct(bytes, name)) return std::move(*direct);
   PngErrors errors;
   PngReader r;
   r.png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &errors, on_png_error, on_png_warning);
@@ -135,6 +284,8 @@ Image decode_png(std::span<const unsigned char> bytes, const std::string& name) 
   r.info = png_create_info_struct(r.png);
   MemoryReader reader{bytes.data(), bytes.size(), 0};
   png_set_read_fn(r.png, &reader, read_from_memory);
+  // image_io checked every chunk's CRC before decoding, to say where a file is damaged.
+  png_set_crc_action(r.png, PNG_CRC_QUIET_USE, PNG_CRC_QUIET_USE);
   PngShape shape;
   if (!r.info || !read_png_header(r.png, r.info, shape)) {
     throw UserError(std::string("unreadable PNG: ") + errors.message, name);

@@ -359,6 +359,82 @@ TEST(ImageIo, PalettePngWithTransparencyIsRgb) {
   EXPECT_EQ(image.at<std::uint8_t>(0, 1, 1), 6);
 }
 
+// A PNG written by libpng with one filter choice, bit depth, gray or RGB and interlacing; the
+// samples are a full-range pattern. IDAT is split into 100-byte chunks, as cameras' writers and
+// libpng's default 8 kB buffer split larger images.
+struct PngKind {
+  int filters, depth, channels, interlace;
+};
+
+Image write_png_with(const std::filesystem::path& path, const PngKind& k, int w, int h) {
+  Image image(w, h, k.channels, k.depth == 16 ? PixelType::u16 : PixelType::u8);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      for (int c = 0; c < k.channels; ++c) {
+        // A hash, not a linear ramp: Paeth's predictor is exact on ramps, hiding its ties.
+        std::uint32_t v = (x * 73856093u) ^ (y * 19349663u) ^ (c * 83492791u);
+        v ^= v >> 13;
+        v *= 0x5bd1e995u;
+        v ^= v >> 15;
+        if (k.depth == 16) {
+          image.at<std::uint16_t>(x, y, c) = static_cast<std::uint16_t>(v);
+        } else {
+          image.at<std::uint8_t>(x, y, c) = static_cast<std::uint8_t>(v);
+        }
+      }
+    }
+  }
+  FILE* f = std::fopen(path.c_str(), "wb");
+  if (!f) return {};
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png_create_info_struct(png);
+  png_init_io(png, f);
+  png_set_compression_buffer_size(png, 100);
+  png_set_IHDR(png, info, w, h, k.depth, k.channels == 3 ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_GRAY,
+               k.interlace, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_set_filter(png, PNG_FILTER_TYPE_BASE, k.filters);
+  png_write_info(png, info);
+  if (k.depth == 16) png_set_swap(png);  // our samples are little-endian, PNG's big-endian
+  std::vector<png_bytep> rows;
+  const std::size_t stride = image.bytes().size() / static_cast<std::size_t>(h);
+  for (int y = 0; y < h; ++y)
+    rows.push_back(reinterpret_cast<png_bytep>(const_cast<std::byte*>(image.bytes().data())) +
+                   y * stride);
+  png_write_image(png, rows.data());
+  png_write_end(png, info);
+  png_destroy_write_struct(&png, &info);
+  std::fclose(f);
+  return image;
+}
+
+// Every row filter, both depths, gray and RGB, one IDAT chunk or many: the file reads back to
+// the samples written. Interlaced files (which libpng decodes) too.
+TEST(ImageIo, PngOfEveryFilterDepthAndColourReadsBackExactly) {
+  TempDir dir;
+  const int filters[] = {PNG_FILTER_NONE, PNG_FILTER_SUB,   PNG_FILTER_UP,
+                         PNG_FILTER_AVG,  PNG_FILTER_PAETH, PNG_ALL_FILTERS};
+  int n = 0;
+  for (int interlace : {PNG_INTERLACE_NONE, PNG_INTERLACE_ADAM7}) {
+    for (int filter : filters) {
+      for (int depth : {8, 16}) {
+        for (int channels : {1, 3}) {
+          const PngKind kind{filter, depth, channels, interlace};
+          const auto path = dir / ("k" + std::to_string(n++) + ".png");
+          const Image written = write_png_with(path, kind, 53, 17);
+          ASSERT_FALSE(written.empty());
+          const Image read = read_image(path);
+          ASSERT_EQ(read.width(), 53);
+          ASSERT_EQ(read.channels(), channels);
+          ASSERT_EQ(read.type(), written.type());
+          EXPECT_TRUE(std::equal(read.bytes().begin(), read.bytes().end(), written.bytes().begin()))
+              << "filter " << filter << ", " << depth << " bit, " << channels << " channels"
+              << (interlace ? ", interlaced" : "");
+        }
+      }
+    }
+  }
+}
+
 // Files a reviewer damaged by hand: each is one clear error, never a crash, a gigabyte
 // allocation or an image quietly made up from what was left.
 TEST(ImageIo, DamagedAndImplausibleFilesAreRefused) {
@@ -509,6 +585,49 @@ TEST(ImageSequence, BadInputsAreUserErrorsNamingTheInput) {
       EXPECT_EQ(e.problem().rfind("damaged PNG", 0), 0u) << e.problem();
     }
   }
+  // Image data damaged with its CRC made to match (so only the zlib stream can tell), and a row
+  // with a filter type PNG does not have: errors too, not images made up.
+  const std::size_t idat = bytes.find("IDAT");
+  const std::uint32_t length = (std::uint32_t(std::uint8_t(bytes[idat - 4])) << 24) |
+                               (std::uint32_t(std::uint8_t(bytes[idat - 3])) << 16) |
+                               (std::uint32_t(std::uint8_t(bytes[idat - 2])) << 8) |
+                               std::uint8_t(bytes[idat - 1]);
+  const auto with_crc = [&](std::string b) {
+    const uLong crc = crc32(0L, reinterpret_cast<const Bytef*>(&b[idat]), 4 + length);
+    for (int k = 0; k < 4; ++k) b[idat + 4 + length + k] = static_cast<char>(crc >> (24 - 8 * k));
+    return b;
+  };
+  std::string forged = bytes;
+  forged[idat + 4 + length / 2] ^= 0x5a;
+  std::ofstream(dir / "forged.png", std::ios::binary) << with_crc(forged);
+  EXPECT_THROW(read_image(dir / "forged.png"), UserError);
+  // A 4 × 1 image whose IDAT is one stored (uncompressed) deflate block, so its filter byte is
+  // as given: type 9 does not exist; type 0 is the same file made valid (the test builds it
+  // right).
+  Image one_row(4, 1, 1, PixelType::u8);
+  write_image(dir / "row.png", one_row);
+  std::ifstream row_in(dir / "row.png", std::ios::binary);
+  const std::string row_file((std::istreambuf_iterator<char>(row_in)), {});
+  const auto big_endian = [](std::uint32_t v) {
+    std::string out(4, '\0');
+    for (int k = 0; k < 4; ++k) out[k] = static_cast<char>(v >> (24 - 8 * k));
+    return out;
+  };
+  const auto with_filter = [&](char filter) {
+    const std::string raw = std::string(1, filter) + std::string(4, '\0');
+    const uLong adler = adler32(1L, reinterpret_cast<const Bytef*>(raw.data()), 5);
+    const std::string stream = std::string("\x78\x01\x01\x05\x00\xfa\xff", 7) + raw +
+                               big_endian(static_cast<std::uint32_t>(adler));
+    const std::string chunk = "IDAT" + stream;
+    const uLong crc = crc32(0L, reinterpret_cast<const Bytef*>(chunk.data()), chunk.size());
+    return row_file.substr(0, row_file.find("IDAT") - 4) +
+           big_endian(static_cast<std::uint32_t>(stream.size())) + chunk +
+           big_endian(static_cast<std::uint32_t>(crc)) + row_file.substr(row_file.find("IEND") - 4);
+  };
+  std::ofstream(dir / "bad_filter.png", std::ios::binary) << with_filter(9);
+  std::ofstream(dir / "good_filter.png", std::ios::binary) << with_filter(0);
+  EXPECT_THROW(read_image(dir / "bad_filter.png"), UserError);
+  EXPECT_EQ(read_image(dir / "good_filter.png").width(), 4);
   EXPECT_EQ(read_image(dir / "whole.png").width(), 32);
   EXPECT_THROW(read_image(dir / "missing.png"), UserError);
   EXPECT_THROW(ImageSequence::open(dir.path().string()), UserError);  // no images in it
