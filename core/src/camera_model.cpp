@@ -39,6 +39,15 @@ Eigen::Matrix<double, 2, 3> CameraModel::project_jacobian(const Eigen::Vector3d&
   return std::visit([&](const auto& c) { return c.project_jacobian(world); }, model_);
 }
 
+std::optional<Eigen::Vector2d> CameraModel::project(const Eigen::Vector3d& world,
+                                                    Eigen::Matrix<double, 2, 3>& jacobian) const {
+  if (const PolynomialCamera* c = polynomial())
+    return std::optional<Eigen::Vector2d>(c->project(world, jacobian));
+  const auto p = pinhole()->project(world);
+  if (p) jacobian = pinhole()->project_jacobian(world);
+  return p;
+}
+
 std::optional<Eigen::Vector3d> CameraModel::point_at_height(const Eigen::Vector2d& pixel,
                                                             double y) const {
   if (const PolynomialCamera* c = polynomial()) return c->point_at_height(pixel, y);

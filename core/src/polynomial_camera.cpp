@@ -64,47 +64,67 @@ Eigen::Vector2d PolynomialCamera::project(const Eigen::Vector3d& world) const {
 }
 
 Eigen::Matrix<double, 2, 3> PolynomialCamera::project_jacobian(const Eigen::Vector3d& world) const {
+  Eigen::Matrix<double, 2, 3> j;
+  project(world, j);
+  return j;
+}
+
+Eigen::Vector2d PolynomialCamera::project(const Eigen::Vector3d& world,
+                                          Eigen::Matrix<double, 2, 3>& jacobian) const {
   const Eigen::Vector3d n = (world - model_.centre).cwiseQuotient(model_.scale);
   const auto p = powers(n);
+  // d(n^e)/dn = e·n^(e − 1), and 0 for e = 0: each term's gradient without a branch.
+  std::array<std::array<double, 4>, 3> dp{};
+  for (int a = 0; a < 3; ++a) {
+    for (int e = 1; e < 4; ++e) dp[a][e] = e * p[a][e - 1];
+  }
+  Eigen::Vector2d uv = Eigen::Vector2d::Zero();
   Eigen::Matrix<double, 2, 3> j = Eigen::Matrix<double, 2, 3>::Zero();
   for (std::size_t t = 0; t < terms_.size(); ++t) {
-    const int e[3] = {terms_[t].x, terms_[t].y, terms_[t].z};
+    const Monomial& m = terms_[t];
+    const double bx = p[0][m.x], by = p[1][m.y], bz = p[2][m.z];
+    const double b = bx * by * bz;
+    const double d[3] = {dp[0][m.x] * by * bz, bx * dp[1][m.y] * bz, bx * by * dp[2][m.z]};
+    const double cu = model_.coefficients(0, static_cast<Eigen::Index>(t));
+    const double cv = model_.coefficients(1, static_cast<Eigen::Index>(t));
+    uv.x() += cu * b;
+    uv.y() += cv * b;
     for (int a = 0; a < 3; ++a) {
-      // d(term)/d(normalised axis a) = power · n_a^(power − 1) · the other two factors.
-      if (e[a] == 0) continue;
-      double d = e[a] * p[a][e[a] - 1];
-      for (int b = 0; b < 3; ++b) {
-        if (b != a) d *= p[b][e[b]];
-      }
-      j(0, a) += model_.coefficients(0, static_cast<Eigen::Index>(t)) * d;
-      j(1, a) += model_.coefficients(1, static_cast<Eigen::Index>(t)) * d;
+      j(0, a) += cu * d[a];
+      j(1, a) += cv * d[a];
     }
   }
   for (int a = 0; a < 3; ++a) j.col(a) /= model_.scale[a];
-  return j;
+  jacobian = j;
+  return uv;
 }
 
 std::optional<Eigen::Vector3d> PolynomialCamera::point_at_height(const Eigen::Vector2d& pixel,
                                                                  double y) const {
   Eigen::Vector3d w(model_.centre.x(), y, model_.centre.z());
   constexpr double kConvergedPx = 1e-10;  // far below any image measurement
-  double residual_norm = (project(w) - pixel).norm();
+  Eigen::Matrix<double, 2, 3> j;
+  Eigen::Vector2d r = project(w, j) - pixel;
+  double residual_norm = r.norm();
   for (int iteration = 0; iteration < 100; ++iteration) {
     if (residual_norm < kConvergedPx) return w;
-    const Eigen::Vector2d r = project(w) - pixel;
-    const Eigen::Matrix<double, 2, 3> j = project_jacobian(w);
     Eigen::Matrix2d jxz;
     jxz << j(0, 0), j(0, 2), j(1, 0), j(1, 2);
     const double det = jxz.determinant();
     if (!std::isfinite(det) || std::abs(det) < 1e-12 * jxz.squaredNorm()) return std::nullopt;
     const Eigen::Vector2d step = jxz.inverse() * r;
-    // Backtracking keeps the iteration from leaving the volume where the cubic folds over.
+    // Backtracking keeps the iteration from leaving the volume where the cubic folds over. The
+    // trial's Jacobian comes with its pixel: an accepted trial is the next iteration's point.
     double t = 1.0;
     for (; t > 1e-4; t *= 0.5) {
       const Eigen::Vector3d trial(w.x() - t * step.x(), y, w.z() - t * step.y());
-      const double norm = (project(trial) - pixel).norm();
+      Eigen::Matrix<double, 2, 3> trial_j;
+      const Eigen::Vector2d trial_r = project(trial, trial_j) - pixel;
+      const double norm = trial_r.norm();
       if (norm < residual_norm) {
         w = trial;
+        r = trial_r;
+        j = trial_j;
         residual_norm = norm;
         break;
       }

@@ -10,15 +10,30 @@ namespace chutelab {
 
 namespace {
 
-double reprojection_rms(std::span<const CameraModel* const> cameras,
-                        std::span<const Eigen::Vector2d> pixels, const Eigen::Vector3d& x) {
-  double sum = 0.0;
+// The Gauss–Newton system at x: JᵀJ, Jᵀr and the sum of squared pixel residuals; false if a
+// camera cannot image x.
+struct NormalEquations {
+  Eigen::Matrix3d jtj;
+  Eigen::Vector3d jtr;
+  double squared = 0.0;
+};
+
+bool normal_equations(std::span<const CameraModel* const> cameras,
+                      std::span<const Eigen::Vector2d> pixels, const Eigen::Vector3d& x,
+                      NormalEquations& n) {
+  n.jtj.setZero();
+  n.jtr.setZero();
+  n.squared = 0.0;
+  Eigen::Matrix<double, 2, 3> j;
   for (std::size_t k = 0; k < cameras.size(); ++k) {
-    const auto p = cameras[k]->project(x);
-    if (!p) return INFINITY;
-    sum += (*p - pixels[k]).squaredNorm();
+    const auto p = cameras[k]->project(x, j);
+    if (!p) return false;
+    const Eigen::Vector2d r = *p - pixels[k];
+    n.jtj += j.transpose() * j;
+    n.jtr += j.transpose() * r;
+    n.squared += r.squaredNorm();
   }
-  return std::sqrt(sum / static_cast<double>(cameras.size()));
+  return true;
 }
 
 }  // namespace
@@ -51,24 +66,23 @@ std::optional<Triangulated> refine_triangulation(std::span<const CameraModel* co
                                                  const Eigen::Vector3d& start) {
   CHUTELAB_ASSERT(cameras.size() == pixels.size());
   Eigen::Vector3d x = start;
-  double rms = reprojection_rms(cameras, pixels, x);
+  NormalEquations at_x, at_trial;
+  if (!normal_equations(cameras, pixels, x, at_x)) return std::nullopt;
+  const auto rms_of = [&](const NormalEquations& n) {
+    return std::sqrt(n.squared / static_cast<double>(cameras.size()));
+  };
+  double rms = rms_of(at_x);
   if (!std::isfinite(rms)) return std::nullopt;
-  // Gauss–Newton on the pixel residuals, kept only while it lowers them.
+  // Gauss–Newton on the pixel residuals, kept only while it lowers them. A trial's system is
+  // built with its residuals, so an accepted trial costs no second pass over the cameras.
   for (int iteration = 0; iteration < 10; ++iteration) {
-    Eigen::Matrix3d jtj = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d jtr = Eigen::Vector3d::Zero();
-    for (std::size_t k = 0; k < cameras.size(); ++k) {
-      const auto p = cameras[k]->project(x);
-      if (!p) return std::nullopt;
-      const Eigen::Matrix<double, 2, 3> j = cameras[k]->project_jacobian(x);
-      jtj += j.transpose() * j;
-      jtr += j.transpose() * (*p - pixels[k]);
-    }
-    const Eigen::Vector3d step = jtj.ldlt().solve(jtr);
+    const Eigen::Vector3d step = at_x.jtj.ldlt().solve(at_x.jtr);
     const Eigen::Vector3d trial = x - step;
-    const double trial_rms = reprojection_rms(cameras, pixels, trial);
+    if (!normal_equations(cameras, pixels, trial, at_trial)) break;
+    const double trial_rms = rms_of(at_trial);
     if (!(trial_rms < rms)) break;
     x = trial;
+    std::swap(at_x, at_trial);
     // A nanometre step, or no gain left: the rest is rounding.
     const bool converged = rms - trial_rms < 1e-12 || step.norm() < 1e-9;
     rms = trial_rms;

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "chutelab/core/triangulation.hpp"
+#include "point_index.hpp"
 
 namespace chutelab::ptv {
 
@@ -266,14 +267,25 @@ void recover_at_predictions(const Correspondence& corr, std::span<const Particle
     }
   }
   const std::size_t existing = frame.size();
+  // Is a prediction covered by a particle within the radius? The frame's own particles through
+  // an index; those recovered here, and those triangulated again (their cell may have changed),
+  // one by one: there are few.
+  const PointIndex index(frame.position, radius_m);
+  std::vector<std::size_t> moved;
+  const auto covered = [&](const Eigen::Vector3d& pred) {
+    bool near = false;
+    index.for_each_near(pred, radius_m, [&](std::int32_t, double) { near = true; });
+    for (std::size_t i = existing; i < frame.size() && !near; ++i)
+      near = (frame.position[i] - pred).norm() <= radius_m;
+    for (std::size_t k = 0; k < moved.size() && !near; ++k)
+      near = (frame.position[moved[k]] - pred).norm() <= radius_m;
+    return near;
+  };
   std::vector<std::int32_t> set(static_cast<std::size_t>(nc));
   std::vector<Eigen::Vector2d> px;
   std::vector<const CameraModel*> used_cams;
   for (const Eigen::Vector3d& pred : predicted) {
-    bool covered = false;
-    for (std::size_t i = 0; i < frame.size() && !covered; ++i)
-      covered = (frame.position[i] - pred).norm() <= radius_m;
-    if (covered) continue;
+    if (covered(pred)) continue;
     bool all = true;
     for (int c = 0; c < nc && all; ++c) {
       const auto at = cams[c]->project(pred);
@@ -332,6 +344,7 @@ void recover_at_predictions(const Correspondence& corr, std::span<const Particle
         if (used_cams.size() < 2) continue;
         const auto again = refine_triangulation(used_cams, px, frame.position[i]);
         if (again && again->rms_px <= corr.options().max_residual_px) {
+          if (i < existing) moved.push_back(i);
           frame.position[i] = again->world;
           frame.residual_px[i] = static_cast<float>(again->rms_px);
         }

@@ -69,24 +69,39 @@ Eigen::Vector2d gaussian3_centre(const Image& signal, int px, int py) {
   return sum > 0.0 ? Eigen::Vector2d(sx / sum, sy / sum) : Eigen::Vector2d(px, py);
 }
 
-bool fit_gaussian_mixture(const Image& signal, int x0, int y0, int x1, int y1, MixtureFit& fit) {
-  const int k = static_cast<int>(fit.centres.size());
-  const int np = 3 * k + 1;
-  const int m = (x1 - x0 + 1) * (y1 - y0 + 1);
-  if (k == 0 || m < np || k > kMaxMixture) return false;
-  using Vec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3 * kMaxMixture + 1, 1>;
-  using Mat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 3 * kMaxMixture + 1,
-                            3 * kMaxMixture + 1>;
-  Vec p(np);
-  for (int j = 0; j < k; ++j)
-    p.segment<3>(3 * j) << fit.centres[j].x(), fit.centres[j].y(), fit.amplitudes[j];
+namespace {
+
+// The fit for K images: fixed sizes, so the per-pixel normal equations unroll.
+template <int K>
+bool fit_mixture(const Image& signal, int x0, int y0, int x1, int y1, MixtureFit& fit) {
+  constexpr int np = 3 * K + 1;
+  using Vec = Eigen::Matrix<double, np, 1>;
+  using Mat = Eigen::Matrix<double, np, np>;
+  Vec p;
+  for (int j = 0; j < K; ++j)
+    p.template segment<3>(3 * j) << fit.centres[j].x(), fit.centres[j].y(), fit.amplitudes[j];
   p[np - 1] = fit.sigma_px;
   // Cost, and (if asked) the normal equations JᵀJ, Jᵀr accumulated pixel by pixel: no m × np
-  // Jacobian is stored.
-  Vec g(np), grad(np);
-  Mat jtj(np, np);
+  // Jacobian is stored. A round Gaussian is separable, exp(−r²/2s²) = ex(x)·ey(y), so each
+  // component needs one exponential per column and per row of the box, not one per pixel.
+  const int bw = x1 - x0 + 1, bh = y1 - y0 + 1;
+  thread_local std::vector<double> ex, ey;
+  ex.resize(static_cast<std::size_t>(K * bw));
+  ey.resize(static_cast<std::size_t>(K * bh));
+  Vec grad;
+  Mat jtj;
   const auto evaluate = [&](const Vec& q, bool normal) {
     const double s = q[np - 1], inv = 1.0 / (s * s);
+    for (int j = 0; j < K; ++j) {
+      for (int i = 0; i < bw; ++i) {
+        const double d = x0 + i - q[3 * j];
+        ex[j * bw + i] = std::exp(-0.5 * d * d * inv);
+      }
+      for (int i = 0; i < bh; ++i) {
+        const double d = y0 + i - q[3 * j + 1];
+        ey[j * bh + i] = std::exp(-0.5 * d * d * inv);
+      }
+    }
     if (normal) {
       jtj.setZero();
       grad.setZero();
@@ -95,33 +110,32 @@ bool fit_gaussian_mixture(const Image& signal, int x0, int y0, int x1, int y1, M
     for (int y = y0; y <= y1; ++y) {
       for (int x = x0; x <= x1; ++x) {
         double model = 0.0;
-        if (normal) g.setZero();
-        for (int j = 0; j < k; ++j) {
-          const double dx = x - q[3 * j], dy = y - q[3 * j + 1], a = q[3 * j + 2];
-          const double r2 = dx * dx + dy * dy;
-          const double e = std::exp(-0.5 * r2 * inv);
+        Vec g;
+        g[np - 1] = 0.0;
+        for (int j = 0; j < K; ++j) {
+          const double a = q[3 * j + 2];
+          const double e = ex[j * bw + (x - x0)] * ey[j * bh + (y - y0)];
           model += a * e;
           if (normal) {
-            g[3 * j] = a * e * dx * inv;
-            g[3 * j + 1] = a * e * dy * inv;
+            const double dx = x - q[3 * j], dy = y - q[3 * j + 1], ae = a * e * inv;
+            g[3 * j] = ae * dx;
+            g[3 * j + 1] = ae * dy;
             g[3 * j + 2] = e;
-            g[np - 1] += a * e * r2 * inv / s;
+            g[np - 1] += ae * (dx * dx + dy * dy) / s;
           }
         }
         const double r = model - signal.at<float>(x, y);
         cost += r * r;
         if (normal) {
-          for (int u = 0; u < np; ++u) {
-            grad[u] += r * g[u];
-            for (int v = 0; v <= u; ++v) jtj(u, v) += g[u] * g[v];
+          grad += r * g;
+          // The lower triangle, a column at a time (contiguous); mirrored once at the end.
+          for (int v = 0; v < np; ++v) {
+            for (int u = v; u < np; ++u) jtj(u, v) += g[u] * g[v];
           }
         }
       }
     }
-    if (normal) {
-      for (int u = 0; u < np; ++u)
-        for (int v = 0; v < u; ++v) jtj(v, u) = jtj(u, v);
-    }
+    if (normal) jtj.template triangularView<Eigen::StrictlyUpper>() = jtj.transpose();
     return cost;
   };
   double cost = evaluate(p, true), lambda = 1e-3;
@@ -140,7 +154,7 @@ bool fit_gaussian_mixture(const Image& signal, int x0, int y0, int x1, int y1, M
       cost = c;
       // Converged once no centre moves by a thousandth of a pixel.
       double moved = 0.0;
-      for (int j = 0; j < k; ++j) moved = std::max(moved, step.segment<2>(3 * j).norm());
+      for (int j = 0; j < K; ++j) moved = std::max(moved, step.template segment<2>(3 * j).norm());
       if (moved < 1e-3) break;
       evaluate(p, true);
       lambda = std::max(1e-7, lambda * 0.3);
@@ -149,18 +163,37 @@ bool fit_gaussian_mixture(const Image& signal, int x0, int y0, int x1, int y1, M
       if (lambda > 1e8) break;
     }
   }
-  for (int j = 0; j < k; ++j) {
+  for (int j = 0; j < K; ++j) {
     const double cx = p[3 * j], cy = p[3 * j + 1];
     if (!(cx >= x0 - 0.5 && cx <= x1 + 0.5 && cy >= y0 - 0.5 && cy <= y1 + 0.5) ||
         !(p[3 * j + 2] > 0.0))
       return false;
   }
-  for (int j = 0; j < k; ++j) {
+  for (int j = 0; j < K; ++j) {
     fit.centres[j] = {p[3 * j], p[3 * j + 1]};
     fit.amplitudes[j] = p[3 * j + 2];
   }
   fit.sigma_px = p[np - 1];
   return true;
+}
+
+}  // namespace
+
+bool fit_gaussian_mixture(const Image& signal, int x0, int y0, int x1, int y1, MixtureFit& fit) {
+  const int k = static_cast<int>(fit.centres.size());
+  const int m = (x1 - x0 + 1) * (y1 - y0 + 1);
+  if (k == 0 || m < 3 * k + 1 || k > kMaxMixture) return false;
+  static_assert(kMaxMixture == 4, "one instance of fit_mixture per mixture size");
+  switch (k) {
+    case 1:
+      return fit_mixture<1>(signal, x0, y0, x1, y1, fit);
+    case 2:
+      return fit_mixture<2>(signal, x0, y0, x1, y1, fit);
+    case 3:
+      return fit_mixture<3>(signal, x0, y0, x1, y1, fit);
+    default:
+      return fit_mixture<4>(signal, x0, y0, x1, y1, fit);
+  }
 }
 
 namespace {

@@ -1,6 +1,7 @@
 #include "chutelab/ptv/pipeline.hpp"
 
 #include <algorithm>
+#include <opencv2/core/utility.hpp>
 
 #include "chutelab/core/parallel.hpp"
 #include "chutelab/core/progress.hpp"
@@ -27,6 +28,19 @@ void smooth_positions(Track& track, int points) {
   constexpr int kOrder = 2;
   track.position = smooth_track(track.triangulated, track.flag, 1.0, points, kOrder).position;
 }
+
+// Frames and cameras are spread over the OpenMP threads; OpenCV's own pool (TBB) would start
+// more threads inside each, which only spin and yield (12 % of a one-thread run's time).
+class OpenCvThreadsOff {
+ public:
+  OpenCvThreadsOff() : before_(cv::getNumThreads()) { cv::setNumThreads(0); }
+  ~OpenCvThreadsOff() { cv::setNumThreads(before_); }
+  OpenCvThreadsOff(const OpenCvThreadsOff&) = delete;
+  OpenCvThreadsOff& operator=(const OpenCvThreadsOff&) = delete;
+
+ private:
+  int before_;
+};
 
 struct Backgrounds {
   std::vector<Image> image;        // per camera (empty: none)
@@ -78,6 +92,7 @@ Backgrounds backgrounds(std::size_t cams, std::size_t frames, const FrameReader&
 TrackSet track_sequence(std::span<const Camera> cameras, std::size_t frames,
                         const FrameReader& read, const PtvOptions& o, const DetectionSink& sink,
                         PipelineStats* stats) {
+  const OpenCvThreadsOff opencv_threads_off;
   const std::size_t nc = cameras.size();
   std::vector<const CameraModel*> models;
   TrackSet out;

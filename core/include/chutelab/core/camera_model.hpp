@@ -51,6 +51,9 @@ class CameraModel {
   // Pixel of a world point; nothing behind a pinhole camera.
   std::optional<Eigen::Vector2d> project(const Eigen::Vector3d& world) const;
   Eigen::Matrix<double, 2, 3> project_jacobian(const Eigen::Vector3d& world) const;
+  // The pixel and d(pixel)/d(world) together (one pass for the polynomial).
+  std::optional<Eigen::Vector2d> project(const Eigen::Vector3d& world,
+                                         Eigen::Matrix<double, 2, 3>& jacobian) const;
   // The world point at height y on the pixel's line of sight.
   std::optional<Eigen::Vector3d> point_at_height(const Eigen::Vector2d& pixel, double y) const;
   // A straight line of sight: the pinhole's exact ray (from the camera centre), or the
