@@ -45,13 +45,33 @@ class OpenCvThreadsOff {
 struct Backgrounds {
   std::vector<Image> image;        // per camera (empty: none)
   std::vector<float> noise_floor;  // per camera: half the sampled frames' typical noise σ
+  // The sampled frames' tracer signals, [camera][sample], kept for when their frame's turn
+  // comes (they are in memory at once anyway): a short sequence would otherwise decode a third
+  // of its frames twice.
+  std::vector<std::size_t> sample;
+  std::vector<std::vector<Image>> signals;
+
+  // The stored signal of (camera, frame), moved out; false if the frame was not sampled.
+  bool take_signal(std::size_t camera, std::size_t frame, Image& out) {
+    const auto it = std::lower_bound(sample.begin(), sample.end(), frame);
+    if (it == sample.end() || *it != frame) return false;
+    Image& stored = signals[camera][static_cast<std::size_t>(it - sample.begin())];
+    if (stored.empty()) return false;
+    out = std::move(stored);
+    stored = Image();
+    return true;
+  }
 };
 
 Backgrounds backgrounds(std::size_t cams, std::size_t frames, const FrameReader& read,
                         const DetectionOptions& o) {
-  Backgrounds bg{std::vector<Image>(cams), std::vector<float>(cams, 0.0f)};
-  const std::vector<std::size_t> sample = background_sample(frames, o.background_frames);
-  std::vector<std::vector<Image>> signals(cams, std::vector<Image>(sample.size()));
+  Backgrounds bg{std::vector<Image>(cams),
+                 std::vector<float>(cams, 0.0f),
+                 background_sample(frames, o.background_frames),
+                 {}};
+  const std::vector<std::size_t>& sample = bg.sample;
+  bg.signals.assign(cams, std::vector<Image>(sample.size()));
+  std::vector<std::vector<Image>>& signals = bg.signals;
   FirstError errors;
   const int jobs = static_cast<int>(cams * sample.size());
 #pragma omp parallel for schedule(dynamic, 1)
@@ -65,25 +85,23 @@ Backgrounds backgrounds(std::size_t cams, std::size_t frames, const FrameReader&
   BackgroundKind kind = o.background;
   if (kind == BackgroundKind::median && sample.size() < kMinMedianFrames)
     kind = BackgroundKind::minimum;
-  FirstError bg_errors;
+  // One camera at a time, each spread over the threads (three cameras on two threads would
+  // leave one idle for a third of the time).
+  for (std::size_t c = 0; c < cams; ++c) {
+    bg.image[c] = temporal_background(signals[c], kind);
+    // The noise of a typical frame, from up to eight of the sample, flattened as every frame.
+    const std::size_t step = std::max<std::size_t>(1, signals[c].size() / 8);
+    std::vector<float> sigma((signals[c].size() + step - 1) / step);
 #pragma omp parallel for schedule(dynamic, 1)
-  for (int c = 0; c < static_cast<int>(cams); ++c) {
-    bg_errors.run(static_cast<std::size_t>(c), [&] {
-      bg.image[c] = temporal_background(signals[c], kind);
-      // The noise of a typical frame, from up to eight of the sample, flattened as every frame.
-      std::vector<float> sigma;
-      for (std::size_t k = 0; k < signals[c].size();
-           k += std::max<std::size_t>(1, signals[c].size() / 8)) {
-        Image s = signals[c][k];
-        flatten_signal(s, bg.image[c], o.highpass_block_px);
-        sigma.push_back(robust_noise_sigma(s));
-      }
-      std::nth_element(sigma.begin(), sigma.begin() + static_cast<std::ptrdiff_t>(sigma.size() / 2),
-                       sigma.end());
-      bg.noise_floor[c] = 0.5f * sigma[sigma.size() / 2];
-    });
+    for (int i = 0; i < static_cast<int>(sigma.size()); ++i) {
+      Image s = signals[c][static_cast<std::size_t>(i) * step];
+      flatten_signal(s, bg.image[c], o.highpass_block_px);
+      sigma[static_cast<std::size_t>(i)] = robust_noise_sigma(s);
+    }
+    std::nth_element(sigma.begin(), sigma.begin() + static_cast<std::ptrdiff_t>(sigma.size() / 2),
+                     sigma.end());
+    bg.noise_floor[c] = 0.5f * sigma[sigma.size() / 2];
   }
-  bg_errors.rethrow();
   return bg;
 }
 
@@ -109,7 +127,7 @@ TrackSet track_sequence(std::span<const Camera> cameras, std::size_t frames,
   const Correspondence correspondence(models, o.correspondence);
   Tracker tracker(o.tracking, o.fps);
   PipelineStats st;
-  const Backgrounds bg = backgrounds(nc, frames, read, o.detection);
+  Backgrounds bg = backgrounds(nc, frames, read, o.detection);
 
   Progress progress("ptv", frames, "frames");
   std::vector<Particles2D> detections(kBlock * nc);
@@ -127,7 +145,8 @@ TrackSet track_sequence(std::span<const Camera> cameras, std::size_t frames,
       const std::size_t f = static_cast<std::size_t>(j) / nc, c = static_cast<std::size_t>(j) % nc;
       errors.run(static_cast<std::size_t>(j), [&] {
         thread_local Image s;  // one signal buffer per thread, kept between frames
-        tracer_signal(read(c, first + f), o.detection.tracers, s);
+        if (!bg.take_signal(c, first + f, s))
+          tracer_signal(read(c, first + f), o.detection.tracers, s);
         flatten_signal(s, bg.image[c], o.detection.highpass_block_px);
         detections[f * nc + c] =
             detect_particles(s, o.detection, &dstats[f * nc + c], bg.noise_floor[c]);

@@ -2,6 +2,7 @@
 // split, the tracer signal of colour images, the temporal background.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -140,6 +141,47 @@ TEST(Preprocess, MedianBackgroundRemovesWhatDoesNotMove) {
   EXPECT_FLOAT_EQ(frames[3].at<float>(5, 4), 0.0f);
   EXPECT_EQ(background_sample(100, 4), (std::vector<std::size_t>{0, 25, 50, 75}));
   EXPECT_EQ(background_sample(3, 64), (std::vector<std::size_t>{0, 1, 2}));
+}
+
+// The 0-1 principle (Knuth, TAOCP vol. 3, §5.3.4): a comparator network that sorts every
+// sequence of zeros and ones sorts everything. Checked exhaustively on 16 wires.
+TEST(Preprocess, BatcherNetworkSortsEveryZeroOneSequence) {
+  EXPECT_EQ(batcher_sorting_network(64).size(), 543u);  // (p² − p + 4)·2^(p − 2) − 1, p = 6
+  for (std::size_t n : {1u, 2u, 4u, 8u, 16u}) {
+    const auto network = batcher_sorting_network(n);
+    for (std::uint32_t bits = 0; bits < (1u << n); ++bits) {
+      std::vector<int> v(n);
+      for (std::size_t i = 0; i < n; ++i) v[i] = (bits >> i) & 1;
+      for (const auto& [i, j] : network) {
+        ASSERT_LT(i, j);
+        if (v[i] > v[j]) std::swap(v[i], v[j]);
+      }
+      ASSERT_TRUE(std::is_sorted(v.begin(), v.end())) << n << " wires, input " << bits;
+    }
+  }
+}
+
+// The tiled network median against nth_element pixel by pixel, for counts that are and are not
+// powers of two, with ties, on an image whose size is not a multiple of the tile.
+TEST(Preprocess, MedianBackgroundIsNthElementsForAnyCount) {
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> level(0, 40);  // few levels: many ties
+  for (std::size_t m : {1u, 2u, 3u, 8u, 9u, 33u, 64u, 65u}) {
+    std::vector<Image> frames;
+    for (std::size_t k = 0; k < m; ++k) {
+      Image f(37, 11, 1, PixelType::f32);
+      for (float& v : f.samples<float>()) v = 0.5f * static_cast<float>(level(rng)) - 3.0f;
+      frames.push_back(std::move(f));
+    }
+    const Image bg = temporal_background(frames, BackgroundKind::median);
+    std::vector<float> column(m);
+    for (std::size_t i = 0; i < bg.samples<float>().size(); ++i) {
+      for (std::size_t k = 0; k < m; ++k) column[k] = frames[k].samples<float>()[i];
+      std::nth_element(column.begin(), column.begin() + static_cast<std::ptrdiff_t>(m / 2),
+                       column.end());
+      ASSERT_EQ(bg.samples<float>()[i], column[m / 2]) << m << " frames, pixel " << i;
+    }
+  }
 }
 
 }  // namespace

@@ -8,7 +8,10 @@
 // times a particle image's size, which removes what is left of slow illumination (the side
 // lights) and leaves 3 px particle images as they are.
 
+#include <cstdint>
 #include <span>
+#include <utility>
+#include <vector>
 
 #include "chutelab/core/image.hpp"
 #include "chutelab/ptv/options.hpp"
@@ -24,7 +27,12 @@ TracerKind resolve_tracers(TracerKind kind, int channels);
 Image tracer_signal(const Image& frame, TracerKind kind);
 void tracer_signal(const Image& frame, TracerKind kind, Image& out);
 
-// Per-pixel minimum or median over the given signals (all of one size). Empty for `off`.
+// The comparators (i < j: wire i gets the smaller) of Batcher's sorting network on n wires, n a
+// power of two: 543 for 64 wires.
+std::vector<std::pair<std::uint32_t, std::uint32_t>> batcher_sorting_network(std::size_t n);
+
+// Per-pixel minimum or median over the given signals (all of one size). Empty for `off`. The
+// median of an even count is the upper middle value (nth_element at m / 2).
 Image temporal_background(std::span<const Image> signals, BackgroundKind kind);
 
 // signal − background (if any), then minus its local mean over blocks of highpass_block_px
