@@ -15,7 +15,7 @@ target_compile_definitions(calib_bench PRIVATE CHUTELAB_EXAMPLES_DIR="${PROJECT_
 
 add_executable(ptv_bench ptv_bench.cpp)
 target_link_libraries(ptv_bench PRIVATE chutelab::ptv chutelab::calib chutelab::data_synthetic
-                                        benchmark::benchmark OpenMP::OpenMP_CXX)
+                                        opencv_core benchmark::benchmark OpenMP::OpenMP_CXX)
 chutelab_target_settings(ptv_bench)
 target_compile_definitions(ptv_bench PRIVATE CHUTELAB_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 

@@ -10,6 +10,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <opencv2/core/utility.hpp>
 #include <sstream>
 
 #include "chutelab/calib/calibration_file.hpp"
@@ -165,6 +166,8 @@ BENCHMARK(BM_ImagesToTracks)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Use
 }  // namespace
 
 int main(int argc, char** argv) {
+  // As track_sequence runs them: OpenCV's own pool off (it would only contend with OpenMP).
+  cv::setNumThreads(0);
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

@@ -230,8 +230,10 @@ Particles2D detect_particles(const Image& signal, const DetectionOptions& o, Det
   }
   // A frame with no signal at all (σ = 0) still needs a positive threshold.
   threshold = std::max(threshold, 1e-6f);
-  cv::Mat mask = s > threshold;
-  cv::Mat labels, box, centroids;
+  // Kept per thread: a frame's mask and labels are as large as the frame, and fresh buffers
+  // would be faulted in page by page every frame.
+  thread_local cv::Mat mask, labels, box, centroids;
+  cv::compare(s, threshold, mask, cv::CMP_GT);
   const int n = cv::connectedComponentsWithStats(mask, labels, box, centroids, 8, CV_32S);
   DetectionStats st;
   st.noise_sigma = sigma;
