@@ -8,21 +8,25 @@
 #include "chutelab/core/error.hpp"
 #include "chutelab/ptv/score.hpp"
 
+namespace {
+constexpr const char* kUsage =
+    "usage: ptv_score TRUTH.h5 TRACKS.h5 [--tolerance METRES] [--visible FRACTION] "
+    "[--triangulated]\n";
+}  // namespace
+
 int main(int argc, char** argv) {
   if (argc == 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
     std::printf(
-        "usage: ptv_score TRUTH.h5 TRACKS.h5 [--tolerance METRES] [--visible FRACTION] "
-        "[--triangulated]\n"
+        "%s"
         "Scores a chutelab ptv run against the truth of chutelab synth ptv (docs/ptv.md).\n"
         "  --tolerance     distance within which a reconstruction finds a tracer (0.0003)\n"
         "  --visible       fraction of its disc each camera must see for a tracer to count (0.5)\n"
-        "  --triangulated  score the particles as triangulated, not smoothed along their tracks\n");
+        "  --triangulated  score the particles as triangulated, not smoothed along their tracks\n",
+        kUsage);
     return 0;
   }
   if (argc < 3) {
-    std::fprintf(stderr,
-                 "usage: ptv_score TRUTH.h5 TRACKS.h5 [--tolerance METRES] [--visible FRACTION] "
-                 "[--triangulated]\n");
+    std::fputs(kUsage, stderr);
     return 1;
   }
   try {

@@ -291,11 +291,14 @@ int replace_outliers(VectorField2D& field, const ReplacementOptions& options, do
       for (int i = 0; i < g.nx; ++i) {
         const std::size_t c = g.index(i, j);
         if (!needs_value(c)) continue;
+        // One walk round the unmasked ring: its size, and the neighbours that have a value.
         double us[8], vs[8], ws[8];
-        int n = 0;
+        int n = 0, ring = 0;
         for_each_neighbour(
-            g, i, j, [&](std::size_t k) { return has_value(before[k]); },
+            g, i, j, [&](std::size_t k) { return !is_masked(before[k]); },
             [&](std::size_t k, int di, int dj) {
+              ++ring;
+              if (!has_value(before[k])) return;
               us[n] = field.u[k];
               vs[n] = field.v[k];
               ws[n] = (di != 0 && dj != 0) ? 1.0 / std::sqrt(2.0) : 1.0;
@@ -309,10 +312,6 @@ int replace_outliers(VectorField2D& field, const ReplacementOptions& options, do
         // node's change, but where rejected vectors cluster (the edge of a seeded bed, a hole)
         // the fit reaches across them from one side, and on the rig's synthetic run such fits
         // steered the next pass: 660 final vectors off by > 0.5 px against 243 with the median.
-        int ring = 0;
-        for_each_neighbour(
-            g, i, j, [&](std::size_t k) { return !is_masked(before[k]); },
-            [&](std::size_t, int, int) { ++ring; });
         const bool isolated = n == ring && sweep == 0;
         const auto fit_or_median = [&](const std::vector<double>& values, double* ring_values) {
           if (isolated) {
