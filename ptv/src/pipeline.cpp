@@ -130,49 +130,61 @@ TrackSet track_sequence(std::span<const Camera> cameras, std::size_t frames,
   Backgrounds bg = backgrounds(nc, frames, read, o.detection);
 
   Progress progress("ptv", frames, "frames");
-  std::vector<Particles2D> detections(kBlock * nc);
-  std::vector<Particles3D> particles(kBlock);
-  std::vector<CorrespondenceStats> cstats(kBlock);
-  std::vector<DetectionStats> dstats(kBlock * nc);
+  // A block's images, particles and counts; two of them, so that one block is tracked (in
+  // frame order, on one thread) while the other threads detect and match the next.
+  struct Block {
+    std::size_t first = 0, n = 0;
+    std::vector<Particles2D> detections;
+    std::vector<Particles3D> particles;
+    std::vector<CorrespondenceStats> cstats;
+    std::vector<DetectionStats> dstats;
+  };
+  Block blocks[2];
+  for (Block& k : blocks) {
+    k.detections.resize(kBlock * nc);
+    k.particles.resize(kBlock);
+    k.cstats.resize(kBlock);
+    k.dstats.resize(kBlock * nc);
+  }
   const double recover_radius =
       std::max(o.tracking.min_search_m, o.tracking.max_acceleration_m_s2 / (o.fps * o.fps));
-  for (std::size_t first = 0; first < frames; first += kBlock) {
-    const std::size_t n = std::min(kBlock, frames - first);
-    FirstError errors;
-    const int jobs = static_cast<int>(n * nc);
-#pragma omp parallel for schedule(dynamic, 1)
+  // Images to particles: called by every thread of a team, the work shared out by `omp for`.
+  const auto detect_and_match = [&](Block& k, FirstError& errors) {
+    const int jobs = static_cast<int>(k.n * nc);
+#pragma omp for schedule(dynamic, 1)
     for (int j = 0; j < jobs; ++j) {
       const std::size_t f = static_cast<std::size_t>(j) / nc, c = static_cast<std::size_t>(j) % nc;
       errors.run(static_cast<std::size_t>(j), [&] {
         thread_local Image s;  // one signal buffer per thread, kept between frames
-        if (!bg.take_signal(c, first + f, s))
-          tracer_signal(read(c, first + f), o.detection.tracers, s);
+        if (!bg.take_signal(c, k.first + f, s))
+          tracer_signal(read(c, k.first + f), o.detection.tracers, s);
         flatten_signal(s, bg.image[c], o.detection.highpass_block_px);
-        detections[f * nc + c] =
-            detect_particles(s, o.detection, &dstats[f * nc + c], bg.noise_floor[c]);
+        k.detections[f * nc + c] =
+            detect_particles(s, o.detection, &k.dstats[f * nc + c], bg.noise_floor[c]);
       });
     }
-    errors.rethrow();
-    FirstError match_errors;
-#pragma omp parallel for schedule(dynamic, 1)
-    for (int f = 0; f < static_cast<int>(n); ++f) {
-      match_errors.run(static_cast<std::size_t>(f), [&] {
-        particles[f] = correspondence.match(
-            std::span<const Particles2D>(detections).subspan(static_cast<std::size_t>(f) * nc, nc),
-            &cstats[f]);
+    // (the implied barrier: every image of the block is found before any frame is matched)
+#pragma omp for schedule(dynamic, 1)
+    for (int f = 0; f < static_cast<int>(k.n); ++f) {
+      errors.run(static_cast<std::size_t>(jobs + f), [&] {
+        k.particles[f] = correspondence.match(std::span<const Particles2D>(k.detections)
+                                                  .subspan(static_cast<std::size_t>(f) * nc, nc),
+                                              &k.cstats[f]);
       });
     }
-    match_errors.rethrow();
-    for (std::size_t f = 0; f < n; ++f) {
+  };
+  // Particles to tracks, frame by frame.
+  const auto track = [&](Block& k) {
+    for (std::size_t f = 0; f < k.n; ++f) {
       const std::span<const Particles2D> images =
-          std::span<const Particles2D>(detections).subspan(f * nc, nc);
-      if (sink) sink(first + f, images);
+          std::span<const Particles2D>(k.detections).subspan(f * nc, nc);
+      if (sink) sink(k.first + f, images);
       for (std::size_t c = 0; c < nc; ++c) {
-        out.images_per_frame[(first + f) * nc + c] = static_cast<std::int32_t>(images[c].size());
+        out.images_per_frame[(k.first + f) * nc + c] = static_cast<std::int32_t>(images[c].size());
         st.images += images[c].size();
-        st.split_blobs += dstats[f * nc + c].split_blobs;
+        st.split_blobs += k.dstats[f * nc + c].split_blobs;
       }
-      st.ambiguous += cstats[f].ambiguous;
+      st.ambiguous += k.cstats[f].ambiguous;
       std::size_t recovered = 0;
       const Recovery hook = [&](std::span<const Eigen::Vector3d> predicted, Particles3D& frame,
                                 std::vector<std::uint8_t>& flags) {
@@ -187,15 +199,35 @@ TrackSet track_sequence(std::span<const Camera> cameras, std::size_t frames,
         out.particle_recovered.insert(out.particle_recovered.end(), flags.begin(), flags.end());
         out.particle_offset.push_back(static_cast<std::int64_t>(out.particle_position.size()));
       };
-      const std::size_t found = particles[f].size();
-      tracker.add_frame(std::move(particles[f]), hook);
-      out.particles_per_frame[first + f] = static_cast<std::int32_t>(found + recovered);
-      out.recovered_per_frame[first + f] = static_cast<std::int32_t>(recovered);
+      const std::size_t found = k.particles[f].size();
+      tracker.add_frame(std::move(k.particles[f]), hook);
+      out.particles_per_frame[k.first + f] = static_cast<std::int32_t>(found + recovered);
+      out.recovered_per_frame[k.first + f] = static_cast<std::int32_t>(recovered);
       st.particles += found + recovered;
       st.recovered += recovered;
       for (Track& t : tracker.take_finished()) out.tracks.push_back(std::move(t));
       progress.advance();
     }
+  };
+  // Block b + 1 is detected and matched while block b is tracked: the thread that tracks joins
+  // the detection when it is done (dynamic schedules hand it what is left).
+  Block* tracked = nullptr;
+  for (std::size_t first = 0, b = 0; first < frames || tracked; first += kBlock, ++b) {
+    Block* next = first < frames ? &blocks[b % 2] : nullptr;
+    if (next) {
+      next->first = first;
+      next->n = std::min(kBlock, frames - first);
+    }
+    FirstError errors, track_errors;
+#pragma omp parallel
+    {
+#pragma omp single nowait
+      if (tracked) track_errors.run(0, [&] { track(*tracked); });
+      if (next) detect_and_match(*next, errors);
+    }
+    track_errors.rethrow();
+    errors.rethrow();
+    tracked = next;
   }
   tracker.finish();
   for (Track& t : tracker.take_finished()) out.tracks.push_back(std::move(t));
