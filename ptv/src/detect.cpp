@@ -85,6 +85,8 @@ bool fit_mixture(const Image& signal, int x0, int y0, int x1, int y1, MixtureFit
   // Jacobian is stored. A round Gaussian is separable, exp(−r²/2s²) = ex(x)·ey(y), so each
   // component needs one exponential per column and per row of the box, not one per pixel.
   const int bw = x1 - x0 + 1, bh = y1 - y0 + 1;
+  const float* pixels = signal.samples<float>().data();  // raw: at() checks the type each call
+  const std::ptrdiff_t stride = signal.width();
   thread_local std::vector<double> ex, ey;
   ex.resize(static_cast<std::size_t>(K * bw));
   ey.resize(static_cast<std::size_t>(K * bh));
@@ -124,7 +126,7 @@ bool fit_mixture(const Image& signal, int x0, int y0, int x1, int y1, MixtureFit
             g[np - 1] += ae * (dx * dx + dy * dy) / s;
           }
         }
-        const double r = model - signal.at<float>(x, y);
+        const double r = model - pixels[static_cast<std::ptrdiff_t>(y) * stride + x];
         cost += r * r;
         if (normal) {
           grad += r * g;
@@ -152,10 +154,11 @@ bool fit_mixture(const Image& signal, int x0, int y0, int x1, int y1, MixtureFit
     if (c < cost) {
       p = q;
       cost = c;
-      // Converged once no centre moves by a thousandth of a pixel.
+      // Converged once no centre moves by a hundredth of a pixel, a fifth of the centre error
+      // aimed at: a thousandth took 17 % more detection time and moved no score.
       double moved = 0.0;
       for (int j = 0; j < K; ++j) moved = std::max(moved, step.template segment<2>(3 * j).norm());
-      if (moved < 1e-3) break;
+      if (moved < 1e-2) break;
       evaluate(p, true);
       lambda = std::max(1e-7, lambda * 0.3);
     } else {
@@ -222,7 +225,8 @@ Particles2D detect_particles(const Image& signal, const DetectionOptions& o, Det
   const int w = signal.width(), h = signal.height();
   const float sigma = std::max(robust_noise_sigma(signal), min_noise_sigma);
   float threshold = static_cast<float>(o.threshold_sigma) * sigma;
-  cv::Mat s(h, w, CV_32F, const_cast<float*>(signal.samples<float>().data()));
+  const float* px = signal.samples<float>().data();  // raw in the loops: at() checks the type
+  cv::Mat s(h, w, CV_32F, const_cast<float*>(px));
   if (o.min_peak_fraction > 0.0) {
     double max_value = 0.0;
     cv::minMaxLoc(s, nullptr, &max_value);
@@ -256,15 +260,16 @@ Particles2D detect_particles(const Image& signal, const DetectionOptions& o, Det
     }
     maxima.clear();
     for (int y = by; y < by + bh; ++y) {
+      const int* label_row = labels.ptr<int>(y);
       for (int x = bx; x < bx + bw; ++x) {
-        if (labels.at<int>(y, x) != label) continue;
-        const float v = signal.at<float>(x, y);
+        if (label_row[x] != label) continue;
+        const float v = px[static_cast<std::ptrdiff_t>(y) * w + x];
         bool is_max = true;
         for (int dy = -1; dy <= 1 && is_max; ++dy) {
           for (int dx = -1; dx <= 1; ++dx) {
             const int xx = x + dx, yy = y + dy;
             if ((dx || dy) && xx >= 0 && yy >= 0 && xx < w && yy < h) {
-              const float q = signal.at<float>(xx, yy);
+              const float q = px[static_cast<std::ptrdiff_t>(yy) * w + xx];
               // Ties go to the first pixel in scan order, so a flat top is one maximum.
               if (q > v || (q == v && (dy < 0 || (dy == 0 && dx < 0)))) {
                 is_max = false;
@@ -303,10 +308,11 @@ Particles2D detect_particles(const Image& signal, const DetectionOptions& o, Det
                 : std::numeric_limits<float>::infinity();
         double sum = 0.0, sx = 0.0, sy = 0.0;
         for (int y = std::max(0, by - 1); y <= std::min(h - 1, by + bh); ++y) {
+          const int* label_row = labels.ptr<int>(y);
           for (int x = std::max(0, bx - 1); x <= std::min(w - 1, bx + bw); ++x) {
-            const int l = labels.at<int>(y, x);
+            const int l = label_row[x];
             if (l != 0 && l != label) continue;
-            const double q = std::clamp(signal.at<float>(x, y), 0.0f, clip);
+            const double q = std::clamp(px[static_cast<std::ptrdiff_t>(y) * w + x], 0.0f, clip);
             sum += q;
             sx += q * x;
             sy += q * y;
