@@ -47,7 +47,8 @@ class PolynomialCamera {
   // d(pixel)/d(world), 2×3.
   Eigen::Matrix<double, 2, 3> project_jacobian(const Eigen::Vector3d& world) const;
   // Both in one pass over the terms (they share the powers): triangulation needs both at once.
-  Eigen::Vector2d project(const Eigen::Vector3d& world, Eigen::Matrix<double, 2, 3>& jacobian) const;
+  Eigen::Vector2d project(const Eigen::Vector3d& world,
+                          Eigen::Matrix<double, 2, 3>& jacobian) const;
   // The world point at height y whose image is `pixel`: Newton's method on (x, z), started at
   // the centre of the calibrated volume so the result does not depend on any earlier call.
   // Nothing if it does not converge (a pixel the model does not map, or outside its range).
