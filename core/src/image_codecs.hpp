@@ -8,7 +8,9 @@
 // `name` as its input. Encoders refuse sample types their format cannot hold.
 
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -38,8 +40,20 @@ inline void require_plausible_size(double width, double height, double bytes_per
   }
 }
 
+// A 4-byte big-endian field (PNG's lengths, CRCs and sizes).
+inline std::uint32_t big_endian32(const unsigned char* p) {
+  return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) |
+         p[3];
+}
+
 // The bytes of a PNG whose chunks image_io has checked (lengths, CRCs): not checked again.
 Image decode_png(std::span<const unsigned char> bytes, const std::string& name);
+// decode_png's direct path, which it tries first: non-interlaced 8- or 16-bit gray or RGB, the
+// image data inflated by libdeflate (2–3× zlib's speed; decoding was most of a PTV command's
+// time) and unfiltered here (PNG spec §9). Nothing where the file is of another kind or
+// anything is amiss: libpng then decodes it, or says what is wrong.
+std::optional<Image> decode_png_direct(std::span<const unsigned char> bytes,
+                                       const std::string& name);
 std::vector<unsigned char> encode_png(const Image& image, const std::string& name);
 
 Image decode_jpeg(std::span<const unsigned char> bytes, const std::string& name);

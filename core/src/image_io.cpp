@@ -102,16 +102,12 @@ std::vector<unsigned char> checked_png_bytes(const std::filesystem::path& path) 
   std::size_t at = 8;
   while (true) {
     if (bytes.size() - at < 12) throw UserError("damaged PNG: truncated", path.string());
-    const std::uint32_t length = (std::uint32_t{bytes[at]} << 24) |
-                                 (std::uint32_t{bytes[at + 1]} << 16) |
-                                 (std::uint32_t{bytes[at + 2]} << 8) | bytes[at + 3];
+    const std::uint32_t length = codecs::big_endian32(&bytes[at]);
     if (length > bytes.size() - at - 12) throw UserError("damaged PNG: truncated", path.string());
     const unsigned char* type = &bytes[at + 4];
     const std::uint32_t crc = libdeflate_crc32(0, type, 4 + length);
     const unsigned char* stored = type + 4 + length;
-    const std::uint32_t expected = (std::uint32_t{stored[0]} << 24) |
-                                   (std::uint32_t{stored[1]} << 16) |
-                                   (std::uint32_t{stored[2]} << 8) | stored[3];
+    const std::uint32_t expected = codecs::big_endian32(stored);
     if (crc != expected) {
       throw UserError("damaged PNG: checksum of chunk " + chunk_name(type) + " at byte " +
                           std::to_string(at) + " does not match",

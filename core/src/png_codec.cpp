@@ -132,15 +132,6 @@ struct PngWriter {
   ~PngWriter() { png_destroy_write_struct(&png, info ? &info : nullptr); }
 };
 
-// The direct path: non-interlaced 8- or 16-bit gray or RGB. The IDAT stream is inflated whole
-// by libdeflate (2–3× zlib's speed; decoding was most of a PTV command's time) and the rows are
-// unfiltered here. Nothing if the file is of another kind or anything is amiss: libpng then
-// decodes it, or says what is wrong.
-std::uint32_t big_endian32(const unsigned char* p) {
-  return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) |
-         p[3];
-}
-
 // Paeth's predictor (PNG spec §9.4): whichever of left, up and up-left is nearest left + up −
 // up-left.
 unsigned char paeth(int a, int b, int c) {
@@ -180,9 +171,11 @@ bool unfilter_row(int filter, const unsigned char* in, unsigned char* out, const
         case 3:
           unfilter_sub<3>(in, out, n);
           return true;
-        default:
+        case 6:
           unfilter_sub<6>(in, out, n);
           return true;
+        default:
+          return false;
       }
     case 2:
       for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<unsigned char>(in[i] + up[i]);
@@ -204,76 +197,110 @@ bool unfilter_row(int filter, const unsigned char* in, unsigned char* out, const
   }
 }
 
+// What the direct path reads of a PNG: its header, and its image data gathered from all its
+// IDAT chunks.
+struct PngLayout {
+  std::uint32_t width = 0, height = 0;
+  int depth = 0, channels = 0;
+};
+
+// The layout, if the file is of the direct path's kind: not interlaced, 8- or 16-bit gray or RGB
+// without tRNS, no critical chunk but IHDR, PLTE (a suggested palette), IDAT and IEND, and
+// within libpng's default limit of 10⁶ px a side. False otherwise: libpng judges the rest. The
+// chunks' lengths and CRCs were checked by image_io.
+bool read_png_layout(std::span<const unsigned char> bytes, PngLayout& layout,
+                     std::vector<unsigned char>& idat) {
+  constexpr std::uint32_t kMaxSide = 1000000;
+  idat.clear();
+  for (std::size_t at = 8; at + 12 <= bytes.size();) {
+    const std::uint32_t length = big_endian32(&bytes[at]);
+    const unsigned char* type = &bytes[at + 4];
+    const unsigned char* data = type + 4;
+    const auto is = [&](const char* name) { return std::equal(type, type + 4, name); };
+    if (at == 8) {
+      if (!is("IHDR") || length != 13) return false;
+      layout.width = big_endian32(data);
+      layout.height = big_endian32(data + 4);
+      layout.depth = data[8];
+      const int colour = data[9];
+      // Compression and filter method 0, no interlace.
+      if ((layout.depth != 8 && layout.depth != 16) || (colour != 0 && colour != 2) ||
+          data[10] != 0 || data[11] != 0 || data[12] != 0 || layout.width == 0 ||
+          layout.height == 0 || layout.width > kMaxSide || layout.height > kMaxSide)
+        return false;
+      layout.channels = colour == 2 ? 3 : 1;
+    } else if (is("IDAT")) {
+      idat.insert(idat.end(), data, data + length);
+    } else if (is("IEND")) {
+      return !idat.empty();
+    } else if (is("tRNS") || ((type[0] & 0x20) == 0 && !is("PLTE"))) {  // §5.4: critical
+      return false;
+    }
+    at += 12 + length;
+  }
+  return false;
+}
+
+// Undoes every row's filter from the inflated stream (a filter byte, then the row) into `out`.
+bool unfilter_rows(const unsigned char* raw, const PngLayout& layout, unsigned char* out) {
+  const std::size_t bpp = static_cast<std::size_t>(layout.channels * layout.depth / 8);
+  const std::size_t row_bytes = bpp * layout.width;
+  thread_local std::vector<unsigned char> zeros;  // the row above the first
+  zeros.assign(row_bytes, 0);
+  for (std::size_t y = 0; y < layout.height; ++y) {
+    const unsigned char* in = raw + y * (row_bytes + 1);
+    unsigned char* row = out + y * row_bytes;
+    if (!unfilter_row(in[0], in + 1, row, y == 0 ? zeros.data() : row - row_bytes, row_bytes, bpp))
+      return false;
+  }
+  // PNG's 16-bit samples are big-endian.
+  if (layout.depth == 16 && std::endian::native == std::endian::little) {
+    for (std::size_t i = 0; i + 1 < layout.height * row_bytes; i += 2)
+      std::swap(out[i], out[i + 1]);
+  }
+  return true;
+}
+
 struct DecompressorDeleter {
   void operator()(libdeflate_decompressor* d) const { libdeflate_free_decompressor(d); }
 };
 
+// A per-thread buffer is kept between frame-sized images; a large image's is let go after it.
+struct ReleaseIfLarge {
+  std::vector<unsigned char>& buffer;
+  ~ReleaseIfLarge() {
+    if (buffer.capacity() > (std::size_t{16} << 20)) std::vector<unsigned char>().swap(buffer);
+  }
+};
+
+}  // namespace
+
 std::optional<Image> decode_png_direct(std::span<const unsigned char> bytes,
                                        const std::string& name) {
-  // Chunks: IHDR first, then the IDAT data gathered (it may be split over many chunks).
-  std::size_t at = 8;
-  std::uint32_t width = 0, height = 0;
-  int depth = 0, colour = -1;
-  thread_local std::vector<unsigned char> idat;
-  idat.clear();
-  while (at + 12 <= bytes.size()) {
-    const std::uint32_t length = big_endian32(&bytes[at]);
-    const unsigned char* type = &bytes[at + 4];
-    const unsigned char* data = type + 4;
-    if (length > bytes.size() - at - 12) return std::nullopt;
-    if (at == 8) {
-      if (!std::equal(type, type + 4, "IHDR") || length != 13) return std::nullopt;
-      width = big_endian32(data);
-      height = big_endian32(data + 4);
-      depth = data[8];
-      colour = data[9];
-      // Compression and filter method 0, no interlace.
-      if (data[10] != 0 || data[11] != 0 || data[12] != 0) return std::nullopt;
-    } else if (std::equal(type, type + 4, "IDAT")) {
-      idat.insert(idat.end(), data, data + length);
-    } else if (std::equal(type, type + 4, "tRNS")) {
-      return std::nullopt;
-    } else if (std::equal(type, type + 4, "IEND")) {
-      break;
-    }
-    at += 12 + length;
-  }
-  if ((depth != 8 && depth != 16) || (colour != 0 && colour != 2) || width == 0 || height == 0 ||
-      width > 0x7fffffffu || height > 0x7fffffffu)
-    return std::nullopt;
-  const int channels = colour == 2 ? 3 : 1;
-  require_plausible_size(width, height, channels * (depth / 8), static_cast<double>(bytes.size()),
-                         1100.0, "PNG", name);
-  const std::size_t bpp = static_cast<std::size_t>(channels * depth / 8);
-  const std::size_t row_bytes = bpp * width, filtered = (row_bytes + 1) * height;
+  thread_local std::vector<unsigned char> idat, raw;
+  const ReleaseIfLarge release_idat{idat}, release_raw{raw};
+  PngLayout layout;
+  if (!read_png_layout(bytes, layout, idat)) return std::nullopt;
+  require_plausible_size(layout.width, layout.height, layout.channels * (layout.depth / 8),
+                         static_cast<double>(bytes.size()), 1100.0, "PNG", name);
+  const std::size_t row_bytes =
+      static_cast<std::size_t>(layout.channels * layout.depth / 8) * layout.width;
+  const std::size_t filtered = (row_bytes + 1) * layout.height;
+  raw.resize(filtered);
   thread_local std::unique_ptr<libdeflate_decompressor, DecompressorDeleter> inflater(
       libdeflate_alloc_decompressor());
-  thread_local std::vector<unsigned char> raw;
-  if (!inflater) return std::nullopt;
-  raw.resize(filtered);
   std::size_t got = 0;
-  if (libdeflate_zlib_decompress(inflater.get(), idat.data(), idat.size(), raw.data(), filtered,
+  if (!inflater ||
+      libdeflate_zlib_decompress(inflater.get(), idat.data(), idat.size(), raw.data(), filtered,
                                  &got) != LIBDEFLATE_SUCCESS ||
       got != filtered)
     return std::nullopt;
-  Image image(static_cast<int>(width), static_cast<int>(height), channels,
-              depth == 16 ? PixelType::u16 : PixelType::u8);
-  const std::vector<unsigned char> zeros(row_bytes, 0);
-  auto* out = reinterpret_cast<unsigned char*>(image.bytes().data());
-  for (std::size_t y = 0; y < height; ++y) {
-    const unsigned char* in = raw.data() + y * (row_bytes + 1);
-    unsigned char* row = out + y * row_bytes;
-    if (!unfilter_row(in[0], in + 1, row, y == 0 ? zeros.data() : row - row_bytes, row_bytes, bpp))
-      return std::nullopt;
-  }
-  // PNG's 16-bit samples are big-endian.
-  if (depth == 16 && std::endian::native == std::endian::little) {
-    for (std::size_t i = 0; i + 1 < height * row_bytes; i += 2) std::swap(out[i], out[i + 1]);
-  }
+  Image image(static_cast<int>(layout.width), static_cast<int>(layout.height), layout.channels,
+              layout.depth == 16 ? PixelType::u16 : PixelType::u8);
+  if (!unfilter_rows(raw.data(), layout, reinterpret_cast<unsigned char*>(image.bytes().data())))
+    return std::nullopt;
   return image;
 }
-
-}  // namespace
 
 Image decode_png(std::span<const unsigned char> bytes, const std::string& name) {
   if (std::optional<Image> direct = decode_png_direct(bytes, name)) return std::move(*direct);

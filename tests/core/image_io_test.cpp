@@ -12,6 +12,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "../../core/src/image_codecs.hpp"
 #include "test_dir.hpp"
 
 namespace chutelab {
@@ -423,6 +424,15 @@ TEST(ImageIo, PngOfEveryFilterDepthAndColourReadsBackExactly) {
           const Image written = write_png_with(path, kind, 53, 17);
           ASSERT_FALSE(written.empty());
           const Image read = read_image(path);
+          // Non-interlaced files take the direct path (libdeflate and our unfilter) and give the
+          // same image; interlaced ones are left to libpng.
+          std::ifstream in(path, std::ios::binary);
+          const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), {});
+          const std::optional<Image> direct = codecs::decode_png_direct(bytes, path.string());
+          EXPECT_EQ(direct.has_value(), interlace == PNG_INTERLACE_NONE);
+          if (direct) {
+            EXPECT_EQ(*direct, written);
+          }
           ASSERT_EQ(read.width(), 53);
           ASSERT_EQ(read.channels(), channels);
           ASSERT_EQ(read.type(), written.type());
@@ -458,6 +468,18 @@ TEST(ImageIo, DamagedAndImplausibleFilesAreRefused) {
   std::ofstream(dir / "huge.png", std::ios::binary) << png;
   EXPECT_EQ(problem_reading(dir / "huge.png"),
             "PNG image of 60000x60000 px is larger than 2 GiB decoded");
+  // 1 x 2 000 000 px: under 2 GiB, but over libpng's 10⁶ px a side, which the direct path keeps
+  // (it would otherwise inflate into a 4 MB stream the file cannot fill).
+  std::string tall = png;
+  const char one[4] = {0, 0, 0, 1},
+             rows[4] = {0, 0x1e, static_cast<char>(0x84), static_cast<char>(0x80)};
+  std::copy(one, one + 4, tall.begin() + static_cast<std::ptrdiff_t>(ihdr + 4));
+  std::copy(rows, rows + 4, tall.begin() + static_cast<std::ptrdiff_t>(ihdr + 8));
+  const uLong tall_crc = crc32(0L, reinterpret_cast<const Bytef*>(&tall[ihdr]), 17);
+  for (int b = 0; b < 4; ++b) tall[ihdr + 17 + b] = static_cast<char>(tall_crc >> (24 - 8 * b));
+  std::ofstream(dir / "tall.png", std::ios::binary) << tall;
+  EXPECT_EQ(problem_reading(dir / "tall.png").rfind("unreadable PNG: ", 0), 0u)
+      << problem_reading(dir / "tall.png");
 
   // A JPEG cut in half: libjpeg would fill the missing rows with gray.
   Image texture(64, 64, 1, PixelType::u8);
