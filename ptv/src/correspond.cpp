@@ -252,6 +252,7 @@ void recover_at_predictions(const Correspondence& corr, std::span<const Particle
                             std::span<const Eigen::Vector3d> predicted, double radius_m,
                             double image_radius_px, Particles3D& frame,
                             std::vector<std::uint8_t>& recovered) {
+  CHUTELAB_ASSERT(radius_m > 0.0);  // the index's cell size
   const std::span<const CameraModel* const> cams = corr.cameras();
   const int nc = static_cast<int>(cams.size());
   std::vector<ImageGrid> grids;

@@ -183,6 +183,7 @@ bool fit_mixture(const Image& signal, int x0, int y0, int x1, int y1, MixtureFit
 }  // namespace
 
 bool fit_gaussian_mixture(const Image& signal, int x0, int y0, int x1, int y1, MixtureFit& fit) {
+  CHUTELAB_ASSERT(signal.channels() == 1 && signal.type() == PixelType::f32);
   const int k = static_cast<int>(fit.centres.size());
   const int m = (x1 - x0 + 1) * (y1 - y0 + 1);
   if (k == 0 || m < 3 * k + 1 || k > kMaxMixture) return false;

@@ -1,6 +1,8 @@
 #include "chutelab/ptv/pipeline.hpp"
 
 #include <algorithm>
+#include <atomic>
+#include <memory>
 #include <opencv2/core/utility.hpp>
 
 #include "chutelab/core/parallel.hpp"
@@ -92,12 +94,17 @@ Backgrounds backgrounds(std::size_t cams, std::size_t frames, const FrameReader&
     // The noise of a typical frame, from up to eight of the sample, flattened as every frame.
     const std::size_t step = std::max<std::size_t>(1, signals[c].size() / 8);
     std::vector<float> sigma((signals[c].size() + step - 1) / step);
+    if (sigma.empty()) continue;  // no frames
+    FirstError sigma_errors;
 #pragma omp parallel for schedule(dynamic, 1)
     for (int i = 0; i < static_cast<int>(sigma.size()); ++i) {
-      Image s = signals[c][static_cast<std::size_t>(i) * step];
-      flatten_signal(s, bg.image[c], o.highpass_block_px);
-      sigma[static_cast<std::size_t>(i)] = robust_noise_sigma(s);
+      sigma_errors.run(static_cast<std::size_t>(i), [&] {
+        Image s = signals[c][static_cast<std::size_t>(i) * step];
+        flatten_signal(s, bg.image[c], o.highpass_block_px);
+        sigma[static_cast<std::size_t>(i)] = robust_noise_sigma(s);
+      });
     }
+    sigma_errors.rethrow();
     std::nth_element(sigma.begin(), sigma.begin() + static_cast<std::ptrdiff_t>(sigma.size() / 2),
                      sigma.end());
     bg.noise_floor[c] = 0.5f * sigma[sigma.size() / 2];
@@ -138,6 +145,7 @@ TrackSet track_sequence(std::span<const Camera> cameras, std::size_t frames,
     std::vector<Particles3D> particles;
     std::vector<CorrespondenceStats> cstats;
     std::vector<DetectionStats> dstats;
+    std::unique_ptr<std::atomic<int>[]> cameras_done;  // per frame: camera images found
   };
   Block blocks[2];
   for (Block& k : blocks) {
@@ -145,16 +153,19 @@ TrackSet track_sequence(std::span<const Camera> cameras, std::size_t frames,
     k.particles.resize(kBlock);
     k.cstats.resize(kBlock);
     k.dstats.resize(kBlock * nc);
+    k.cameras_done = std::make_unique<std::atomic<int>[]>(kBlock);
   }
   const double recover_radius =
       std::max(o.tracking.min_search_m, o.tracking.max_acceleration_m_s2 / (o.fps * o.fps));
   // Images to particles: called by every thread of a team, the work shared out by `omp for`.
+  // Whichever thread finds a frame's last camera image matches the frame: no barrier between
+  // detection and matching. Errors are ordered by frame, then camera, then matching.
   const auto detect_and_match = [&](Block& k, FirstError& errors) {
     const int jobs = static_cast<int>(k.n * nc);
 #pragma omp for schedule(dynamic, 1)
     for (int j = 0; j < jobs; ++j) {
       const std::size_t f = static_cast<std::size_t>(j) / nc, c = static_cast<std::size_t>(j) % nc;
-      errors.run(static_cast<std::size_t>(j), [&] {
+      errors.run(f * (nc + 1) + c, [&] {
         thread_local Image s;  // one signal buffer per thread, kept between frames
         if (!bg.take_signal(c, k.first + f, s))
           tracer_signal(read(c, k.first + f), o.detection.tracers, s);
@@ -162,14 +173,12 @@ TrackSet track_sequence(std::span<const Camera> cameras, std::size_t frames,
         k.detections[f * nc + c] =
             detect_particles(s, o.detection, &k.dstats[f * nc + c], bg.noise_floor[c]);
       });
-    }
-    // (the implied barrier: every image of the block is found before any frame is matched)
-#pragma omp for schedule(dynamic, 1)
-    for (int f = 0; f < static_cast<int>(k.n); ++f) {
-      errors.run(static_cast<std::size_t>(jobs + f), [&] {
-        k.particles[f] = correspondence.match(std::span<const Particles2D>(k.detections)
-                                                  .subspan(static_cast<std::size_t>(f) * nc, nc),
-                                              &k.cstats[f]);
+      // acq_rel: the thread that counts the last camera sees the others' detections.
+      if (k.cameras_done[f].fetch_add(1, std::memory_order_acq_rel) + 1 != static_cast<int>(nc))
+        continue;
+      errors.run(f * (nc + 1) + nc, [&] {
+        k.particles[f] = correspondence.match(
+            std::span<const Particles2D>(k.detections).subspan(f * nc, nc), &k.cstats[f]);
       });
     }
   };
@@ -217,6 +226,7 @@ TrackSet track_sequence(std::span<const Camera> cameras, std::size_t frames,
     if (next) {
       next->first = first;
       next->n = std::min(kBlock, frames - first);
+      for (std::size_t f = 0; f < kBlock; ++f) next->cameras_done[f].store(0);
     }
     FirstError errors, track_errors;
 #pragma omp parallel

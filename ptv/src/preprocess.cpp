@@ -1,5 +1,7 @@
 #include "chutelab/ptv/preprocess.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -95,11 +97,16 @@ Image temporal_background(std::span<const Image> signals, BackgroundKind kind) {
   Image bg(first.width(), first.height(), 1, PixelType::f32);
   std::span<float> out = bg.samples<float>();
   const std::size_t n = out.size(), m = signals.size();
+  // Every signal's samples, checked here: nothing inside the parallel loop below may throw.
+  std::vector<const float*> in(m);
+  for (std::size_t k = 0; k < m; ++k) {
+    CHUTELAB_ASSERT(signals[k].samples<float>().size() == n);
+    in[k] = signals[k].samples<float>().data();
+  }
   if (kind == BackgroundKind::minimum) {
-    std::copy_n(first.samples<float>().begin(), n, out.begin());
+    std::copy_n(in[0], n, out.begin());
     for (std::size_t k = 1; k < m; ++k) {
-      const std::span<const float> s = signals[k].samples<float>();
-      for (std::size_t i = 0; i < n; ++i) out[i] = std::min(out[i], s[i]);
+      for (std::size_t i = 0; i < n; ++i) out[i] = std::min(out[i], in[k][i]);
     }
     return bg;
   }
@@ -114,27 +121,28 @@ Image temporal_background(std::span<const Image> signals, BackgroundKind kind) {
   const std::vector<std::pair<std::uint32_t, std::uint32_t>> network =
       batcher_sorting_network(rows);
   const auto tiles = static_cast<std::ptrdiff_t>((n + kTile - 1) / kTile);
-#pragma omp parallel
+  const int threads = omp_get_max_threads();
+  std::vector<float> buffers(static_cast<std::size_t>(threads) * kTile * rows);
+#pragma omp parallel num_threads(threads)
   {
-    std::vector<float> tile(kTile * rows, std::numeric_limits<float>::infinity());
+    float* tile = buffers.data() + static_cast<std::size_t>(omp_get_thread_num()) * kTile * rows;
 #pragma omp for schedule(static)
     for (std::ptrdiff_t t = 0; t < tiles; ++t) {
       const std::size_t t0 = static_cast<std::size_t>(t) * kTile;
       const std::size_t len = std::min(kTile, n - t0);
-      for (std::size_t k = 0; k < m; ++k) {
-        const float* src = signals[k].samples<float>().data() + t0;
-        std::copy(src, src + len, tile.begin() + static_cast<std::ptrdiff_t>(k * kTile));
-      }
+      for (std::size_t k = 0; k < m; ++k) std::copy(in[k] + t0, in[k] + t0 + len, tile + k * kTile);
+      // The padding, every tile: a NaN sample would leave the network's +∞ rows changed.
+      std::fill(tile + m * kTile, tile + rows * kTile, std::numeric_limits<float>::infinity());
       for (const auto& [i, j] : network) {
-        float* a = tile.data() + i * kTile;
-        float* b = tile.data() + j * kTile;
+        float* a = tile + i * kTile;
+        float* b = tile + j * kTile;
         for (std::size_t q = 0; q < kTile; ++q) {
           const float lo = std::min(a[q], b[q]), hi = std::max(a[q], b[q]);
           a[q] = lo;
           b[q] = hi;
         }
       }
-      const float* median = tile.data() + (m / 2) * kTile;
+      const float* median = tile + (m / 2) * kTile;
       std::copy(median, median + len, out.begin() + static_cast<std::ptrdiff_t>(t0));
     }
   }
