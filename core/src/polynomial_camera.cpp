@@ -101,7 +101,12 @@ Eigen::Vector2d PolynomialCamera::project(const Eigen::Vector3d& world,
 
 std::optional<Eigen::Vector3d> PolynomialCamera::point_at_height(const Eigen::Vector2d& pixel,
                                                                  double y) const {
-  Eigen::Vector3d w(model_.centre.x(), y, model_.centre.z());
+  return point_at_height(pixel, y, Eigen::Vector2d(model_.centre.x(), model_.centre.z()));
+}
+
+std::optional<Eigen::Vector3d> PolynomialCamera::point_at_height(
+    const Eigen::Vector2d& pixel, double y, const Eigen::Vector2d& start_xz) const {
+  Eigen::Vector3d w(start_xz.x(), y, start_xz.y());
   constexpr double kConvergedPx = 1e-10;  // far below any image measurement
   Eigen::Matrix<double, 2, 3> j;
   Eigen::Vector2d r = project(w, j) - pixel;

@@ -43,10 +43,43 @@ ImageGrid::ImageGrid(const Particles2D& particles, int width, int height, double
   for (std::size_t i = 0; i < n; ++i) index_[fill[cell[i]]++] = static_cast<std::int32_t>(i);
 }
 
+HeightCrossings::HeightCrossings(const CameraModel& camera, double y)
+    : camera_(&camera),
+      y_(y),
+      nx_(static_cast<int>(std::ceil(camera.width_px() / kCellPx)) + 1),
+      ny_(static_cast<int>(std::ceil(camera.height_px() / kCellPx)) + 1) {
+  xz_.resize(static_cast<std::size_t>(nx_) * ny_);
+  for (int j = 0; j < ny_; ++j) {
+    for (int i = 0; i < nx_; ++i) {
+      const auto w = camera.point_at_height({i * kCellPx, j * kCellPx}, y);
+      xz_[static_cast<std::size_t>(j) * nx_ + i] =
+          w ? Eigen::Vector2d(w->x(), w->z()) : Eigen::Vector2d::Constant(NAN);
+    }
+  }
+}
+
+std::optional<Eigen::Vector3d> HeightCrossings::at(const Eigen::Vector2d& pixel) const {
+  // Bilinear between the four nodes round the pixel; from the volume's centre where one of them
+  // has no crossing or the pixel is off the grid.
+  const double u = pixel.x() / kCellPx, v = pixel.y() / kCellPx;
+  const int i = static_cast<int>(std::floor(u)), j = static_cast<int>(std::floor(v));
+  if (!(i >= 0 && j >= 0 && i + 1 < nx_ && j + 1 < ny_)) return camera_->point_at_height(pixel, y_);
+  const double fu = u - i, fv = v - j;
+  const auto node = [&](int a, int b) { return xz_[static_cast<std::size_t>(b) * nx_ + a]; };
+  const Eigen::Vector2d start = (1 - fv) * ((1 - fu) * node(i, j) + fu * node(i + 1, j)) +
+                                fv * ((1 - fu) * node(i, j + 1) + fu * node(i + 1, j + 1));
+  if (!start.allFinite()) return camera_->point_at_height(pixel, y_);
+  return camera_->point_at_height(pixel, y_, start);
+}
+
 Correspondence::Correspondence(std::vector<const CameraModel*> cameras,
                                CorrespondenceOptions options)
     : cameras_(std::move(cameras)), options_(options) {
   CHUTELAB_ASSERT(cameras_.size() >= 2);
+  for (const CameraModel* c : cameras_) {
+    low_.emplace_back(*c, options_.volume.low_m);
+    high_.emplace_back(*c, options_.volume.high_m);
+  }
 }
 
 namespace {
@@ -67,10 +100,10 @@ struct Curve {
   Eigen::Vector2d box_min, box_max;
 };
 
-bool epipolar_polyline(const CameraModel& from, const Eigen::Vector2d& p, const CameraModel& to,
-                       const HeightRange& range, double band, Curve& c) {
-  const auto low = from.point_at_height(p, range.low_m);
-  const auto high = from.point_at_height(p, range.high_m);
+bool epipolar_polyline(const HeightCrossings& from_low, const HeightCrossings& from_high,
+                       const Eigen::Vector2d& p, const CameraModel& to, double band, Curve& c) {
+  const auto low = from_low.at(p);
+  const auto high = from_high.at(p);
   if (!low || !high) return false;
   c.low = *low;
   c.high = *high;
@@ -142,7 +175,7 @@ Particles3D Correspondence::match(std::span<const Particles2D> images,
     for (std::size_t p = 0; p < images[a].size(); ++p) {
       if (used[a][p]) continue;
       const Eigen::Vector2d pa = images[a].at(p);
-      if (!epipolar_polyline(*cameras_[a], pa, *cameras_[b], o.volume, band, curve)) continue;
+      if (!epipolar_polyline(low_[a], high_[a], pa, *cameras_[b], band, curve)) continue;
       grids[b].for_each_in(
           curve.box_min.x(), curve.box_min.y(), curve.box_max.x(), curve.box_max.y(),
           [&](std::int32_t q) {

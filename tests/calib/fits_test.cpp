@@ -105,6 +105,10 @@ TEST(LineOfSight, PassesThroughTheWorldPointForBothModels) {
       const auto back = m.point_at_height(*pixel, w.y());
       ASSERT_TRUE(back) << enum_to_string(m.kind());
       EXPECT_LT((*back - w).norm(), kLineOfSightM) << enum_to_string(m.kind());
+      // Started near the answer (2 mm off, as a table of crossings would start it), the same.
+      const auto near = m.point_at_height(*pixel, w.y(), {w.x() + 0.002, w.z() - 0.002});
+      ASSERT_TRUE(near) << enum_to_string(m.kind());
+      EXPECT_LT((*near - w).norm(), kLineOfSightM) << enum_to_string(m.kind());
       if (m.kind() == CameraModelKind::pinhole) {
         const auto ray = m.line_of_sight(*pixel, {});
         ASSERT_TRUE(ray);

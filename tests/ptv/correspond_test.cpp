@@ -5,6 +5,7 @@
 
 #include <random>
 
+#include "chutelab/calib/polynomial_fit.hpp"
 #include "chutelab/core/triangulation.hpp"
 #include "chutelab/ptv/correspond.hpp"
 #include "rig_cameras.hpp"
@@ -35,6 +36,43 @@ class RigMatch : public ::testing::Test {
   std::vector<CameraModel> models_;
   std::vector<const CameraModel*> cams_;
 };
+
+// The table's starts change where Newton begins, not where it ends: for a polynomial fitted to
+// a rig camera, every pixel's crossing of the volume's heights is the one found from the
+// volume's centre, on the grid, between its nodes, at the image's edges and off it.
+TEST(HeightCrossings, SameCrossingsAsFromTheVolumesCentre) {
+  const CameraModel& pinhole = testing::rig_camera_models()[0];
+  std::vector<Eigen::Vector3d> world;
+  std::vector<Eigen::Vector2d> pixels;
+  for (double y : {0.0, 0.003, 0.006, 0.009})
+    for (double x = -0.035; x <= 0.035; x += 0.007)
+      for (double z = 0.0; z <= 0.4; z += 0.01) {
+        const auto p = pinhole.project({x, y, z});
+        if (p && pinhole.in_image(*p)) {
+          world.emplace_back(x, y, z);
+          pixels.push_back(*p);
+        }
+      }
+  calib::PolynomialFitOptions fo;
+  fo.height_order = 2;
+  const calib::PolynomialFit fit = calib::fit_polynomial(world, pixels, 1024, 128, fo);
+  ASSERT_TRUE(fit.camera) << fit.problem;
+  const CameraModel model(*fit.camera);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-2.0, 1026.0), v(-2.0, 130.0);
+  for (double y : {0.0, 0.009}) {
+    const HeightCrossings table(model, y);
+    for (int k = 0; k < 500; ++k) {
+      const Eigen::Vector2d pixel =
+          k < 4 ? Eigen::Vector2d(16.0 * k, 32.0) : Eigen::Vector2d(u(rng), v(rng));
+      const auto fast = table.at(pixel), slow = model.point_at_height(pixel, y);
+      ASSERT_EQ(fast.has_value(), slow.has_value()) << pixel.transpose();
+      if (fast) {
+        EXPECT_LT((*fast - *slow).norm(), 1e-9) << pixel.transpose();
+      }
+    }
+  }
+}
 
 // 400 tracers over the chute at the bed's heights, images exact to float precision: every one
 // found, at its position, none invented.

@@ -53,6 +53,10 @@ class PolynomialCamera {
   // the centre of the calibrated volume so the result does not depend on any earlier call.
   // Nothing if it does not converge (a pixel the model does not map, or outside its range).
   std::optional<Eigen::Vector3d> point_at_height(const Eigen::Vector2d& pixel, double y) const;
+  // The same, Newton started at (x, z) = start_xz: from a point near the answer (one
+  // interpolated from a table of answers) it takes two iterations where the centre takes five.
+  std::optional<Eigen::Vector3d> point_at_height(const Eigen::Vector2d& pixel, double y,
+                                                 const Eigen::Vector2d& start_xz) const;
 
  private:
   PolynomialCameraModel model_;

@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -60,6 +61,22 @@ struct CorrespondenceStats {
   std::size_t ambiguous = 0;   // sets refused because another was as good
 };
 
+// Where the lines of sight of one camera cross one height, on a grid of pixels: starting
+// points for point_at_height, whose Newton iteration from the volume's centre was most of the
+// matching time.
+class HeightCrossings {
+ public:
+  HeightCrossings(const CameraModel& camera, double y);
+  std::optional<Eigen::Vector3d> at(const Eigen::Vector2d& pixel) const;
+
+ private:
+  static constexpr double kCellPx = 16.0;
+  const CameraModel* camera_;
+  double y_;
+  int nx_ = 0, ny_ = 0;
+  std::vector<Eigen::Vector2d> xz_;  // per node; NaN where the model has no crossing
+};
+
 class Correspondence {
  public:
   Correspondence(std::vector<const CameraModel*> cameras, CorrespondenceOptions options);
@@ -73,6 +90,7 @@ class Correspondence {
  private:
   std::vector<const CameraModel*> cameras_;
   CorrespondenceOptions options_;
+  std::vector<HeightCrossings> low_, high_;  // per camera: the volume's lowest, highest height
 };
 
 template <class F>
