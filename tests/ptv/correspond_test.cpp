@@ -41,7 +41,7 @@ class RigMatch : public ::testing::Test {
 // a rig camera, every pixel's crossing of the volume's heights is the one found from the
 // volume's centre, on the grid, between its nodes, at the image's edges and off it.
 TEST(HeightCrossings, SameCrossingsAsFromTheVolumesCentre) {
-  const CameraModel& pinhole = testing::rig_camera_models()[0];
+  const CameraModel pinhole = testing::rig_camera_models()[0];  // a copy: the vector is a temporary
   std::vector<Eigen::Vector3d> world;
   std::vector<Eigen::Vector2d> pixels;
   for (double y : {0.0, 0.003, 0.006, 0.009})
