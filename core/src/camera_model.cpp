@@ -48,12 +48,6 @@ std::optional<Eigen::Vector2d> CameraModel::project(const Eigen::Vector3d& world
   return p;
 }
 
-std::optional<Eigen::Vector3d> CameraModel::point_at_height(const Eigen::Vector2d& pixel, double y,
-                                                            const Eigen::Vector2d& start_xz) const {
-  if (const PolynomialCamera* c = polynomial()) return c->point_at_height(pixel, y, start_xz);
-  return point_at_height(pixel, y);
-}
-
 std::optional<Eigen::Vector3d> CameraModel::point_at_height(const Eigen::Vector2d& pixel,
                                                             double y) const {
   if (const PolynomialCamera* c = polynomial()) return c->point_at_height(pixel, y);

@@ -81,10 +81,14 @@ std::optional<Triangulated> refine_triangulation(std::span<const CameraModel* co
     if (!normal_equations(cameras, pixels, trial, at_trial)) break;
     const double trial_rms = rms_of(at_trial);
     if (!(trial_rms < rms)) break;
+    // |J·step|² summed over the cameras: how far the step moved the images. Once that is below
+    // 10⁻⁴ px, Gauss–Newton's quadratic convergence leaves the next step ~10⁻⁸ px: done, in
+    // pixels rather than metres, so the test holds at any scale of the scene.
+    const double moved_px2 = step.dot(at_x.jtj * step);
     x = trial;
     std::swap(at_x, at_trial);
-    // A nanometre step, or no gain left: the rest is rounding.
-    const bool converged = rms - trial_rms < 1e-12 || step.norm() < 1e-9;
+    const bool converged =
+        rms - trial_rms < 1e-12 || moved_px2 < 1e-8 * static_cast<double>(cameras.size());
     rms = trial_rms;
     if (converged) break;
   }

@@ -59,8 +59,8 @@ HeightCrossings::HeightCrossings(const CameraModel& camera, double y)
 }
 
 std::optional<Eigen::Vector3d> HeightCrossings::at(const Eigen::Vector2d& pixel) const {
-  // Bilinear between the four nodes round the pixel; from the volume's centre where one of them
-  // has no crossing or the pixel is off the grid.
+  // Bilinear between the four nodes round the pixel; Newton from the volume's centre where one
+  // of them has no crossing or the pixel is off the grid.
   const double u = pixel.x() / kCellPx, v = pixel.y() / kCellPx;
   const int i = static_cast<int>(std::floor(u)), j = static_cast<int>(std::floor(v));
   if (!(i >= 0 && j >= 0 && i + 1 < nx_ && j + 1 < ny_)) return camera_->point_at_height(pixel, y_);
@@ -69,7 +69,7 @@ std::optional<Eigen::Vector3d> HeightCrossings::at(const Eigen::Vector2d& pixel)
   const Eigen::Vector2d start = (1 - fv) * ((1 - fu) * node(i, j) + fu * node(i + 1, j)) +
                                 fv * ((1 - fu) * node(i, j + 1) + fu * node(i + 1, j + 1));
   if (!start.allFinite()) return camera_->point_at_height(pixel, y_);
-  return camera_->point_at_height(pixel, y_, start);
+  return Eigen::Vector3d(start.x(), y_, start.y());
 }
 
 Correspondence::Correspondence(std::vector<const CameraModel*> cameras,

@@ -71,6 +71,21 @@ Eigen::Vector2d gaussian3_centre(const Image& signal, int px, int py) {
 
 namespace {
 
+// exp(−(i − c)²/2s²) for i = 0 … n − 1, by the recurrence e(i ± 1) = e(i)·r(i), r(i ± 1) =
+// r(i)·exp(−1/s²), outward from the pixel nearest c: four exponentials instead of n. Outward the
+// values only shrink, so one that underflows to zero is zero in truth too.
+void gaussian_profile(double c, double s, int n, double* out) {
+  const double inv = 1.0 / (s * s), step = std::exp(-inv);
+  const int i0 = std::clamp(static_cast<int>(std::lround(c)), 0, n - 1);
+  const double d = i0 - c;
+  out[i0] = std::exp(-0.5 * d * d * inv);
+  double e = out[i0], r = std::exp(-(d + 0.5) * inv);  // e(i0 + 1)/e(i0)
+  for (int i = i0 + 1; i < n; ++i, r *= step) out[i] = e *= r;
+  e = out[i0];
+  r = std::exp((d - 0.5) * inv);  // e(i0 − 1)/e(i0)
+  for (int i = i0 - 1; i >= 0; --i, r *= step) out[i] = e *= r;
+}
+
 // The fit for K images: fixed sizes, so the per-pixel normal equations unroll.
 template <int K>
 bool fit_mixture(const Image& signal, int x0, int y0, int x1, int y1, MixtureFit& fit) {
@@ -81,70 +96,70 @@ bool fit_mixture(const Image& signal, int x0, int y0, int x1, int y1, MixtureFit
   for (int j = 0; j < K; ++j)
     p.template segment<3>(3 * j) << fit.centres[j].x(), fit.centres[j].y(), fit.amplitudes[j];
   p[np - 1] = fit.sigma_px;
-  // Cost, and (if asked) the normal equations JᵀJ, Jᵀr accumulated pixel by pixel: no m × np
-  // Jacobian is stored. A round Gaussian is separable, exp(−r²/2s²) = ex(x)·ey(y), so each
-  // component needs one exponential per column and per row of the box, not one per pixel.
-  const int bw = x1 - x0 + 1, bh = y1 - y0 + 1;
+  // Cost, and (if asked) the normal equations JᵀJ, Jᵀr. A round Gaussian is separable,
+  // exp(−r²/2s²) = ex(x)·ey(y), so each component needs one exponential per column and per row
+  // of the box, not one per pixel. The Jacobian is stored a parameter per row, so each entry of
+  // JᵀJ is one contiguous dot product over the box's pixels, which vectorises; accumulating
+  // them pixel by pixel made every entry a load, an add and a store per pixel.
+  const int bw = x1 - x0 + 1, bh = y1 - y0 + 1, m = bw * bh;
   const float* pixels = signal.samples<float>().data();  // raw: at() checks the type each call
   const std::ptrdiff_t stride = signal.width();
-  thread_local std::vector<double> ex, ey;
+  thread_local std::vector<double> ex, ey, jac, res;
   ex.resize(static_cast<std::size_t>(K * bw));
   ey.resize(static_cast<std::size_t>(K * bh));
+  jac.resize(static_cast<std::size_t>(np * m));
+  res.resize(static_cast<std::size_t>(m));
+  const auto row = [&](int u) {
+    return Eigen::Map<const Eigen::VectorXd>(jac.data() + static_cast<std::ptrdiff_t>(u) * m, m);
+  };
   Vec grad;
   Mat jtj;
   const auto evaluate = [&](const Vec& q, bool normal) {
     const double s = q[np - 1], inv = 1.0 / (s * s);
     for (int j = 0; j < K; ++j) {
-      for (int i = 0; i < bw; ++i) {
-        const double d = x0 + i - q[3 * j];
-        ex[j * bw + i] = std::exp(-0.5 * d * d * inv);
-      }
-      for (int i = 0; i < bh; ++i) {
-        const double d = y0 + i - q[3 * j + 1];
-        ey[j * bh + i] = std::exp(-0.5 * d * d * inv);
-      }
+      gaussian_profile(q[3 * j] - x0, s, bw, ex.data() + j * bw);
+      gaussian_profile(q[3 * j + 1] - y0, s, bh, ey.data() + j * bh);
     }
-    if (normal) {
-      jtj.setZero();
-      grad.setZero();
-    }
+    double* const jw = jac.data();
     double cost = 0.0;
+    int i = 0;
     for (int y = y0; y <= y1; ++y) {
-      for (int x = x0; x <= x1; ++x) {
-        double model = 0.0;
-        Vec g;
-        g[np - 1] = 0.0;
+      for (int x = x0; x <= x1; ++x, ++i) {
+        double model = 0.0, ds = 0.0;
         for (int j = 0; j < K; ++j) {
           const double a = q[3 * j + 2];
           const double e = ex[j * bw + (x - x0)] * ey[j * bh + (y - y0)];
           model += a * e;
           if (normal) {
             const double dx = x - q[3 * j], dy = y - q[3 * j + 1], ae = a * e * inv;
-            g[3 * j] = ae * dx;
-            g[3 * j + 1] = ae * dy;
-            g[3 * j + 2] = e;
-            g[np - 1] += ae * (dx * dx + dy * dy) / s;
+            jw[(3 * j) * m + i] = ae * dx;
+            jw[(3 * j + 1) * m + i] = ae * dy;
+            jw[(3 * j + 2) * m + i] = e;
+            ds += ae * (dx * dx + dy * dy) / s;
           }
         }
         const double r = model - pixels[static_cast<std::ptrdiff_t>(y) * stride + x];
         cost += r * r;
         if (normal) {
-          grad += r * g;
-          // The lower triangle, a column at a time (contiguous); mirrored once at the end.
-          for (int v = 0; v < np; ++v) {
-            for (int u = v; u < np; ++u) jtj(u, v) += g[u] * g[v];
-          }
+          jw[(np - 1) * m + i] = ds;
+          res[i] = r;
         }
       }
     }
-    if (normal) jtj.template triangularView<Eigen::StrictlyUpper>() = jtj.transpose();
+    if (normal) {
+      const Eigen::Map<const Eigen::VectorXd> r(res.data(), m);
+      for (int v = 0; v < np; ++v) {
+        grad[v] = row(v).dot(r);
+        for (int u = v; u < np; ++u) jtj(u, v) = jtj(v, u) = row(u).dot(row(v));
+      }
+    }
     return cost;
   };
   double cost = evaluate(p, true), lambda = 1e-3;
   for (int it = 0; it < 20; ++it) {
     Mat d = jtj;
     d.diagonal() += lambda * (jtj.diagonal().array() + 1e-9).matrix();
-    const Vec step = d.ldlt().solve(-grad);
+    const Vec step = d.llt().solve(-grad);  // JᵀJ + λ·diag is positive definite
     const Vec q = p + step;
     if (!(q[np - 1] > 0.3 && q[np - 1] < 5.0)) {
       lambda *= 10.0;

@@ -79,6 +79,23 @@ TEST(PolynomialCamera, JacobianMatchesFiniteDifferences) {
   }
 }
 
+// The projection evaluates the terms in a fixed, unrolled order; the fit's design-matrix row
+// (basis) evaluates them from the term list. Both orders give the same pixel to rounding.
+TEST(PolynomialCamera, ProjectionIsTheCoefficientsTimesTheBasis) {
+  for (int order : {2, 3}) {
+    const PolynomialCamera cam = fitted_polynomial(rig_camera(0.2, 0.48, -0.03), order);
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> x(-0.04, 0.04), y(-0.005, 0.06), z(0.0, 1.0);
+    for (int k = 0; k < 50; ++k) {
+      const Eigen::Vector3d w(x(rng), y(rng), z(rng));
+      const Eigen::Vector2d reference = cam.model().coefficients * cam.basis(w);
+      EXPECT_LT((cam.project(w) - reference).norm(), 1e-9) << order;
+      Eigen::Matrix<double, 2, 3> j;
+      EXPECT_LT((cam.project(w, j) - reference).norm(), 1e-9) << order;
+    }
+  }
+}
+
 TEST(PolynomialCamera, FitsAPinholeCameraOverTheVolume) {
   // A 3rd-order polynomial represents the rig's lens and perspective well inside the volume it
   // was fitted on (the thesis' premise, §4.3).
@@ -105,10 +122,12 @@ TEST(LineOfSight, PassesThroughTheWorldPointForBothModels) {
       const auto back = m.point_at_height(*pixel, w.y());
       ASSERT_TRUE(back) << enum_to_string(m.kind());
       EXPECT_LT((*back - w).norm(), kLineOfSightM) << enum_to_string(m.kind());
-      // Started near the answer (2 mm off, as a table of crossings would start it), the same.
-      const auto near = m.point_at_height(*pixel, w.y(), {w.x() + 0.002, w.z() - 0.002});
-      ASSERT_TRUE(near) << enum_to_string(m.kind());
-      EXPECT_LT((*near - w).norm(), kLineOfSightM) << enum_to_string(m.kind());
+      // The polynomial's Newton iteration started near the answer (2 mm off): the same.
+      if (const PolynomialCamera* poly = m.polynomial()) {
+        const auto near = poly->point_at_height(*pixel, w.y(), {w.x() + 0.002, w.z() - 0.002});
+        ASSERT_TRUE(near);
+        EXPECT_LT((*near - w).norm(), kLineOfSightM);
+      }
       if (m.kind() == CameraModelKind::pinhole) {
         const auto ray = m.line_of_sight(*pixel, {});
         ASSERT_TRUE(ray);

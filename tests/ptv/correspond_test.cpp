@@ -37,10 +37,12 @@ class RigMatch : public ::testing::Test {
   std::vector<const CameraModel*> cams_;
 };
 
-// The table's starts change where Newton begins, not where it ends: for a polynomial fitted to
-// a rig camera, every pixel's crossing of the volume's heights is the one found from the
-// volume's centre, on the grid, between its nodes, at the image's edges and off it.
-TEST(HeightCrossings, SameCrossingsAsFromTheVolumesCentre) {
+// The table interpolates each camera's crossings of a height between nodes 8 px apart. For a
+// polynomial fitted to a rig camera, the crossing it gives for any pixel images within
+// 0.005 px of that pixel (the bilinear error, h²/8 × the map's curvature: about 0.002 px here,
+// and 0.009 px with 16 px cells), a seventh of the centres' own noise; at a node, and off the
+// grid where Newton's method takes over, it is the crossing found from the volume's centre.
+TEST(HeightCrossings, InterpolatedCrossingsImageWithinAFewThousandthsOfAPixel) {
   const CameraModel pinhole = testing::rig_camera_models()[0];  // a copy: the vector is a temporary
   std::vector<Eigen::Vector3d> world;
   std::vector<Eigen::Vector2d> pixels;
@@ -62,15 +64,25 @@ TEST(HeightCrossings, SameCrossingsAsFromTheVolumesCentre) {
   std::uniform_real_distribution<double> u(-2.0, 1026.0), v(-2.0, 130.0);
   for (double y : {0.0, 0.009}) {
     const HeightCrossings table(model, y);
-    for (int k = 0; k < 500; ++k) {
+    int interpolated = 0;
+    for (int k = 0; k < 1000; ++k) {
+      const bool node = k < 4;
       const Eigen::Vector2d pixel =
-          k < 4 ? Eigen::Vector2d(16.0 * k, 32.0) : Eigen::Vector2d(u(rng), v(rng));
+          node ? Eigen::Vector2d(8.0 * k, 32.0) : Eigen::Vector2d(u(rng), v(rng));
       const auto fast = table.at(pixel), slow = model.point_at_height(pixel, y);
       ASSERT_EQ(fast.has_value(), slow.has_value()) << pixel.transpose();
-      if (fast) {
+      if (!fast) continue;
+      EXPECT_DOUBLE_EQ(fast->y(), y);
+      const bool off_grid =
+          pixel.x() < 0.0 || pixel.y() < 0.0 || pixel.x() >= 1024.0 || pixel.y() >= 128.0;
+      if (node || off_grid) {
         EXPECT_LT((*fast - *slow).norm(), 1e-9) << pixel.transpose();
+      } else {
+        ++interpolated;
+        EXPECT_LT((*model.project(*fast) - pixel).norm(), 0.005) << pixel.transpose();
       }
     }
+    EXPECT_GT(interpolated, 900);
   }
 }
 

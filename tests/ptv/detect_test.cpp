@@ -89,6 +89,42 @@ TEST(Detect, OverlappingImagesAreSplit) {
   }
 }
 
+// The mixture's own model, sampled without noise: 1–4 round Gaussians of a shared width, the
+// fit started 0.3 px and 20 % off, ends on the true centres, amplitudes and width. The box is
+// wider than the images so that each Gaussian's tails, down to 10⁻¹⁷ of its peak, enter the fit.
+TEST(Detect, MixtureFitEndsOnExactGaussians) {
+  const int w = 40, h = 24;
+  const std::vector<Eigen::Vector2d> centres = {
+      {12.3, 10.6}, {15.1, 12.2}, {13.4, 14.4}, {16.7, 9.3}};
+  const std::vector<double> amplitudes = {180.0, 120.0, 150.0, 90.0};
+  const double sigma = 0.9;
+  for (std::size_t k = 1; k <= centres.size(); ++k) {
+    Image im(w, h, 1, PixelType::f32);
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        double v = 0.0;
+        for (std::size_t j = 0; j < k; ++j)
+          v += amplitudes[j] *
+               std::exp(-(Eigen::Vector2d(x, y) - centres[j]).squaredNorm() / (2 * sigma * sigma));
+        im.at<float>(x, y) = static_cast<float>(v);
+      }
+    }
+    MixtureFit fit;
+    for (std::size_t j = 0; j < k; ++j) {
+      fit.centres.push_back(centres[j] + Eigen::Vector2d(0.3, -0.2));
+      fit.amplitudes.push_back(0.8 * amplitudes[j]);
+    }
+    fit.sigma_px = 0.8 * sigma;
+    ASSERT_TRUE(fit_gaussian_mixture(im, 2, 1, 36, 22, fit)) << k;
+    for (std::size_t j = 0; j < k; ++j) {
+      // The fit stops once no centre moves by 0.01 px; Gauss–Newton's last step is far smaller.
+      EXPECT_LT((fit.centres[j] - centres[j]).norm(), 0.01) << k << " " << j;
+      EXPECT_NEAR(fit.amplitudes[j], amplitudes[j], 0.01 * amplitudes[j]) << k << " " << j;
+    }
+    EXPECT_NEAR(fit.sigma_px, sigma, 0.01) << k;
+  }
+}
+
 // A noise ripple on one image's flank is no second particle: maxima without a dip are merged.
 TEST(Detect, NoiseOnAFlankIsNotSplit) {
   const int w = 32, h = 32;

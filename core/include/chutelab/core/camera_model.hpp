@@ -56,10 +56,6 @@ class CameraModel {
                                          Eigen::Matrix<double, 2, 3>& jacobian) const;
   // The world point at height y on the pixel's line of sight.
   std::optional<Eigen::Vector3d> point_at_height(const Eigen::Vector2d& pixel, double y) const;
-  // The same with a start (x, z) near the answer for the polynomial's Newton iteration (the
-  // pinhole's answer is exact and needs none).
-  std::optional<Eigen::Vector3d> point_at_height(const Eigen::Vector2d& pixel, double y,
-                                                 const Eigen::Vector2d& start_xz) const;
   // A straight line of sight: the pinhole's exact ray (from the camera centre), or the
   // polynomial's chord from `range.high_m` to `range.low_m`. Direction unit, away from the camera.
   std::optional<Ray> line_of_sight(const Eigen::Vector2d& pixel, const HeightRange& range) const;

@@ -53,14 +53,21 @@ class PolynomialCamera {
   // the centre of the calibrated volume so the result does not depend on any earlier call.
   // Nothing if it does not converge (a pixel the model does not map, or outside its range).
   std::optional<Eigen::Vector3d> point_at_height(const Eigen::Vector2d& pixel, double y) const;
-  // The same, Newton started at (x, z) = start_xz: from a point near the answer (one
-  // interpolated from a table of answers) it takes two iterations where the centre takes five.
+  // The same, Newton started at (x, z) = start_xz: from a point near the answer it takes two
+  // iterations where the centre takes five.
   std::optional<Eigen::Vector3d> point_at_height(const Eigen::Vector2d& pixel, double y,
                                                  const Eigen::Vector2d& start_xz) const;
+
+  // The 20 terms of height order 3, the order soloff_terms(3) stores them in.
+  static constexpr int kMaxTerms = 20;
 
  private:
   PolynomialCameraModel model_;
   std::vector<Monomial> terms_;
+  // The coefficients over the 20 terms of order 3 (y³'s zero at order 2), the numbers a
+  // projection needs in one place: it is the inner step of triangulation and correspondence.
+  std::array<double, kMaxTerms> u_coefficients_{}, v_coefficients_{};
+  Eigen::Vector3d inverse_scale_;  // a product where a projection would divide
 };
 
 }  // namespace chutelab

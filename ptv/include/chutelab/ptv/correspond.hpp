@@ -61,16 +61,19 @@ struct CorrespondenceStats {
   std::size_t ambiguous = 0;   // sets refused because another was as good
 };
 
-// Where the lines of sight of one camera cross one height, on a grid of pixels: starting
-// points for point_at_height, whose Newton iteration from the volume's centre was most of the
-// matching time.
+// Where the lines of sight of one camera cross one height, on a grid of pixels 8 px apart,
+// interpolated bilinearly in between: the crossing's image is then within a few thousandths of
+// a pixel of the pixel asked for (a tiny part of the epipolar band, and the triangulation that
+// follows starts from it rather than ending there). point_at_height's Newton iteration per
+// image was most of the matching time.
 class HeightCrossings {
  public:
   HeightCrossings(const CameraModel& camera, double y);
+  // Off the grid, or next to a node the model does not map, by Newton from the volume's centre.
   std::optional<Eigen::Vector3d> at(const Eigen::Vector2d& pixel) const;
 
  private:
-  static constexpr double kCellPx = 16.0;
+  static constexpr double kCellPx = 8.0;
   const CameraModel* camera_;
   double y_;
   int nx_ = 0, ny_ = 0;
