@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <memory>
+#include <mutex>
 #include <opencv2/core/utility.hpp>
 
 #include "chutelab/core/parallel.hpp"
@@ -51,16 +52,19 @@ struct Backgrounds {
   // comes (they are in memory at once anyway): a short sequence would otherwise decode a third
   // of its frames twice.
   std::vector<std::size_t> sample;
-  std::vector<std::vector<Image>> signals;
+  std::vector<SignalStack> signals;  // per camera, one frame per sample
 
-  // The stored signal of (camera, frame), moved out; false if the frame was not sampled.
-  bool take_signal(std::size_t camera, std::size_t frame, Image& out) {
+  // The stored signal of (camera, frame), copied into `out`; false if the frame was not sampled.
+  bool take_signal(std::size_t camera, std::size_t frame, Image& out) const {
     const auto it = std::lower_bound(sample.begin(), sample.end(), frame);
     if (it == sample.end() || *it != frame) return false;
-    Image& stored = signals[camera][static_cast<std::size_t>(it - sample.begin())];
-    if (stored.empty()) return false;
-    out = std::move(stored);
-    stored = Image();
+    const SignalStack& stack = signals[camera];
+    if (out.width() != stack.width() || out.height() != stack.height() || out.channels() != 1 ||
+        out.type() != PixelType::f32)
+      out = Image(stack.width(), stack.height(), 1, PixelType::f32);
+    const std::span<const float> stored =
+        stack.frame(static_cast<std::size_t>(it - sample.begin()));
+    std::copy(stored.begin(), stored.end(), out.samples<float>().begin());
     return true;
   }
 };
@@ -72,16 +76,25 @@ Backgrounds backgrounds(std::size_t cams, std::size_t frames, const FrameReader&
                  background_sample(frames, o.background_frames),
                  {}};
   const std::vector<std::size_t>& sample = bg.sample;
-  bg.signals.assign(cams, std::vector<Image>(sample.size()));
-  std::vector<std::vector<Image>>& signals = bg.signals;
+  bg.signals.resize(cams);
+  std::vector<SignalStack>& signals = bg.signals;
+  // Each camera's stack is made by whichever thread first decodes one of its frames.
+  const std::unique_ptr<std::once_flag[]> sized = std::make_unique<std::once_flag[]>(cams);
   FirstError errors;
   const int jobs = static_cast<int>(cams * sample.size());
 #pragma omp parallel for schedule(dynamic, 1)
   for (int j = 0; j < jobs; ++j) {
     const std::size_t c = static_cast<std::size_t>(j) / sample.size(),
                       k = static_cast<std::size_t>(j) % sample.size();
-    errors.run(static_cast<std::size_t>(j),
-               [&] { signals[c][k] = tracer_signal(read(c, sample[k]), o.tracers); });
+    errors.run(static_cast<std::size_t>(j), [&] {
+      const Image frame = read(c, sample[k]);
+      std::call_once(sized[c], [&] {
+        signals[c] = SignalStack(frame.width(), frame.height(), sample.size());
+      });
+      // A camera's sequence has one size (ImageSequence::read checks every frame).
+      CHUTELAB_ASSERT(frame.width() == signals[c].width() && frame.height() == signals[c].height());
+      tracer_signal(frame, o.tracers, signals[c].frame(k));
+    });
   }
   errors.rethrow();
   BackgroundKind kind = o.background;
@@ -92,14 +105,15 @@ Backgrounds backgrounds(std::size_t cams, std::size_t frames, const FrameReader&
   for (std::size_t c = 0; c < cams; ++c) {
     bg.image[c] = temporal_background(signals[c], kind);
     // The noise of a typical frame, from up to eight of the sample, flattened as every frame.
-    const std::size_t step = std::max<std::size_t>(1, signals[c].size() / 8);
-    std::vector<float> sigma((signals[c].size() + step - 1) / step);
+    const std::size_t step = std::max<std::size_t>(1, sample.size() / 8);
+    std::vector<float> sigma((sample.size() + step - 1) / step);
     if (sigma.empty()) continue;  // no frames
     FirstError sigma_errors;
 #pragma omp parallel for schedule(dynamic, 1)
     for (int i = 0; i < static_cast<int>(sigma.size()); ++i) {
       sigma_errors.run(static_cast<std::size_t>(i), [&] {
-        Image s = signals[c][static_cast<std::size_t>(i) * step];
+        Image s;
+        bg.take_signal(c, sample[static_cast<std::size_t>(i) * step], s);
         flatten_signal(s, bg.image[c], o.highpass_block_px);
         sigma[static_cast<std::size_t>(i)] = robust_noise_sigma(s);
       });

@@ -1,13 +1,17 @@
 #include "chutelab/ptv/preprocess.hpp"
 
 #include <omp.h>
+#include <sys/mman.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <new>
 #include <opencv2/imgproc.hpp>
 #include <utility>
+
+#include "chutelab/core/error.hpp"
 
 namespace chutelab::ptv {
 
@@ -53,22 +57,52 @@ Image tracer_signal(const Image& frame, TracerKind kind) {
 }
 
 void tracer_signal(const Image& frame, TracerKind kind, Image& out) {
-  CHUTELAB_ASSERT(kind != TracerKind::automatic);
-  CHUTELAB_ASSERT(kind != TracerKind::blue || frame.channels() == 3);
   if (out.width() != frame.width() || out.height() != frame.height() || out.channels() != 1 ||
       out.type() != PixelType::f32)
     out = Image(frame.width(), frame.height(), 1, PixelType::f32);
+  tracer_signal(frame, kind, out.samples<float>());
+}
+
+void tracer_signal(const Image& frame, TracerKind kind, std::span<float> out) {
+  CHUTELAB_ASSERT(kind != TracerKind::automatic);
+  CHUTELAB_ASSERT(kind != TracerKind::blue || frame.channels() == 3);
+  CHUTELAB_ASSERT(out.size() == static_cast<std::size_t>(frame.width()) *
+                                    static_cast<std::size_t>(frame.height()));
   switch (frame.type()) {
     case PixelType::u8:
-      combine<std::uint8_t>(frame, kind, out.samples<float>());
+      combine<std::uint8_t>(frame, kind, out);
       break;
     case PixelType::u16:
-      combine<std::uint16_t>(frame, kind, out.samples<float>());
+      combine<std::uint16_t>(frame, kind, out);
       break;
     case PixelType::f32:
-      combine<float>(frame, kind, out.samples<float>());
+      combine<float>(frame, kind, out);
       break;
   }
+}
+
+SignalStack::SignalStack(int width, int height, std::size_t frames)
+    : width_(width), height_(height), frames_(frames) {
+  CHUTELAB_ASSERT(width >= 0 && height >= 0);
+  // A whole number of 2 MB pages, aligned to one, so the kernel may back it with large pages.
+  constexpr std::size_t kLargePage = std::size_t{2} << 20;
+  const std::size_t bytes =
+      static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * frames * sizeof(float);
+  const std::size_t rounded =
+      std::max<std::size_t>(1, (bytes + kLargePage - 1) / kLargePage) * kLargePage;
+  data_.reset(static_cast<float*>(std::aligned_alloc(kLargePage, rounded)));
+  if (!data_) throw std::bad_alloc();
+  madvise(data_.get(), rounded, MADV_HUGEPAGE);  // advice only: without it, small pages
+}
+
+std::span<float> SignalStack::frame(std::size_t k) {
+  CHUTELAB_ASSERT(k < frames_);
+  const std::size_t n = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
+  return {data_.get() + k * n, n};
+}
+
+std::span<const float> SignalStack::frame(std::size_t k) const {
+  return const_cast<SignalStack*>(this)->frame(k);
 }
 
 std::vector<std::pair<std::uint32_t, std::uint32_t>> batcher_sorting_network(std::size_t n) {
@@ -91,18 +125,13 @@ std::vector<std::pair<std::uint32_t, std::uint32_t>> batcher_sorting_network(std
   return out;
 }
 
-Image temporal_background(std::span<const Image> signals, BackgroundKind kind) {
-  if (kind == BackgroundKind::off || signals.empty()) return {};
-  const Image& first = signals.front();
-  Image bg(first.width(), first.height(), 1, PixelType::f32);
+namespace {
+
+// The background of frames given as m pointers to n samples each.
+Image background_of(std::span<const float* const> in, int width, int height, BackgroundKind kind) {
+  Image bg(width, height, 1, PixelType::f32);
   std::span<float> out = bg.samples<float>();
-  const std::size_t n = out.size(), m = signals.size();
-  // Every signal's samples, checked here: nothing inside the parallel loop below may throw.
-  std::vector<const float*> in(m);
-  for (std::size_t k = 0; k < m; ++k) {
-    CHUTELAB_ASSERT(signals[k].samples<float>().size() == n);
-    in[k] = signals[k].samples<float>().data();
-  }
+  const std::size_t n = out.size(), m = in.size();
   if (kind == BackgroundKind::minimum) {
     std::copy_n(in[0], n, out.begin());
     for (std::size_t k = 1; k < m; ++k) {
@@ -147,6 +176,27 @@ Image temporal_background(std::span<const Image> signals, BackgroundKind kind) {
     }
   }
   return bg;
+}
+
+}  // namespace
+
+Image temporal_background(std::span<const Image> signals, BackgroundKind kind) {
+  if (kind == BackgroundKind::off || signals.empty()) return {};
+  const Image& first = signals.front();
+  // Every signal's samples, checked here: nothing inside the parallel loop may throw.
+  std::vector<const float*> in(signals.size());
+  for (std::size_t k = 0; k < signals.size(); ++k) {
+    CHUTELAB_ASSERT(signals[k].samples<float>().size() == first.sample_count());
+    in[k] = signals[k].samples<float>().data();
+  }
+  return background_of(in, first.width(), first.height(), kind);
+}
+
+Image temporal_background(const SignalStack& signals, BackgroundKind kind) {
+  if (kind == BackgroundKind::off || signals.frames() == 0) return {};
+  std::vector<const float*> in(signals.frames());
+  for (std::size_t k = 0; k < in.size(); ++k) in[k] = signals.frame(k).data();
+  return background_of(in, signals.width(), signals.height(), kind);
 }
 
 void flatten_signal(Image& signal, const Image& background, int highpass_block_px) {

@@ -179,6 +179,31 @@ TEST(Preprocess, MedianBackgroundRemovesWhatDoesNotMove) {
   EXPECT_EQ(background_sample(3, 64), (std::vector<std::size_t>{0, 1, 2}));
 }
 
+// The sampled frames held in one block (SignalStack, as the pipeline holds them): each frame
+// its own stretch of the block, and the same background as from separate images, to the bit.
+TEST(Preprocess, SignalStackHoldsFramesApartAndGivesTheSameBackground) {
+  const int w = 37, h = 11, n = 13;  // not a multiple of the median's 128-pixel tiles
+  SignalStack stack(w, h, n);
+  std::vector<Image> frames;
+  std::mt19937 rng(4);
+  std::uniform_int_distribution<int> level(0, 255);
+  for (int k = 0; k < n; ++k) {
+    Image rgb(w, h, 3, PixelType::u8);
+    for (std::uint8_t& v : rgb.samples<std::uint8_t>()) v = static_cast<std::uint8_t>(level(rng));
+    frames.push_back(tracer_signal(rgb, TracerKind::blue));
+    tracer_signal(rgb, TracerKind::blue, stack.frame(k));
+  }
+  for (int k = 0; k < n; ++k) {
+    const auto held = stack.frame(k), own = frames[k].samples<float>();
+    EXPECT_TRUE(std::equal(held.begin(), held.end(), own.begin(), own.end())) << k;
+  }
+  for (BackgroundKind kind : {BackgroundKind::median, BackgroundKind::minimum}) {
+    const Image a = temporal_background(stack, kind), b = temporal_background(frames, kind);
+    const auto sa = a.samples<float>(), sb = b.samples<float>();
+    EXPECT_TRUE(std::equal(sa.begin(), sa.end(), sb.begin(), sb.end()));
+  }
+}
+
 // The 0-1 principle (Knuth, TAOCP vol. 3, §5.3.4): a comparator network that sorts every
 // sequence of zeros and ones sorts everything. Checked exhaustively on 16 wires.
 TEST(Preprocess, BatcherNetworkSortsEveryZeroOneSequence) {

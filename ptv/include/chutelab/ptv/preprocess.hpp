@@ -9,6 +9,8 @@
 // lights) and leaves 3 px particle images as they are.
 
 #include <cstdint>
+#include <cstdlib>
+#include <memory>
 #include <span>
 #include <utility>
 #include <vector>
@@ -26,6 +28,31 @@ TracerKind resolve_tracers(TracerKind kind, int channels);
 // buffer when it has the frame's size (no allocation per frame).
 Image tracer_signal(const Image& frame, TracerKind kind);
 void tracer_signal(const Image& frame, TracerKind kind, Image& out);
+// Into a buffer of the frame's pixel count.
+void tracer_signal(const Image& frame, TracerKind kind, std::span<float> out);
+
+// The tracer signals of frames of one camera, in one block of memory, not zeroed. The
+// background's sample (64 frames) is held at once; as 64 separate images it was zeroed and then
+// faulted in page by page, a fifth of a short run's time. One block is advised to the kernel
+// for large pages.
+class SignalStack {
+ public:
+  SignalStack() = default;
+  SignalStack(int width, int height, std::size_t frames);
+  int width() const { return width_; }
+  int height() const { return height_; }
+  std::size_t frames() const { return frames_; }
+  std::span<float> frame(std::size_t k);
+  std::span<const float> frame(std::size_t k) const;
+
+ private:
+  struct Free {
+    void operator()(float* p) const { std::free(p); }
+  };
+  std::unique_ptr<float[], Free> data_;
+  int width_ = 0, height_ = 0;
+  std::size_t frames_ = 0;
+};
 
 // The comparators (i < j: wire i gets the smaller) of Batcher's sorting network on n wires, n a
 // power of two: 543 for 64 wires.
@@ -34,6 +61,7 @@ std::vector<std::pair<std::uint32_t, std::uint32_t>> batcher_sorting_network(std
 // Per-pixel minimum or median over the given signals (all of one size). Empty for `off`. The
 // median of an even count is the upper middle value (nth_element at m / 2).
 Image temporal_background(std::span<const Image> signals, BackgroundKind kind);
+Image temporal_background(const SignalStack& signals, BackgroundKind kind);
 
 // signal − background (if any), then minus its local mean over blocks of highpass_block_px
 // (if > 0); in place.
