@@ -1,5 +1,6 @@
 chutelab_add_library(ptv
   SOURCES
+    src/blobs.cpp
     src/correspond.cpp
     src/detect.cpp
     src/fields.cpp

@@ -4,7 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <opencv2/imgproc.hpp>
+
+#include "chutelab/ptv/blobs.hpp"
 
 namespace chutelab::ptv {
 
@@ -242,29 +243,43 @@ Particles2D detect_particles(const Image& signal, const DetectionOptions& o, Det
   const float sigma = std::max(robust_noise_sigma(signal), min_noise_sigma);
   float threshold = static_cast<float>(o.threshold_sigma) * sigma;
   const float* px = signal.samples<float>().data();  // raw in the loops: at() checks the type
-  cv::Mat s(h, w, CV_32F, const_cast<float*>(px));
   if (o.min_peak_fraction > 0.0) {
-    double max_value = 0.0;
-    cv::minMaxLoc(s, nullptr, &max_value);
+    const std::span<const float> all = signal.samples<float>();
+    const double max_value = all.empty() ? 0.0 : *std::max_element(all.begin(), all.end());
     threshold = std::max(threshold, static_cast<float>(o.min_peak_fraction * max_value));
   }
   // A frame with no signal at all (σ = 0) still needs a positive threshold.
   threshold = std::max(threshold, 1e-6f);
-  // Kept per thread: a frame's mask and labels are as large as the frame, and fresh buffers
-  // would be faulted in page by page every frame.
-  thread_local cv::Mat mask, labels, box, centroids;
-  cv::compare(s, threshold, mask, cv::CMP_GT);
-  const int n = cv::connectedComponentsWithStats(mask, labels, box, centroids, 8, CV_32S);
+  thread_local Blobs blobs;
+  label_blobs(signal, threshold, blobs);
+  // Each pixel's blob (+1; 0: none), for the centroid's ring, which must leave out the pixels of
+  // a neighbouring blob. Kept per thread and all zero between frames: written at the blobs'
+  // runs, and cleared at them again on the way out, so the cost goes with the blobs.
+  thread_local std::vector<std::int32_t> labels;
+  labels.resize(static_cast<std::size_t>(w) * h);
+  const auto paint = [&](bool clear) {
+    for (std::size_t b = 0; b < blobs.size(); ++b) {
+      for (const Blobs::Run& r : blobs.runs_of(b)) {
+        std::int32_t* row = labels.data() + static_cast<std::ptrdiff_t>(r.y) * w;
+        std::fill(row + r.x0, row + r.x1 + 1, clear ? 0 : static_cast<std::int32_t>(b) + 1);
+      }
+    }
+  };
+  paint(false);
+  struct Unpaint {
+    decltype(paint)& p;
+    ~Unpaint() { p(true); }
+  } unpaint{paint};
   DetectionStats st;
   st.noise_sigma = sigma;
   st.threshold = threshold;
   Particles2D out;
   std::vector<Eigen::Vector2i> maxima;
-  for (int label = 1; label < n; ++label) {
-    const int bx = box.at<int>(label, cv::CC_STAT_LEFT), by = box.at<int>(label, cv::CC_STAT_TOP);
-    const int bw = box.at<int>(label, cv::CC_STAT_WIDTH),
-              bh = box.at<int>(label, cv::CC_STAT_HEIGHT);
-    const int area = box.at<int>(label, cv::CC_STAT_AREA);
+  for (std::size_t bi = 0; bi < blobs.size(); ++bi) {
+    const Blobs::Box& box = blobs.box[bi];
+    const int label = static_cast<int>(bi) + 1;
+    const int bx = box.x0, by = box.y0, bw = box.x1 - box.x0 + 1, bh = box.y1 - box.y0 + 1;
+    const int area = box.area;
     ++st.blobs;
     if (area < o.min_area_px) {
       ++st.rejected_small;
@@ -275,10 +290,9 @@ Particles2D detect_particles(const Image& signal, const DetectionOptions& o, Det
       continue;
     }
     maxima.clear();
-    for (int y = by; y < by + bh; ++y) {
-      const int* label_row = labels.ptr<int>(y);
-      for (int x = bx; x < bx + bw; ++x) {
-        if (label_row[x] != label) continue;
+    for (const Blobs::Run& r : blobs.runs_of(bi)) {
+      const int y = r.y;
+      for (int x = r.x0; x <= r.x1; ++x) {
         const float v = px[static_cast<std::ptrdiff_t>(y) * w + x];
         bool is_max = true;
         for (int dy = -1; dy <= 1 && is_max; ++dy) {
@@ -324,7 +338,7 @@ Particles2D detect_particles(const Image& signal, const DetectionOptions& o, Det
                 : std::numeric_limits<float>::infinity();
         double sum = 0.0, sx = 0.0, sy = 0.0;
         for (int y = std::max(0, by - 1); y <= std::min(h - 1, by + bh); ++y) {
-          const int* label_row = labels.ptr<int>(y);
+          const std::int32_t* label_row = labels.data() + static_cast<std::ptrdiff_t>(y) * w;
           for (int x = std::max(0, bx - 1); x <= std::min(w - 1, bx + bw); ++x) {
             const int l = label_row[x];
             if (l != 0 && l != label) continue;
@@ -334,9 +348,16 @@ Particles2D detect_particles(const Image& signal, const DetectionOptions& o, Det
             sy += q * y;
           }
         }
-        c = sum > 0.0
-                ? Eigen::Vector2d(sx / sum, sy / sum)
-                : Eigen::Vector2d(centroids.at<double>(label, 0), centroids.at<double>(label, 1));
+        if (sum > 0.0) {
+          c = {sx / sum, sy / sum};
+        } else {  // nothing positive (a threshold at or below zero): the blob's own centre
+          double cx = 0.0, cy = 0.0;
+          for (const Blobs::Run& r : blobs.runs_of(bi)) {
+            cx += 0.5 * (r.x0 + r.x1) * (r.x1 - r.x0 + 1);
+            cy += static_cast<double>(r.y) * (r.x1 - r.x0 + 1);
+          }
+          c = {cx / area, cy / area};
+        }
       }
       out.push_back(c.x(), c.y(), signal.at<float>(m.x(), m.y()), blob_index);
       continue;

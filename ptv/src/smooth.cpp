@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
+#include <utility>
 
 #include "chutelab/core/error.hpp"
 #include "chutelab/ptv/track.hpp"
@@ -47,11 +49,26 @@ SmoothedTrack unsmoothed(std::span<const Eigen::Vector3d> position) {
   return s;
 }
 
-// The fit of every point; with `cached`, where every point of a window weighs in, the fit at
-// offset i − lo is one linear filter of the window's positions, the same for every such window
-// of the track: its rows for the value and the slope are solved once per offset, and each point
-// costs a dot product. Windows holding a bridged point, and every window without `cached`, are
-// solved afresh.
+// The fits of a window without a bridged point are linear filters of its positions that depend
+// only on the window's length, the order and the point's offset in the window, not on the track:
+// rows 0 and 1 (value and slope) of each offset's filter, solved once per thread and shape.
+const std::vector<Eigen::MatrixXd>& full_window_filters(int window, int p) {
+  thread_local std::map<std::pair<int, int>, std::vector<Eigen::MatrixXd>> cache;
+  std::vector<Eigen::MatrixXd>& filters = cache[{window, p}];
+  if (!filters.empty()) return filters;
+  const std::vector<std::uint8_t> measured(static_cast<std::size_t>(window), 0);
+  Eigen::MatrixXd a(window, p + 1);
+  Eigen::VectorXd w(window);
+  for (int offset = 0; offset < window; ++offset) {
+    fill_design(offset, window_of(offset, window, window), p, measured, a, w);
+    filters.push_back(a.colPivHouseholderQr().solve(Eigen::MatrixXd(w.asDiagonal())).topRows(2));
+  }
+  return filters;
+}
+
+// The fit of every point. With `cached`, a window without a bridged point costs two dot
+// products with its offset's filter (full_window_filters); windows holding a bridged point, and
+// every window without `cached`, are solved afresh.
 SmoothedTrack smooth(std::span<const Eigen::Vector3d> position, std::span<const std::uint8_t> flag,
                      double fps, int points, int order, bool cached) {
   CHUTELAB_ASSERT(position.size() == flag.size() && points >= 2 && order >= 1);
@@ -59,30 +76,31 @@ SmoothedTrack smooth(std::span<const Eigen::Vector3d> position, std::span<const 
   SmoothedTrack s = unsmoothed(position);
   if (n < 2) return s;  // one position has no velocity
   const int window = std::min(points, n), p = std::min(order, window - 1);
+  const std::vector<Eigen::MatrixXd>* filters = cached ? &full_window_filters(window, p) : nullptr;
+  // bridged_before[i]: bridged points among the first i.
+  std::vector<int> bridged_before(static_cast<std::size_t>(n) + 1, 0);
+  for (int i = 0; i < n; ++i) bridged_before[i + 1] = bridged_before[i] + (flag[i] == kBridged);
   Eigen::MatrixXd a(window, p + 1), b(window, 3);
   Eigen::VectorXd w(window);
-  std::vector<Eigen::MatrixXd> filter(static_cast<std::size_t>(window));  // [offset]: 2 × window
   for (int i = 0; i < n; ++i) {
     const Window win = window_of(i, n, window);
-    const int measured = fill_design(i, win, p, flag, a, w);
-    if (measured < p + 1) continue;
-    if (!cached || measured < window) {
-      for (int k = 0; k < window; ++k) b.row(k) = w(k) * position[win.lo + k].transpose();
-      const Eigen::MatrixXd c = a.colPivHouseholderQr().solve(b);
-      s.position[i] = c.row(0).transpose();
-      s.velocity[i] = c.row(1).transpose() * fps;  // d/dt = fps · d/d(frame)
+    if (filters && bridged_before[win.lo + window] == bridged_before[win.lo]) {
+      const Eigen::MatrixXd& f = (*filters)[static_cast<std::size_t>(i - win.lo)];
+      Eigen::Vector3d value = Eigen::Vector3d::Zero(), slope = Eigen::Vector3d::Zero();
+      for (int k = 0; k < window; ++k) {
+        value += f(0, k) * position[win.lo + k];
+        slope += f(1, k) * position[win.lo + k];
+      }
+      s.position[i] = value;
+      s.velocity[i] = slope * fps;  // d/dt = fps · d/d(frame)
       continue;
     }
-    Eigen::MatrixXd& f = filter[static_cast<std::size_t>(i - win.lo)];
-    if (f.size() == 0)
-      f = a.colPivHouseholderQr().solve(Eigen::MatrixXd(w.asDiagonal())).topRows(2);
-    Eigen::Vector3d value = Eigen::Vector3d::Zero(), slope = Eigen::Vector3d::Zero();
-    for (int k = 0; k < window; ++k) {
-      value += f(0, k) * position[win.lo + k];
-      slope += f(1, k) * position[win.lo + k];
-    }
-    s.position[i] = value;
-    s.velocity[i] = slope * fps;
+    const int measured = fill_design(i, win, p, flag, a, w);
+    if (measured < p + 1) continue;
+    for (int k = 0; k < window; ++k) b.row(k) = w(k) * position[win.lo + k].transpose();
+    const Eigen::MatrixXd c = a.colPivHouseholderQr().solve(b);
+    s.position[i] = c.row(0).transpose();
+    s.velocity[i] = c.row(1).transpose() * fps;
   }
   return s;
 }
