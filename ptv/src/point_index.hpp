@@ -25,15 +25,15 @@ class PointIndex {
   void for_each_near(const Eigen::Vector3d& p, double radius, F&& f) const {
     const std::int64_t x0 = cell_of(p.x() - radius), x1 = cell_of(p.x() + radius);
     const std::int64_t z0 = cell_of(p.z() - radius), z1 = cell_of(p.z() + radius);
+    // A row of cells has consecutive keys: one search per row, then a walk along it, in the
+    // order of the cells and, within a cell, of the points.
     for (std::int64_t cz = z0; cz <= z1; ++cz) {
-      for (std::int64_t cx = x0; cx <= x1; ++cx) {
-        const std::int64_t k = key(cx, cz);
-        auto it = std::lower_bound(keyed_.begin(), keyed_.end(),
-                                   std::pair<std::int64_t, std::int32_t>{k, -1});
-        for (; it != keyed_.end() && it->first == k; ++it) {
-          const double d = ((*points_)[it->second] - p).norm();
-          if (d <= radius) f(it->second, d);
-        }
+      const std::int64_t last = key(x1, cz);
+      auto it = std::lower_bound(keyed_.begin(), keyed_.end(),
+                                 std::pair<std::int64_t, std::int32_t>{key(x0, cz), -1});
+      for (; it != keyed_.end() && it->first <= last; ++it) {
+        const double d = ((*points_)[it->second] - p).norm();
+        if (d <= radius) f(it->second, d);
       }
     }
   }
