@@ -199,6 +199,69 @@ Image temporal_background(const SignalStack& signals, BackgroundKind kind) {
   return background_of(in, signals.width(), signals.height(), kind);
 }
 
+namespace {
+
+// s −= the coarse image interpolated bilinearly to w × h, with the sampling of OpenCV's
+// INTER_LINEAR (pixel centres aligned, clamped at the edges), in one pass: along y once per row
+// (the coarse image is a few values wide), then along x. Between two coarse centres the
+// interpolation is a straight line in x, so each stretch of a row is one vectorised loop.
+// Writing the full-size interpolated image and subtracting it took three passes over the frame.
+void subtract_bilinear(const cv::Mat& coarse, int w, int h, std::span<float> s) {
+  const int cw = coarse.cols, ch = coarse.rows;
+  // Where output coordinate `out` samples the n_in coarse values: the left one and the weight
+  // of the right one; false where clamped to an edge value.
+  const auto source = [](int out, int n_in, int n_out, int& i0, float& f) {
+    const float x =
+        (static_cast<float>(out) + 0.5f) * static_cast<float>(n_in) / static_cast<float>(n_out) -
+        0.5f;
+    i0 = static_cast<int>(std::floor(x));
+    f = x - static_cast<float>(i0);
+    if (i0 < 0 || i0 >= n_in - 1) {
+      i0 = std::clamp(i0, 0, n_in - 1);
+      f = 0.0f;
+      return false;
+    }
+    return true;
+  };
+  // The stretches of a row that share a left coarse value: [begin, end), the weight at begin
+  // and its step per pixel (0 where clamped).
+  struct Stretch {
+    int begin, end, left;
+    float f0, step;
+  };
+  thread_local std::vector<Stretch> stretches;
+  thread_local std::vector<float> row;
+  stretches.clear();
+  for (int x = 0; x < w;) {
+    int left = 0, next_left = 0;
+    float f = 0.0f, next_f = 0.0f;
+    const bool inside = source(x, cw, w, left, f);
+    int end = x + 1;
+    while (end < w && source(end, cw, w, next_left, next_f) == inside && next_left == left) ++end;
+    stretches.push_back(
+        {x, end, left, f, inside ? static_cast<float>(cw) / static_cast<float>(w) : 0.0f});
+    x = end;
+  }
+  row.resize(static_cast<std::size_t>(cw) + 1);
+  for (int y = 0; y < h; ++y) {
+    int y0 = 0;
+    float fy = 0.0f;
+    source(y, ch, h, y0, fy);
+    const float* a = coarse.ptr<float>(y0);
+    const float* b = coarse.ptr<float>(std::min(y0 + 1, ch - 1));
+    for (int i = 0; i < cw; ++i) row[i] = a[i] + fy * (b[i] - a[i]);
+    row[cw] = row[cw - 1];  // the last value comes with a zero weight
+    float* out = s.data() + static_cast<std::ptrdiff_t>(y) * w;
+    for (const Stretch& t : stretches) {
+      const float l = row[t.left], d = row[t.left + 1] - l;
+      for (int x = t.begin; x < t.end; ++x)
+        out[x] -= l + (t.f0 + static_cast<float>(x - t.begin) * t.step) * d;
+    }
+  }
+}
+
+}  // namespace
+
 void flatten_signal(Image& signal, const Image& background, int highpass_block_px) {
   std::span<float> s = signal.samples<float>();
   if (!background.empty()) {
@@ -210,13 +273,13 @@ void flatten_signal(Image& signal, const Image& background, int highpass_block_p
   // bilinearly. It follows illumination that varies over tens of pixels and costs a fraction of
   // a Gaussian blur of that width (a 33-tap σ = 4 px Gaussian takes 1 ms per rig frame, this
   // 0.08 ms).
-  cv::Mat m(signal.height(), signal.width(), CV_32F, s.data());
-  const int bw = std::max(1, (signal.width() + highpass_block_px / 2) / highpass_block_px);
-  const int bh = std::max(1, (signal.height() + highpass_block_px / 2) / highpass_block_px);
-  cv::Mat coarse, mean;
+  const int w = signal.width(), h = signal.height();
+  cv::Mat m(h, w, CV_32F, s.data());
+  const int bw = std::max(1, (w + highpass_block_px / 2) / highpass_block_px);
+  const int bh = std::max(1, (h + highpass_block_px / 2) / highpass_block_px);
+  thread_local cv::Mat coarse;
   cv::resize(m, coarse, cv::Size(bw, bh), 0, 0, cv::INTER_AREA);
-  cv::resize(coarse, mean, m.size(), 0, 0, cv::INTER_LINEAR);
-  m -= mean;
+  subtract_bilinear(coarse, w, h, s);
 }
 
 std::vector<std::size_t> background_sample(std::size_t n, int count) {

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <random>
 
+#include <opencv2/imgproc.hpp>
 #include "../support/particle_images.hpp"
 #include "chutelab/ptv/detect.hpp"
 #include "chutelab/ptv/preprocess.hpp"
@@ -177,6 +178,44 @@ TEST(Preprocess, MedianBackgroundRemovesWhatDoesNotMove) {
   EXPECT_FLOAT_EQ(frames[3].at<float>(5, 4), 0.0f);
   EXPECT_EQ(background_sample(100, 4), (std::vector<std::size_t>{0, 25, 50, 75}));
   EXPECT_EQ(background_sample(3, 64), (std::vector<std::size_t>{0, 1, 2}));
+}
+
+// The high-pass: block means by OpenCV's area resampling, their bilinear interpolation
+// subtracted in one pass. The reference interpolates with OpenCV's INTER_LINEAR and subtracts:
+// the same to float rounding, for sizes the block divides and sizes it does not. A linear ramp of
+// illumination is removed away from the edges (bilinear interpolation of a plane is the plane).
+TEST(Preprocess, HighPassIsTheImageMinusItsInterpolatedBlockMeans) {
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<float> u(-50.0f, 50.0f);
+  const struct {
+    int w, h, block;
+  } cases[] = {{1024, 128, 16}, {1000, 130, 16}, {37, 11, 8}, {20, 9, 64}, {64, 64, 7}};
+  for (const auto& c : cases) {
+    Image im(c.w, c.h, 1, PixelType::f32);
+    for (int y = 0; y < c.h; ++y)
+      for (int x = 0; x < c.w; ++x) im.at<float>(x, y) = 100.0f + 0.3f * x - 0.7f * y + u(rng);
+    Image ours = im;
+    flatten_signal(ours, Image(), c.block);
+    cv::Mat m(c.h, c.w, CV_32F, im.samples<float>().data()), coarse, mean;
+    const int bw = std::max(1, (c.w + c.block / 2) / c.block);
+    const int bh = std::max(1, (c.h + c.block / 2) / c.block);
+    cv::resize(m, coarse, cv::Size(bw, bh), 0, 0, cv::INTER_AREA);
+    cv::resize(coarse, mean, m.size(), 0, 0, cv::INTER_LINEAR);
+    double worst = 0.0;
+    for (int y = 0; y < c.h; ++y)
+      for (int x = 0; x < c.w; ++x)
+        worst = std::max(worst, std::abs(static_cast<double>(ours.at<float>(x, y)) -
+                                         (im.at<float>(x, y) - mean.at<float>(y, x))));
+    // Values up to 400: float rounding is a few 10⁻⁵; a wrong weight or stretch is far more.
+    EXPECT_LT(worst, 1e-3) << c.w << "x" << c.h << " / " << c.block;
+  }
+  Image ramp(256, 64, 1, PixelType::f32);
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 256; ++x) ramp.at<float>(x, y) = 0.5f * x + 0.25f * y;
+  flatten_signal(ramp, Image(), 16);
+  for (int y = 8; y < 56; ++y) {
+    for (int x = 8; x < 248; ++x) EXPECT_NEAR(ramp.at<float>(x, y), 0.0f, 1e-3) << x << " " << y;
+  }
 }
 
 // The sampled frames held in one block (SignalStack, as the pipeline holds them): each frame
