@@ -77,13 +77,20 @@ std::optional<Triangulated> refine_triangulation(std::span<const CameraModel* co
   // built with its residuals, so an accepted trial costs no second pass over the cameras.
   for (int iteration = 0; iteration < 10; ++iteration) {
     const Eigen::Vector3d step = at_x.jtj.ldlt().solve(at_x.jtr);
+    // A step that moves the images (|J·step|² over the cameras) by less than 10⁻³ px is in the
+    // linear regime: taken without checking its residuals, which would cost a projection per
+    // camera, and the last. The RMS kept is the one before it, larger by ~10⁻⁶ px at most.
+    if (step.dot(at_x.jtj * step) < 1e-6 * static_cast<double>(cameras.size())) {
+      x -= step;
+      break;
+    }
     const Eigen::Vector3d trial = x - step;
     if (!normal_equations(cameras, pixels, trial, at_trial)) break;
     const double trial_rms = rms_of(at_trial);
     if (!(trial_rms < rms)) break;
-    // |J·step|² summed over the cameras: how far the step moved the images. Once that is below
-    // 10⁻⁴ px, Gauss–Newton's quadratic convergence leaves the next step ~10⁻⁸ px: done, in
-    // pixels rather than metres, so the test holds at any scale of the scene.
+    // |J·step|² summed over the cameras: how far the step moved the images. Below 10⁻⁴ px the
+    // next step is far smaller still (the residuals are small and the cameras nearly linear
+    // over such a step): done, in pixels rather than metres, at any scale of the scene.
     const double moved_px2 = step.dot(at_x.jtj * step);
     x = trial;
     std::swap(at_x, at_trial);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 
 #include "chutelab/core/triangulation.hpp"
 #include "point_index.hpp"
@@ -86,10 +87,29 @@ namespace {
 
 constexpr int kCurveSamples = 5;  // the epipolar curve over 20 mm bends by far less than a band
 
-struct Candidate {
-  std::vector<std::int32_t> images;  // one per camera, −1: not seen
-  Eigen::Vector3d position;
-  double rms = 0.0;
+// Candidate sets, structure of arrays: set k's image in camera c is images[k·cameras + c] (−1:
+// not seen). One flat array, not a vector per set: a frame has hundreds of sets, and their
+// allocations were a tenth of the matching time.
+struct Candidates {
+  int cameras = 0;
+  std::vector<std::int32_t> images;
+  std::vector<Eigen::Vector3d> position;
+  std::vector<double> rms;
+  std::size_t size() const { return rms.size(); }
+  void clear() {
+    images.clear();
+    position.clear();
+    rms.clear();
+  }
+  void push_back(std::span<const std::int32_t> set, const Eigen::Vector3d& p, double r) {
+    images.insert(images.end(), set.begin(), set.end());
+    position.push_back(p);
+    rms.push_back(r);
+  }
+  std::span<const std::int32_t> images_of(std::size_t k) const {
+    return std::span<const std::int32_t>(images).subspan(k * static_cast<std::size_t>(cameras),
+                                                         static_cast<std::size_t>(cameras));
+  }
 };
 
 // The epipolar curve in camera `to` of image p of camera `from`: the images of points along its
@@ -165,7 +185,7 @@ Particles3D Correspondence::match(std::span<const Particles2D> images,
   // Candidate sets seen by the cameras in `members` (at least two), built from the pairs of
   // images of members.front() and members.back() that lie on each other's epipolar curves,
   // then completed with the nearest images around the pair's point in the other members.
-  const auto collect = [&](const std::vector<int>& members, std::vector<Candidate>& found) {
+  const auto collect = [&](const std::vector<int>& members, Candidates& found) {
     const int a = members.front(), b = members.back();
     Curve curve;
     std::vector<const CameraModel*> cams;
@@ -194,7 +214,7 @@ Particles3D Correspondence::match(std::span<const Particles2D> images,
                   pixels[k] = images[members[k]].at(set[members[k]]);
                 const auto tri = refine_triangulation(cams, pixels, guess);
                 if (!tri || !(tri->rms_px <= o.max_residual_px) || !in_volume(tri->world)) return;
-                found.push_back({set, tri->world, tri->rms_px});
+                found.push_back(set, tri->world, tri->rms_px);
                 return;
               }
               const int c = members[m];
@@ -216,33 +236,56 @@ Particles3D Correspondence::match(std::span<const Particles2D> images,
   };
 
   // The sets in order of residual; each image once; ambiguous ones refused.
-  const auto select = [&](std::vector<Candidate>& found) {
-    std::sort(found.begin(), found.end(),
-              [](const Candidate& x, const Candidate& y) { return x.rms < y.rms; });
-    st.candidates += found.size();
-    std::vector<std::vector<std::vector<std::int32_t>>> by_image(static_cast<std::size_t>(nc));
-    for (int c = 0; c < nc; ++c) by_image[c].resize(images[c].size());
-    for (std::size_t k = 0; k < found.size(); ++k) {
+  const auto select = [&](const Candidates& found) {
+    const std::size_t n = found.size();
+    std::vector<std::int32_t> order(n);  // by residual
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(),
+              [&](std::int32_t x, std::int32_t y) { return found.rms[x] < found.rms[y]; });
+    st.candidates += n;
+    // The sets holding each image, as ranks in `order`: image i of camera c has the ranks
+    // holders[first[c][i] … first[c][i + 1]).
+    std::vector<std::vector<std::int32_t>> first(static_cast<std::size_t>(nc));
+    for (int c = 0; c < nc; ++c) first[c].assign(images[c].size() + 1, 0);
+    for (std::size_t k = 0; k < n; ++k) {
+      const auto set = found.images_of(k);
       for (int c = 0; c < nc; ++c) {
-        if (found[k].images[c] >= 0)
-          by_image[c][found[k].images[c]].push_back(static_cast<std::int32_t>(k));
+        if (set[c] >= 0) ++first[c][set[c] + 1];
       }
     }
-    const auto alive = [&](const Candidate& x) {
+    std::vector<std::int32_t> base(static_cast<std::size_t>(nc) + 1, 0);
+    for (int c = 0; c < nc; ++c) {
+      std::partial_sum(first[c].begin(), first[c].end(), first[c].begin());
+      base[c + 1] = base[c] + first[c].back();
+    }
+    std::vector<std::int32_t> holders(static_cast<std::size_t>(base[nc]));
+    {
+      std::vector<std::vector<std::int32_t>> fill(first);
+      for (std::size_t r = 0; r < n; ++r) {
+        const auto set = found.images_of(static_cast<std::size_t>(order[r]));
+        for (int c = 0; c < nc; ++c) {
+          if (set[c] >= 0) holders[base[c] + fill[c][set[c]]++] = static_cast<std::int32_t>(r);
+        }
+      }
+    }
+    const auto alive = [&](std::span<const std::int32_t> set) {
       for (int c = 0; c < nc; ++c) {
-        if (x.images[c] >= 0 && used[c][x.images[c]]) return false;
+        if (set[c] >= 0 && used[c][set[c]]) return false;
       }
       return true;
     };
-    for (std::size_t k = 0; k < found.size(); ++k) {
-      const Candidate& x = found[k];
-      if (!alive(x)) continue;
+    for (std::size_t r = 0; r < n; ++r) {
+      const std::size_t k = static_cast<std::size_t>(order[r]);
+      const auto set = found.images_of(k);
+      if (!alive(set)) continue;
       bool ambiguous = false;
-      const double bound = o.ambiguity_ratio * std::max(x.rms, o.ambiguity_floor_px);
+      const double bound = o.ambiguity_ratio * std::max(found.rms[k], o.ambiguity_floor_px);
       for (int c = 0; c < nc && !ambiguous; ++c) {
-        if (x.images[c] < 0) continue;
-        for (std::int32_t j : by_image[c][x.images[c]]) {
-          if (static_cast<std::size_t>(j) != k && alive(found[j]) && found[j].rms < bound) {
+        if (set[c] < 0) continue;
+        for (std::int32_t h = first[c][set[c]]; h < first[c][set[c] + 1]; ++h) {
+          const std::size_t j = static_cast<std::size_t>(holders[base[c] + h]);
+          const std::size_t other = static_cast<std::size_t>(order[j]);
+          if (j != r && alive(found.images_of(other)) && found.rms[other] < bound) {
             ambiguous = true;
             break;
           }
@@ -253,15 +296,16 @@ Particles3D Correspondence::match(std::span<const Particles2D> images,
         continue;
       }
       for (int c = 0; c < nc; ++c) {
-        if (x.images[c] >= 0) used[c][x.images[c]] = 1;
+        if (set[c] >= 0) used[c][set[c]] = 1;
       }
-      out.push_back(x.position, x.rms, x.images);
+      out.push_back(found.position[k], found.rms[k], set);
     }
   };
 
   std::vector<int> all(static_cast<std::size_t>(nc));
   for (int c = 0; c < nc; ++c) all[c] = c;
-  std::vector<Candidate> found;
+  Candidates found;
+  found.cameras = nc;
   collect(all, found);
   select(found);
   st.triplets = out.size();
