@@ -77,7 +77,9 @@ namespace {
 // values only shrink, so one that underflows to zero is zero in truth too.
 void gaussian_profile(double c, double s, int n, double* out) {
   const double inv = 1.0 / (s * s), step = std::exp(-inv);
-  const int i0 = std::clamp(static_cast<int>(std::lround(c)), 0, n - 1);
+  // Clamped as a double: a far-off (or NaN) trial centre must not overflow the conversion.
+  const double nearest = std::round(c);
+  const int i0 = nearest > 0.0 ? static_cast<int>(std::min(nearest, n - 1.0)) : 0;
   const double d = i0 - c;
   out[i0] = std::exp(-0.5 * d * d * inv);
   double e = out[i0], r = std::exp(-(d + 0.5) * inv);  // e(i0 + 1)/e(i0)
@@ -160,9 +162,12 @@ bool fit_mixture(const Image& signal, int x0, int y0, int x1, int y1, MixtureFit
   for (int it = 0; it < 20; ++it) {
     Mat d = jtj;
     d.diagonal() += lambda * (jtj.diagonal().array() + 1e-9).matrix();
-    const Vec step = d.llt().solve(-grad);  // JᵀJ + λ·diag is positive definite
+    // JᵀJ + λ·diag is positive definite, unless rounding says otherwise at the smallest λ
+    // for images on top of each other: then the damping grows, as for a step that fails.
+    const Eigen::LLT<Mat> llt(d);
+    const Vec step = llt.solve(-grad);
     const Vec q = p + step;
-    if (!(q[np - 1] > 0.3 && q[np - 1] < 5.0)) {
+    if (llt.info() != Eigen::Success || !(q[np - 1] > 0.3 && q[np - 1] < 5.0)) {
       lambda *= 10.0;
       continue;
     }

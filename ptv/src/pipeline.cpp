@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <atomic>
 #include <memory>
-#include <mutex>
 #include <opencv2/core/utility.hpp>
 
 #include "chutelab/core/parallel.hpp"
@@ -78,20 +77,29 @@ Backgrounds backgrounds(std::size_t cams, std::size_t frames, const FrameReader&
   const std::vector<std::size_t>& sample = bg.sample;
   bg.signals.resize(cams);
   std::vector<SignalStack>& signals = bg.signals;
-  // Each camera's stack is made by whichever thread first decodes one of its frames.
-  const std::unique_ptr<std::once_flag[]> sized = std::make_unique<std::once_flag[]>(cams);
+  // Each camera's first sampled frame sizes its stack (ImageSequence::read checks that every
+  // frame of a sequence has one size); then the other frames fill it. Errors are ordered by
+  // camera, then frame; a camera without a stack has already failed at its first frame.
+  const std::size_t m = sample.size();
   FirstError errors;
-  const int jobs = static_cast<int>(cams * sample.size());
+  const int cameras = m > 0 ? static_cast<int>(cams) : 0;
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int c = 0; c < cameras; ++c) {
+    const std::size_t cam = static_cast<std::size_t>(c);
+    errors.run(cam * m, [&] {
+      const Image frame = read(cam, sample[0]);
+      signals[cam] = SignalStack(frame.width(), frame.height(), m);
+      tracer_signal(frame, o.tracers, signals[cam].frame(0));
+    });
+  }
+  const int jobs = m > 1 ? static_cast<int>(cams * (m - 1)) : 0;
 #pragma omp parallel for schedule(dynamic, 1)
   for (int j = 0; j < jobs; ++j) {
-    const std::size_t c = static_cast<std::size_t>(j) / sample.size(),
-                      k = static_cast<std::size_t>(j) % sample.size();
-    errors.run(static_cast<std::size_t>(j), [&] {
+    const std::size_t c = static_cast<std::size_t>(j) / (m - 1),
+                      k = 1 + static_cast<std::size_t>(j) % (m - 1);
+    if (signals[c].frames() == 0) continue;
+    errors.run(c * m + k, [&] {
       const Image frame = read(c, sample[k]);
-      std::call_once(sized[c], [&] {
-        signals[c] = SignalStack(frame.width(), frame.height(), sample.size());
-      });
-      // A camera's sequence has one size (ImageSequence::read checks every frame).
       CHUTELAB_ASSERT(frame.width() == signals[c].width() && frame.height() == signals[c].height());
       tracer_signal(frame, o.tracers, signals[c].frame(k));
     });

@@ -88,8 +88,8 @@ SignalStack::SignalStack(int width, int height, std::size_t frames)
   constexpr std::size_t kLargePage = std::size_t{2} << 20;
   const std::size_t bytes =
       static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * frames * sizeof(float);
-  const std::size_t rounded =
-      std::max<std::size_t>(1, (bytes + kLargePage - 1) / kLargePage) * kLargePage;
+  if (bytes == 0) return;
+  const std::size_t rounded = (bytes + kLargePage - 1) / kLargePage * kLargePage;
   data_.reset(static_cast<float*>(std::aligned_alloc(kLargePage, rounded)));
   if (!data_) throw std::bad_alloc();
   madvise(data_.get(), rounded, MADV_HUGEPAGE);  // advice only: without it, small pages

@@ -54,8 +54,10 @@ SmoothedTrack unsmoothed(std::span<const Eigen::Vector3d> position) {
 // rows 0 and 1 (value and slope) of each offset's filter, solved once per thread and shape.
 const std::vector<Eigen::MatrixXd>& full_window_filters(int window, int p) {
   thread_local std::map<std::pair<int, int>, std::vector<Eigen::MatrixXd>> cache;
-  std::vector<Eigen::MatrixXd>& filters = cache[{window, p}];
-  if (!filters.empty()) return filters;
+  const auto found = cache.find({window, p});
+  if (found != cache.end()) return found->second;
+  // Built whole before it enters the cache: an exception halfway leaves no partial entry.
+  std::vector<Eigen::MatrixXd> filters;
   const std::vector<std::uint8_t> measured(static_cast<std::size_t>(window), 0);
   Eigen::MatrixXd a(window, p + 1);
   Eigen::VectorXd w(window);
@@ -63,7 +65,7 @@ const std::vector<Eigen::MatrixXd>& full_window_filters(int window, int p) {
     fill_design(offset, window_of(offset, window, window), p, measured, a, w);
     filters.push_back(a.colPivHouseholderQr().solve(Eigen::MatrixXd(w.asDiagonal())).topRows(2));
   }
-  return filters;
+  return cache.emplace(std::make_pair(window, p), std::move(filters)).first->second;
 }
 
 // The fit of every point. With `cached`, a window without a bridged point costs two dot

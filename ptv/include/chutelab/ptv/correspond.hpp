@@ -70,6 +70,9 @@ class HeightCrossings {
  public:
   HeightCrossings(const CameraModel& camera, double y);
   // Off the grid, or next to a node the model does not map, by Newton from the volume's centre.
+  // Between four mapped nodes the interpolation is returned even where Newton might fail (a fold
+  // of the cubic within 8 px): a candidate from there is still triangulated and must meet the
+  // residual bound.
   std::optional<Eigen::Vector3d> at(const Eigen::Vector2d& pixel) const;
 
  private:
