@@ -5,9 +5,11 @@
 #include <cstdio>  // jpeglib.h needs FILE
 // clang-format off
 #include <jpeglib.h>
+#include <jerror.h>  // ERREXIT, for the sink's out-of-memory
 // clang-format on
 
 #include <csetjmp>
+#include <cstdlib>
 
 #include "image_codecs.hpp"
 
@@ -79,11 +81,54 @@ bool read_scanlines(jpeg_decompress_struct& info, JpegErrors& errors, std::byte*
   return true;
 }
 
-bool compress(jpeg_compress_struct& info, JpegErrors& errors, const Image& image,
-              unsigned char** out, unsigned long* size) {
+// The compressed bytes, in a buffer this code owns. libjpeg's jpeg_mem_dest frees its first
+// buffer when it grows and tells the caller the new one only when the image is finished, so an
+// error after a growth (out of memory) left the caller a freed pointer to free again.
+struct JpegSink {
+  jpeg_destination_mgr manager{};  // first, so libjpeg's pointer is ours
+  unsigned char* data = nullptr;   // malloc'd; freed by the owner whatever happens
+  std::size_t capacity = 0, size = 0;
+};
+
+JpegSink& sink_of(j_compress_ptr info) {
+  return *reinterpret_cast<JpegSink*>(info->dest);
+}
+
+void sink_init(j_compress_ptr info) {
+  JpegSink& sink = sink_of(info);
+  constexpr std::size_t kFirst = std::size_t{64} << 10;
+  sink.data = static_cast<unsigned char*>(std::malloc(kFirst));
+  if (!sink.data) ERREXIT1(info, JERR_OUT_OF_MEMORY, 10);
+  sink.capacity = kFirst;
+  sink.manager.next_output_byte = sink.data;
+  sink.manager.free_in_buffer = kFirst;
+}
+
+// Called when the buffer is full: it doubles, keeping what is written. A failed realloc leaves
+// the old buffer, still the sink's, to its owner.
+boolean sink_grow(j_compress_ptr info) {
+  JpegSink& sink = sink_of(info);
+  auto* grown = static_cast<unsigned char*>(std::realloc(sink.data, 2 * sink.capacity));
+  if (!grown) ERREXIT1(info, JERR_OUT_OF_MEMORY, 10);
+  sink.data = grown;
+  sink.manager.next_output_byte = grown + sink.capacity;
+  sink.manager.free_in_buffer = sink.capacity;
+  sink.capacity *= 2;
+  return TRUE;
+}
+
+void sink_term(j_compress_ptr info) {
+  JpegSink& sink = sink_of(info);
+  sink.size = sink.capacity - sink.manager.free_in_buffer;
+}
+
+bool compress(jpeg_compress_struct& info, JpegErrors& errors, const Image& image, JpegSink& sink) {
   if (setjmp(errors.jump)) return false;
   jpeg_create_compress(&info);
-  jpeg_mem_dest(&info, out, size);
+  sink.manager.init_destination = sink_init;
+  sink.manager.empty_output_buffer = sink_grow;
+  sink.manager.term_destination = sink_term;
+  info.dest = &sink.manager;
   info.image_width = static_cast<JDIMENSION>(image.width());
   info.image_height = static_cast<JDIMENSION>(image.height());
   info.input_components = image.channels();
@@ -141,13 +186,17 @@ std::vector<unsigned char> encode_jpeg(const Image& image, const std::string& na
   JpegErrors errors{};
   init_errors(errors);
   info.err = &errors.manager;
-  unsigned char* buffer = nullptr;
-  unsigned long size = 0;
-  const bool ok = compress(info, errors, image, &buffer, &size);
-  jpeg_destroy_compress(&info);
+  JpegSink sink;
+  const bool ok = compress(info, errors, image, sink);
+  jpeg_destroy_compress(&info);  // leaves info.dest, the sink, alone
   std::vector<unsigned char> out;
-  if (ok) out.assign(buffer, buffer + size);
-  std::free(buffer);  // jpeg_mem_dest allocates with malloc
+  try {
+    if (ok) out.assign(sink.data, sink.data + sink.size);
+  } catch (...) {
+    std::free(sink.data);
+    throw;
+  }
+  std::free(sink.data);
   if (!ok) throw UserError(std::string("cannot encode JPEG: ") + errors.message, name);
   return out;
 }

@@ -6,11 +6,13 @@
 #include <tiffio.h>
 #include <zlib.h>
 
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <limits>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <random>
 
 #include "../../core/src/image_codecs.hpp"
 #include "test_dir.hpp"
@@ -182,6 +184,37 @@ TEST(ImageIo, FloatTiffKeepsItsValuesAndRefusesNonFinite) {
   } catch (const UserError& e) {
     EXPECT_EQ(e.problem(), "pixel (3, 2) is not finite: float images must hold finite values");
   }
+}
+
+// A JPEG far larger than the encoder's first 64 KB buffer (gray noise compresses badly: over
+// 1 MB here, five doublings at least): every byte kept through the growths, so OpenCV decodes
+// the whole image, and both decoders agree with each other and, within JPEG's loss, with the
+// original.
+TEST(ImageIo, LargeJpegSurvivesTheEncodersBufferGrowing) {
+  TempDir dir;
+  Image image(1600, 1000, 1, PixelType::u8);
+  std::mt19937 rng(9);
+  std::uniform_int_distribution<int> level(0, 255);
+  for (std::uint8_t& v : image.samples<std::uint8_t>()) v = static_cast<std::uint8_t>(level(rng));
+  write_image(dir / "noise.jpg", image);
+  EXPECT_GT(std::filesystem::file_size(dir / "noise.jpg"), std::uintmax_t{1} << 20);
+  const cv::Mat back = cv::imread((dir / "noise.jpg").string(), cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(back.type(), CV_8U);
+  ASSERT_EQ(back.rows, 1000);
+  ASSERT_EQ(back.cols, 1600);
+  const Image ours = read_image(dir / "noise.jpg");
+  double error = 0.0;
+  int disagree = 0;
+  for (int y = 0; y < 1000; ++y) {
+    for (int x = 0; x < 1600; ++x) {
+      const int theirs = back.at<std::uint8_t>(y, x);
+      disagree += std::abs(ours.at<std::uint8_t>(x, y) - theirs) > 1;
+      error += std::abs(theirs - image.at<std::uint8_t>(x, y));
+    }
+  }
+  EXPECT_EQ(disagree, 0);
+  // Uniform noise at quality 95: a few levels on average; a lost or shuffled buffer, ~85.
+  EXPECT_LT(error / (1600.0 * 1000.0), 10.0);
 }
 
 TEST(ImageIo, OurJpegReadsBackInOpenCvWithinItsLoss) {
