@@ -58,9 +58,7 @@ struct Backgrounds {
     const auto it = std::lower_bound(sample.begin(), sample.end(), frame);
     if (it == sample.end() || *it != frame) return false;
     const SignalStack& stack = signals[camera];
-    if (out.width() != stack.width() || out.height() != stack.height() || out.channels() != 1 ||
-        out.type() != PixelType::f32)
-      out = Image(stack.width(), stack.height(), 1, PixelType::f32);
+    reuse_signal_image(out, stack.width(), stack.height());
     const std::span<const float> stored =
         stack.frame(static_cast<std::size_t>(it - sample.begin()));
     std::copy(stored.begin(), stored.end(), out.samples<float>().begin());

@@ -56,10 +56,14 @@ Image tracer_signal(const Image& frame, TracerKind kind) {
   return out;
 }
 
-void tracer_signal(const Image& frame, TracerKind kind, Image& out) {
-  if (out.width() != frame.width() || out.height() != frame.height() || out.channels() != 1 ||
+void reuse_signal_image(Image& out, int width, int height) {
+  if (out.width() != width || out.height() != height || out.channels() != 1 ||
       out.type() != PixelType::f32)
-    out = Image(frame.width(), frame.height(), 1, PixelType::f32);
+    out = Image(width, height, 1, PixelType::f32);
+}
+
+void tracer_signal(const Image& frame, TracerKind kind, Image& out) {
+  reuse_signal_image(out, frame.width(), frame.height());
   tracer_signal(frame, kind, out.samples<float>());
 }
 

@@ -30,6 +30,8 @@ Image tracer_signal(const Image& frame, TracerKind kind);
 void tracer_signal(const Image& frame, TracerKind kind, Image& out);
 // Into a buffer of the frame's pixel count.
 void tracer_signal(const Image& frame, TracerKind kind, std::span<float> out);
+// Makes `out` a single-channel float image of width × height, keeping its buffer if it is one.
+void reuse_signal_image(Image& out, int width, int height);
 
 // The tracer signals of frames of one camera, in one block of memory, not zeroed. The
 // background's sample (64 frames) is held at once; as 64 separate images it was zeroed and then
