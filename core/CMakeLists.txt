@@ -1,10 +1,13 @@
-# The git hash is fixed at configure time; re-run cmake to refresh it.
-execute_process(COMMAND git rev-parse --short=10 HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                OUTPUT_VARIABLE CHUTELAB_GIT_HASH OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT CHUTELAB_GIT_HASH)
-  set(CHUTELAB_GIT_HASH "unknown")
-endif()
-configure_file(src/version.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/version.cpp @ONLY)
+# The commit is stamped at build time, not configure time: files record the commit that wrote
+# them (hdf5.hpp's common attributes), also after a pull without re-running cmake.
+set(CHUTELAB_VERSION_CPP ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
+set(CHUTELAB_WRITE_VERSION
+    ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DIN=${CMAKE_CURRENT_SOURCE_DIR}/src/version.cpp.in
+    -DOUT=${CHUTELAB_VERSION_CPP} -DPROJECT_VERSION=${PROJECT_VERSION}
+    -DCMAKE_BUILD_TYPE=${CMAKE_BUILD_TYPE} -P ${PROJECT_SOURCE_DIR}/cmake/WriteVersion.cmake)
+execute_process(COMMAND ${CHUTELAB_WRITE_VERSION})  # so the source exists before the first build
+add_custom_target(chutelab_version_stamp COMMAND ${CHUTELAB_WRITE_VERSION}
+                  BYPRODUCTS ${CHUTELAB_VERSION_CPP} VERBATIM)
 
 chutelab_add_library(core
   SOURCES
@@ -32,7 +35,7 @@ chutelab_add_library(core
     src/run_context.cpp
     src/tiff_codec.cpp
     src/triangulation.cpp
-    ${CMAKE_CURRENT_BINARY_DIR}/version.cpp
+    ${CHUTELAB_VERSION_CPP}
   PUBLIC_DEPS
     Eigen3::Eigen
     tomlplusplus::tomlplusplus
@@ -41,3 +44,4 @@ chutelab_add_library(core
     opencv_core opencv_imgproc TIFF::TIFF PNG::PNG JPEG::JPEG
     hdf5::hdf5 ZLIB::ZLIB PkgConfig::LIBDEFLATE
 )
+add_dependencies(chutelab_core chutelab_version_stamp)
