@@ -33,6 +33,7 @@ constexpr FieldInput kPtvFlags[] = {
     {"correspondence.epipolar_band_px", "--band"},
     {"correspondence.max_residual_px", "--max-residual"},
     {"correspondence.ambiguity_ratio", "--ambiguity"},
+    {"correspondence.min_seen_fraction", "--min-seen"},
     {"tracking.max_speed_m_s", "--max-speed"},
     {"tracking.max_acceleration_m_s2", "--max-acceleration"},
     {"tracking.min_search_m", "--search"},
@@ -119,6 +120,10 @@ Action add_ptv_command(CLI::App& sub) {
   sub.add_option("--ambiguity", p.correspondence.ambiguity_ratio,
                  "Sets sharing an image whose residuals differ by less than this factor are "
                  "refused as ambiguous")
+      ->capture_default_str();
+  sub.add_option("--min-seen", p.correspondence.min_seen_fraction,
+                 "Drop a particle whose image in some camera has less than this fraction of a "
+                 "whole tracer image's flux (a partly hidden tracer: docs/ptv.md); 0: keep all")
       ->capture_default_str();
   sub.add_flag("--pairs", p.correspondence.pairs,
                "Also particles seen by only two cameras (default: every camera)");
@@ -212,10 +217,11 @@ Action add_ptv_command(CLI::App& sub) {
     if (!run_context().quiet) {
       const auto& st = s.stats;
       std::fprintf(stderr,
-                   "ptv: %lld frames, %zu particle images, %zu particles (%zu recovered), "
-                   "%zu tracks of >= %d positions in %.1f s: %s\n",
+                   "ptv: %lld frames, %zu particle images, %zu particles (%zu recovered; %zu "
+                   "partly seen dropped), %zu tracks of >= %d positions in %.1f s: %s\n",
                    static_cast<long long>(s.tracks.frames), st.images, st.particles, st.recovered,
-                   s.tracks.tracks.size(), o.ptv.tracking.min_length, s.seconds, o.out_h5.c_str());
+                   st.partly_seen, s.tracks.tracks.size(), o.ptv.tracking.min_length, s.seconds,
+                   o.out_h5.c_str());
     }
   };
 }

@@ -12,6 +12,7 @@ chutelab_add_library(ptv
     src/smooth.cpp
     src/track.cpp
     src/tracks_file.cpp
+    src/visibility.cpp
   PUBLIC_DEPS
     chutelab::core
   PRIVATE_DEPS

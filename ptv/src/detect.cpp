@@ -13,13 +13,16 @@ void Particles2D::clear() {
   x.clear();
   y.clear();
   peak.clear();
+  flux.clear();
   blob.clear();
 }
 
-void Particles2D::push_back(double px, double py, float peak_value, std::int32_t blob_index) {
+void Particles2D::push_back(double px, double py, float peak_value, float flux_value,
+                            std::int32_t blob_index) {
   x.push_back(static_cast<float>(px));
   y.push_back(static_cast<float>(py));
   peak.push_back(peak_value);
+  flux.push_back(flux_value);
   blob.push_back(blob_index);
 }
 
@@ -275,6 +278,30 @@ Particles2D detect_particles(const Image& signal, const DetectionOptions& o, Det
     decltype(paint)& p;
     ~Unpaint() { p(true); }
   } unpaint{paint};
+  // Sums over a blob and the ring of pixels around it that no other blob owns: the weights
+  // clipped at `clip` and their first moments (the centroid), and the unclipped flux.
+  struct RingMoments {
+    double sum = 0.0, sx = 0.0, sy = 0.0, flux = 0.0;
+  };
+  const auto ring_moments = [&](std::size_t bi, float clip) {
+    const Blobs::Box& box = blobs.box[bi];
+    const auto label = static_cast<std::int32_t>(bi) + 1;
+    RingMoments m;
+    for (int y = std::max(0, box.y0 - 1); y <= std::min(h - 1, box.y1 + 1); ++y) {
+      const std::int32_t* label_row = labels.data() + static_cast<std::ptrdiff_t>(y) * w;
+      const float* row = px + static_cast<std::ptrdiff_t>(y) * w;
+      for (int x = std::max(0, box.x0 - 1); x <= std::min(w - 1, box.x1 + 1); ++x) {
+        const std::int32_t l = label_row[x];
+        if (l != 0 && l != label) continue;
+        const double v = std::max(row[x], 0.0f), q = std::min(v, static_cast<double>(clip));
+        m.sum += q;
+        m.sx += q * x;
+        m.sy += q * y;
+        m.flux += v;
+      }
+    }
+    return m;
+  };
   DetectionStats st;
   st.noise_sigma = sigma;
   st.threshold = threshold;
@@ -330,41 +357,29 @@ Particles2D detect_particles(const Image& signal, const DetectionOptions& o, Det
     // One image is centred by the estimator asked for; `fit` and split blobs by the mixture.
     if (kept.size() == 1 && o.centre != CentreKind::fit) {
       const Eigen::Vector2i& m = kept.front();
+      const float clip =
+          o.centre == CentreKind::silhouette
+              ? static_cast<float>(o.silhouette_clip) * signal.at<float>(m.x(), m.y())
+              : std::numeric_limits<float>::infinity();
+      const RingMoments ring = ring_moments(bi, clip);
       Eigen::Vector2d c;
       if (o.centre == CentreKind::gaussian3) {
         c = gaussian3_centre(signal, m.x(), m.y());
-      } else {
+      } else if (ring.sum > 0.0) {
         // Intensity-weighted centroid over the blob and the ring of pixels around it (which the
         // threshold cut off: without them the centre locks towards the brightest pixel); the
         // silhouette variant clips the weights, flattening the shading of a lit bead.
-        const float clip =
-            o.centre == CentreKind::silhouette
-                ? static_cast<float>(o.silhouette_clip) * signal.at<float>(m.x(), m.y())
-                : std::numeric_limits<float>::infinity();
-        double sum = 0.0, sx = 0.0, sy = 0.0;
-        for (int y = std::max(0, by - 1); y <= std::min(h - 1, by + bh); ++y) {
-          const std::int32_t* label_row = labels.data() + static_cast<std::ptrdiff_t>(y) * w;
-          for (int x = std::max(0, bx - 1); x <= std::min(w - 1, bx + bw); ++x) {
-            const int l = label_row[x];
-            if (l != 0 && l != label) continue;
-            const double q = std::clamp(px[static_cast<std::ptrdiff_t>(y) * w + x], 0.0f, clip);
-            sum += q;
-            sx += q * x;
-            sy += q * y;
-          }
+        c = {ring.sx / ring.sum, ring.sy / ring.sum};
+      } else {  // nothing positive (a threshold at or below zero): the blob's own centre
+        double cx = 0.0, cy = 0.0;
+        for (const Blobs::Run& r : blobs.runs_of(bi)) {
+          cx += 0.5 * (r.x0 + r.x1) * (r.x1 - r.x0 + 1);
+          cy += static_cast<double>(r.y) * (r.x1 - r.x0 + 1);
         }
-        if (sum > 0.0) {
-          c = {sx / sum, sy / sum};
-        } else {  // nothing positive (a threshold at or below zero): the blob's own centre
-          double cx = 0.0, cy = 0.0;
-          for (const Blobs::Run& r : blobs.runs_of(bi)) {
-            cx += 0.5 * (r.x0 + r.x1) * (r.x1 - r.x0 + 1);
-            cy += static_cast<double>(r.y) * (r.x1 - r.x0 + 1);
-          }
-          c = {cx / area, cy / area};
-        }
+        c = {cx / area, cy / area};
       }
-      out.push_back(c.x(), c.y(), signal.at<float>(m.x(), m.y()), blob_index);
+      out.push_back(c.x(), c.y(), signal.at<float>(m.x(), m.y()), static_cast<float>(ring.flux),
+                    blob_index);
       continue;
     }
     if (kept.size() > 1) ++st.split_blobs;
@@ -376,9 +391,17 @@ Particles2D detect_particles(const Image& signal, const DetectionOptions& o, Det
     const int x0 = std::max(0, bx - 1), y0 = std::max(0, by - 1);
     const int x1 = std::min(w - 1, bx + bw), y1 = std::min(h - 1, by + bh);
     fit_gaussian_mixture(signal, x0, y0, x1, y1, fit);
+    // The blob's flux shared by the fitted amplitudes: with one shared width, each Gaussian's
+    // integral is its amplitude times the same factor.
+    const double flux = ring_moments(bi, std::numeric_limits<float>::infinity()).flux;
+    double amplitudes = 0.0;
+    for (const double a : fit.amplitudes) amplitudes += std::max(0.0, a);
     for (std::size_t j = 0; j < kept.size(); ++j) {
+      const double share = amplitudes > 0.0 ? std::max(0.0, fit.amplitudes[j]) / amplitudes
+                                            : 1.0 / static_cast<double>(kept.size());
       out.push_back(fit.centres[j].x(), fit.centres[j].y(),
-                    signal.at<float>(kept[j].x(), kept[j].y()), blob_index);
+                    signal.at<float>(kept[j].x(), kept[j].y()), static_cast<float>(share * flux),
+                    blob_index);
     }
   }
   if (stats) *stats = st;

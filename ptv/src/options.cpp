@@ -47,6 +47,9 @@ std::optional<FieldError> PtvOptions::validate() const {
   if (!positive(c.max_residual_px) || c.max_residual_px > 20.0)
     return field_error("correspondence.max_residual_px", c.max_residual_px,
                        "must be in (0, 20] px");
+  if (!(c.min_seen_fraction >= 0.0 && c.min_seen_fraction <= 1.0))
+    return field_error("correspondence.min_seen_fraction", c.min_seen_fraction,
+                       "must be in [0, 1]");
   if (!(c.ambiguity_ratio >= 1.0 && std::isfinite(c.ambiguity_ratio)))
     return field_error("correspondence.ambiguity_ratio", c.ambiguity_ratio,
                        "must be ≥ 1 (1: only exact ties are ambiguous)");

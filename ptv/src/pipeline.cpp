@@ -9,12 +9,18 @@
 #include "chutelab/core/progress.hpp"
 #include "chutelab/ptv/preprocess.hpp"
 #include "chutelab/ptv/smooth.hpp"
+#include "chutelab/ptv/visibility.hpp"
 
 namespace chutelab::ptv {
 
 namespace {
 
 constexpr std::size_t kBlock = 64;  // frames read and matched together
+
+// A whole tracer image's flux: this quantile of a block's unsplit images (visibility.hpp). On
+// the dense DEM bed, whose images are mostly of partly hidden tracers, the median would take a
+// partial image for a whole one; above 0.75 merged images start to set it.
+constexpr double kWholeFluxQuantile = 0.75;
 
 // A median needs frames enough that a frame is not most of its own background: below this the
 // minimum is used.
@@ -204,9 +210,14 @@ TrackSet track_sequence(std::span<const Camera> cameras, std::size_t frames,
   };
   // Particles to tracks, frame by frame.
   const auto track = [&](Block& k) {
+    const std::vector<double> whole_flux = whole_tracer_flux(
+        std::span<const Particles2D>(k.detections).first(k.n * nc), nc, kWholeFluxQuantile);
     for (std::size_t f = 0; f < k.n; ++f) {
       const std::span<const Particles2D> images =
           std::span<const Particles2D>(k.detections).subspan(f * nc, nc);
+      if (o.correspondence.min_seen_fraction > 0.0)
+        st.partly_seen += drop_partly_seen(k.particles[f], images, whole_flux,
+                                           o.correspondence.min_seen_fraction);
       if (sink) sink(k.first + f, images);
       for (std::size_t c = 0; c < nc; ++c) {
         out.images_per_frame[(k.first + f) * nc + c] = static_cast<std::int32_t>(images[c].size());

@@ -82,23 +82,24 @@ std::string parameters_text(const PtvRunOptions& o, TracerKind tracers) {
   for (const CameraImages& c : o.cameras) s += "camera " + c.name + " = " + c.images + "\n";
   const PtvOptions& p = o.ptv;
   char line[1024];
-  std::snprintf(
-      line, sizeof line,
-      "fps = %g\ntracers = %s\nbackground = %s\nhighpass_block_px = %d\n"
-      "threshold_sigma = %g\nepipolar_band_px = %g\nmax_residual_px = %g\n"
-      "volume_m = [%g, %g]\npairs = %d\nmax_speed_m_s = %g\nmin_length = %d\n"
-      "max_gap = %d\nrecover_merged = %d\napparent_height_offset_m = %g\ncentre = %s\n"
-      "ambiguity_ratio = %g\nmin_search_m = %g\nmax_acceleration_m_s2 = %g\n"
-      "background_frames = %d\nposition_smoothing_points = %d\n",
-      p.fps, std::string(enum_to_string(tracers)).c_str(),
-      std::string(enum_to_string(p.detection.background)).c_str(), p.detection.highpass_block_px,
-      p.detection.threshold_sigma, p.correspondence.epipolar_band_px,
-      p.correspondence.max_residual_px, p.correspondence.volume.low_m,
-      p.correspondence.volume.high_m, p.correspondence.pairs ? 1 : 0, p.tracking.max_speed_m_s,
-      p.tracking.min_length, p.tracking.max_gap, p.tracking.recover_merged ? 1 : 0,
-      p.apparent_height_offset_m, std::string(enum_to_string(p.detection.centre)).c_str(),
-      p.correspondence.ambiguity_ratio, p.tracking.min_search_m, p.tracking.max_acceleration_m_s2,
-      p.detection.background_frames, p.position_smoothing_points);
+  std::snprintf(line, sizeof line,
+                "fps = %g\ntracers = %s\nbackground = %s\nhighpass_block_px = %d\n"
+                "threshold_sigma = %g\nepipolar_band_px = %g\nmax_residual_px = %g\n"
+                "volume_m = [%g, %g]\npairs = %d\nmax_speed_m_s = %g\nmin_length = %d\n"
+                "max_gap = %d\nrecover_merged = %d\napparent_height_offset_m = %g\ncentre = %s\n"
+                "ambiguity_ratio = %g\nmin_search_m = %g\nmax_acceleration_m_s2 = %g\n"
+                "background_frames = %d\nposition_smoothing_points = %d\nmin_seen_fraction = %g\n",
+                p.fps, std::string(enum_to_string(tracers)).c_str(),
+                std::string(enum_to_string(p.detection.background)).c_str(),
+                p.detection.highpass_block_px, p.detection.threshold_sigma,
+                p.correspondence.epipolar_band_px, p.correspondence.max_residual_px,
+                p.correspondence.volume.low_m, p.correspondence.volume.high_m,
+                p.correspondence.pairs ? 1 : 0, p.tracking.max_speed_m_s, p.tracking.min_length,
+                p.tracking.max_gap, p.tracking.recover_merged ? 1 : 0, p.apparent_height_offset_m,
+                std::string(enum_to_string(p.detection.centre)).c_str(),
+                p.correspondence.ambiguity_ratio, p.tracking.min_search_m,
+                p.tracking.max_acceleration_m_s2, p.detection.background_frames,
+                p.position_smoothing_points, p.correspondence.min_seen_fraction);
   return s + line;
 }
 

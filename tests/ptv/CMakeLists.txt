@@ -8,6 +8,7 @@ chutelab_add_test(ptv_tests
     smooth_test.cpp
     tracks_file_test.cpp
     track_test.cpp
+    visibility_test.cpp
   DEPS chutelab::ptv chutelab::data_synthetic chutelab::calib chutelab::dem opencv_core
     opencv_imgproc
 )

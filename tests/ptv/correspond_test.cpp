@@ -28,7 +28,7 @@ class RigMatch : public ::testing::Test {
       std::shuffle(order.begin(), order.end(), rng);
       for (std::size_t i : order) {
         const auto p = cams_[c]->project(points[i]);
-        out[c].push_back(p->x(), p->y(), 100.0f, static_cast<std::int32_t>(i));
+        out[c].push_back(p->x(), p->y(), 100.0f, 500.0f, static_cast<std::int32_t>(i));
       }
     }
     return out;
@@ -131,7 +131,7 @@ TEST_F(RigMatch, AmbiguousSetsAreRefusedNotGuessed) {
   ASSERT_GT(ghost->world.y(), 0.0);
   ASSERT_LT(ghost->world.y(), 0.02);  // inside the measured volume: a real candidate
   const auto g = cams_[1]->project(ghost->world);
-  im[1].push_back(g->x(), g->y(), 100.0f, 9);
+  im[1].push_back(g->x(), g->y(), 100.0f, 500.0f, 9);
   CorrespondenceStats st;
   const Particles3D found = Correspondence(cams_, CorrespondenceOptions{}).match(im, &st);
   EXPECT_GE(st.ambiguous, 2u);
@@ -150,7 +150,7 @@ TEST_F(RigMatch, MergedImageIsRecoveredAtAPrediction) {
   // Camera 1 merges them: one image at their mean.
   Particles2D merged;
   const Eigen::Vector2d m = 0.5 * (*cams_[1]->project(p1) + *cams_[1]->project(p2));
-  merged.push_back(m.x(), m.y(), 100.0f, 0);
+  merged.push_back(m.x(), m.y(), 100.0f, 1000.0f, 0);
   im[1] = merged;
   CorrespondenceOptions o;
   o.max_residual_px = 0.6;

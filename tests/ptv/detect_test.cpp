@@ -126,6 +126,44 @@ TEST(Detect, MixtureFitEndsOnExactGaussians) {
   }
 }
 
+// An image's flux is its integral, peak · 2πσ² for these Gaussians: the ring around the blob
+// takes in what the threshold cut off. An image half hidden behind a straight edge through its
+// centre has half the flux; the two images of a split blob each have their own.
+TEST(Detect, FluxIsTheImagesIntegral) {
+  const int w = 64, h = 64;
+  const double sigma = 0.75, peak = 200.0, integral = peak * 2.0 * M_PI * sigma * sigma;
+  std::mt19937 rng(9);
+  std::normal_distribution<double> noise(0.0, 2.0);
+  const auto with_noise = [&](std::vector<float> img) {
+    for (float& v : img) v += static_cast<float>(noise(rng));
+    return float_image(img, w, h);
+  };
+  std::vector<float> whole(static_cast<std::size_t>(w) * h, 0.0f);
+  testing::add_particle(whole, w, h, 30.3, 31.6, sigma, peak);
+  std::vector<float> half = whole;
+  for (int y = 0; y < h; ++y)
+    for (int x = 31; x < w; ++x) half[static_cast<std::size_t>(y) * w + x] = 0.0f;
+  // The edge x = 30.5 is 0.2 px from the centre: the part left of it holds Φ(0.2/σ) of the flux.
+  const double left = 0.5 * std::erfc(-(30.5 - 30.3) / (std::sqrt(2.0) * sigma));
+  for (CentreKind centre : {CentreKind::centroid, CentreKind::gaussian3}) {
+    const Particles2D a = detect_particles(with_noise(whole), plain_detection(centre));
+    ASSERT_EQ(a.size(), 1u);
+    EXPECT_NEAR(a.flux[0], integral, 0.03 * integral) << enum_to_string(centre);
+    const Particles2D b = detect_particles(with_noise(half), plain_detection(centre));
+    ASSERT_EQ(b.size(), 1u);
+    EXPECT_NEAR(b.flux[0], left * integral, 0.05 * integral) << enum_to_string(centre);
+  }
+  std::vector<float> pair(static_cast<std::size_t>(w) * h, 0.0f);
+  testing::add_particle(pair, w, h, 30.3, 31.6, sigma, peak);
+  testing::add_particle(pair, w, h, 32.7, 33.4, sigma, 0.6 * peak);
+  const Particles2D p = detect_particles(with_noise(pair), plain_detection(CentreKind::centroid));
+  ASSERT_EQ(p.size(), 2u);
+  ASSERT_EQ(p.blob[0], p.blob[1]);
+  const std::size_t bright = p.peak[0] > p.peak[1] ? 0 : 1;
+  EXPECT_NEAR(p.flux[bright], integral, 0.1 * integral);
+  EXPECT_NEAR(p.flux[1 - bright], 0.6 * integral, 0.1 * integral);
+}
+
 // A noise ripple on one image's flank is no second particle: maxima without a dip are merged.
 TEST(Detect, NoiseOnAFlankIsNotSplit) {
   const int w = 32, h = 32;

@@ -21,10 +21,13 @@ namespace chutelab::ptv {
 struct Particles2D {
   std::vector<float> x, y;         // px, image coordinates (DESIGN.md)
   std::vector<float> peak;         // signal at the peak
+  // Signal summed over the image: over its blob and the ring around it, a split blob's shared
+  // out by the fitted amplitudes. How much of a tracer a camera sees (visibility.hpp).
+  std::vector<float> flux;
   std::vector<std::int32_t> blob;  // index of the blob it came from (shared: it was split)
   std::size_t size() const { return x.size(); }
   void clear();
-  void push_back(double px, double py, float peak_value, std::int32_t blob_index);
+  void push_back(double px, double py, float peak_value, float flux_value, std::int32_t blob_index);
   Eigen::Vector2d at(std::size_t i) const { return {x[i], y[i]}; }
 };
 

@@ -49,6 +49,10 @@ struct CorrespondenceOptions {
   // Residuals below the centres' own noise tell nothing apart: the ratio applies to at least this.
   double ambiguity_floor_px = 0.05;
   bool pairs = false;  // also particles seen by only two cameras
+  // A particle whose image in some camera has less than this fraction of a whole tracer
+  // image's flux is dropped: its position is that of a visible patch of the tracer's surface
+  // (visibility.hpp). One half, as the scorer counts a tracer seen (docs/ptv.md). 0: none.
+  double min_seen_fraction = 0.5;
 };
 
 struct TrackingOptions {

@@ -31,6 +31,7 @@ struct PipelineStats {
   std::size_t recovered = 0;    // of those, found at predictions
   std::size_t ambiguous = 0;    // candidate sets refused as ambiguous
   std::size_t split_blobs = 0;  // blobs split into several images
+  std::size_t partly_seen = 0;  // particles dropped: some camera saw too little of them
   std::size_t dropped_short = 0;
 };
 
