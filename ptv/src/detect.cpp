@@ -286,21 +286,26 @@ Particles2D detect_particles(const Image& signal, const DetectionOptions& o, Det
   const auto ring_moments = [&](std::size_t bi, float clip) {
     const Blobs::Box& box = blobs.box[bi];
     const auto label = static_cast<std::int32_t>(bi) + 1;
-    RingMoments m;
+    // Sums in locals: accumulated into the returned struct they went through memory at every
+    // pixel, a store-to-load chain that was a third of detection's own time.
+    double sum = 0.0, sx = 0.0, sy = 0.0, flux = 0.0;
+    const double clip_d = clip;
     for (int y = std::max(0, box.y0 - 1); y <= std::min(h - 1, box.y1 + 1); ++y) {
       const std::int32_t* label_row = labels.data() + static_cast<std::ptrdiff_t>(y) * w;
       const float* row = px + static_cast<std::ptrdiff_t>(y) * w;
+      double row_sum = 0.0;
       for (int x = std::max(0, box.x0 - 1); x <= std::min(w - 1, box.x1 + 1); ++x) {
         const std::int32_t l = label_row[x];
         if (l != 0 && l != label) continue;
-        const double v = std::max(row[x], 0.0f), q = std::min(v, static_cast<double>(clip));
-        m.sum += q;
-        m.sx += q * x;
-        m.sy += q * y;
-        m.flux += v;
+        const double v = std::max(row[x], 0.0f), q = std::min(v, clip_d);
+        row_sum += q;
+        sx += q * x;
+        flux += v;
       }
+      sum += row_sum;
+      sy += row_sum * y;
     }
-    return m;
+    return RingMoments{sum, sx, sy, flux};
   };
   DetectionStats st;
   st.noise_sigma = sigma;

@@ -266,23 +266,67 @@ void subtract_bilinear(const cv::Mat& coarse, int w, int h, std::span<float> s) 
 
 }  // namespace
 
+namespace {
+
+// s −= background (none if null), and the means of s over block × block tiles into `coarse`, in
+// one pass, for frames that are a whole number of blocks each way, where the means are what
+// OpenCV's INTER_AREA gives. Column sums over a row of tiles vectorise; each tile's sum is
+// then the sum of its columns'. The separate subtraction and resize were a quarter of
+// detection's time.
+void subtract_and_block_means(std::span<float> s, const float* background, int w, int h, int block,
+                              cv::Mat& coarse) {
+  const int bw = w / block, bh = h / block;
+  coarse.create(bh, bw, CV_32F);
+  thread_local std::vector<float> columns;
+  columns.assign(static_cast<std::size_t>(w), 0.0f);
+  const float scale = 1.0f / static_cast<float>(block * block);
+  for (int by = 0; by < bh; ++by) {
+    for (int y = by * block; y < (by + 1) * block; ++y) {
+      float* row = s.data() + static_cast<std::ptrdiff_t>(y) * w;
+      if (background) {
+        const float* b = background + static_cast<std::ptrdiff_t>(y) * w;
+        for (int x = 0; x < w; ++x) {
+          row[x] -= b[x];
+          columns[x] += row[x];
+        }
+      } else {
+        for (int x = 0; x < w; ++x) columns[x] += row[x];
+      }
+    }
+    float* out = coarse.ptr<float>(by);
+    for (int bx = 0; bx < bw; ++bx) {
+      float sum = 0.0f;
+      for (int k = 0; k < block; ++k) sum += columns[bx * block + k];
+      out[bx] = sum * scale;
+    }
+    std::fill(columns.begin(), columns.end(), 0.0f);
+  }
+}
+
+}  // namespace
+
 void flatten_signal(Image& signal, const Image& background, int highpass_block_px) {
   std::span<float> s = signal.samples<float>();
-  if (!background.empty()) {
-    const std::span<const float> b = background.samples<float>();
-    for (std::size_t i = 0; i < s.size(); ++i) s[i] -= b[i];
-  }
-  if (highpass_block_px <= 0) return;
+  const float* b = background.empty() ? nullptr : background.samples<float>().data();
+  CHUTELAB_ASSERT(!b || background.samples<float>().size() == s.size());
+  const int w = signal.width(), h = signal.height(), block = highpass_block_px;
   // The local mean: means over blocks of the given size (area resampling), interpolated back
   // bilinearly. It follows illumination that varies over tens of pixels and costs a fraction of
   // a Gaussian blur of that width (a 33-tap σ = 4 px Gaussian takes 1 ms per rig frame, this
-  // 0.08 ms).
-  const int w = signal.width(), h = signal.height();
-  cv::Mat m(h, w, CV_32F, s.data());
-  const int bw = std::max(1, (w + highpass_block_px / 2) / highpass_block_px);
-  const int bh = std::max(1, (h + highpass_block_px / 2) / highpass_block_px);
+  // 0.05 ms).
   thread_local cv::Mat coarse;
-  cv::resize(m, coarse, cv::Size(bw, bh), 0, 0, cv::INTER_AREA);
+  if (block > 0 && w % block == 0 && h % block == 0) {
+    subtract_and_block_means(s, b, w, h, block, coarse);
+  } else {
+    if (b) {
+      for (std::size_t i = 0; i < s.size(); ++i) s[i] -= b[i];
+    }
+    if (block <= 0) return;
+    const int bw = std::max(1, (w + block / 2) / block);
+    const int bh = std::max(1, (h + block / 2) / block);
+    cv::Mat m(h, w, CV_32F, s.data());
+    cv::resize(m, coarse, cv::Size(bw, bh), 0, 0, cv::INTER_AREA);
+  }
   subtract_bilinear(coarse, w, h, s);
 }
 

@@ -232,8 +232,12 @@ TEST(Preprocess, HighPassIsTheImageMinusItsInterpolatedBlockMeans) {
     Image im(c.w, c.h, 1, PixelType::f32);
     for (int y = 0; y < c.h; ++y)
       for (int x = 0; x < c.w; ++x) im.at<float>(x, y) = 100.0f + 0.3f * x - 0.7f * y + u(rng);
-    Image ours = im;
-    flatten_signal(ours, Image(), c.block);
+    // A background is subtracted first: flatten_signal(im + bg, bg) must be im's high-pass.
+    Image bg(c.w, c.h, 1, PixelType::f32), ours = im;
+    for (float& v : bg.samples<float>()) v = u(rng);
+    for (std::size_t i = 0; i < bg.samples<float>().size(); ++i)
+      ours.samples<float>()[i] += bg.samples<float>()[i];
+    flatten_signal(ours, bg, c.block);
     cv::Mat m(c.h, c.w, CV_32F, im.samples<float>().data()), coarse, mean;
     const int bw = std::max(1, (c.w + c.block / 2) / c.block);
     const int bh = std::max(1, (c.h + c.block / 2) / c.block);
