@@ -118,9 +118,10 @@ bool fit_mixture(const Image& signal, int x0, int y0, int x1, int y1, MixtureFit
   const auto row = [&](int u) {
     return Eigen::Map<const Eigen::VectorXd>(jac.data() + static_cast<std::ptrdiff_t>(u) * m, m);
   };
-  Vec grad;
-  Mat jtj;
-  const auto evaluate = [&](const Vec& q, bool normal) {
+  Vec grad, trial_grad;
+  Mat jtj, trial_jtj;
+  // The cost at q, and with `normal` JᵀJ and Jᵀr at q into g and a.
+  const auto evaluate = [&](const Vec& q, bool normal, Vec& g, Mat& a) {
     const double s = q[np - 1], inv = 1.0 / (s * s);
     for (int j = 0; j < K; ++j) {
       gaussian_profile(q[3 * j] - x0, s, bw, ex.data() + j * bw);
@@ -155,13 +156,13 @@ bool fit_mixture(const Image& signal, int x0, int y0, int x1, int y1, MixtureFit
     if (normal) {
       const Eigen::Map<const Eigen::VectorXd> r(res.data(), m);
       for (int v = 0; v < np; ++v) {
-        grad[v] = row(v).dot(r);
-        for (int u = v; u < np; ++u) jtj(u, v) = jtj(v, u) = row(u).dot(row(v));
+        g[v] = row(v).dot(r);
+        for (int u = v; u < np; ++u) a(u, v) = a(v, u) = row(u).dot(row(v));
       }
     }
     return cost;
   };
-  double cost = evaluate(p, true), lambda = 1e-3;
+  double cost = evaluate(p, true, grad, jtj), lambda = 1e-3;
   for (int it = 0; it < 20; ++it) {
     Mat d = jtj;
     d.diagonal() += lambda * (jtj.diagonal().array() + 1e-9).matrix();
@@ -174,16 +175,20 @@ bool fit_mixture(const Image& signal, int x0, int y0, int x1, int y1, MixtureFit
       lambda *= 10.0;
       continue;
     }
-    const double c = evaluate(q, false);
+    // Converged once no centre moves by a hundredth of a pixel, a fifth of the centre error
+    // aimed at: a thousandth took 17 % more detection time and moved no score. A step that
+    // will not be the last is evaluated with its normal equations at once (they are the next
+    // iteration's if it is taken), which saves a pass over the box per step taken.
+    double moved = 0.0;
+    for (int j = 0; j < K; ++j) moved = std::max(moved, step.template segment<2>(3 * j).norm());
+    const bool last = moved < 1e-2;
+    const double c = evaluate(q, !last, trial_grad, trial_jtj);
     if (c < cost) {
       p = q;
       cost = c;
-      // Converged once no centre moves by a hundredth of a pixel, a fifth of the centre error
-      // aimed at: a thousandth took 17 % more detection time and moved no score.
-      double moved = 0.0;
-      for (int j = 0; j < K; ++j) moved = std::max(moved, step.template segment<2>(3 * j).norm());
-      if (moved < 1e-2) break;
-      evaluate(p, true);
+      if (last) break;
+      grad = trial_grad;
+      jtj = trial_jtj;
       lambda = std::max(1e-7, lambda * 0.3);
     } else {
       lambda *= 10.0;
