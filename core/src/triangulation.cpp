@@ -36,6 +36,32 @@ bool normal_equations(std::span<const CameraModel* const> cameras,
   return true;
 }
 
+// JᵀJ·step = Jᵀr for 3 unknowns by Cholesky, written out: JᵀJ is positive definite wherever
+// two cameras see the point from different directions. Eigen's pivoting LDLT took a tenth of
+// the PTV correspondence's time; it is kept for a system Cholesky cannot factor (the lines of
+// sight nearly parallel, or a NaN).
+Eigen::Vector3d solve_normal_equations(const NormalEquations& n) {
+  const Eigen::Matrix3d& a = n.jtj;
+  const double l00 = a(0, 0);
+  if (l00 > 0.0) {
+    const double r0 = std::sqrt(l00), l10 = a(1, 0) / r0, l20 = a(2, 0) / r0;
+    const double d1 = a(1, 1) - l10 * l10;
+    if (d1 > 0.0) {
+      const double r1 = std::sqrt(d1), l21 = (a(2, 1) - l20 * l10) / r1;
+      const double d2 = a(2, 2) - l20 * l20 - l21 * l21;
+      if (d2 > 1e-12 * a.diagonal().maxCoeff()) {
+        const double r2 = std::sqrt(d2);
+        // L·y = b, then Lᵀ·x = y.
+        const double y0 = n.jtr[0] / r0, y1 = (n.jtr[1] - l10 * y0) / r1,
+                     y2 = (n.jtr[2] - l20 * y0 - l21 * y1) / r2;
+        const double x2 = y2 / r2, x1 = (y1 - l21 * x2) / r1, x0 = (y0 - l10 * x1 - l20 * x2) / r0;
+        return {x0, x1, x2};
+      }
+    }
+  }
+  return a.ldlt().solve(n.jtr);
+}
+
 }  // namespace
 
 std::optional<Triangulated> triangulate(std::span<const CameraModel* const> cameras,
@@ -76,10 +102,10 @@ std::optional<Triangulated> refine_triangulation(std::span<const CameraModel* co
   // Gauss–Newton on the pixel residuals, kept only while it lowers them. A trial's system is
   // built with its residuals, so an accepted trial costs no second pass over the cameras.
   for (int iteration = 0; iteration < 10; ++iteration) {
-    const Eigen::Vector3d step = at_x.jtj.ldlt().solve(at_x.jtr);
+    const Eigen::Vector3d step = solve_normal_equations(at_x);
     // A step that moves the images (|J·step|² over the cameras) by less than 10⁻³ px is in the
     // linear regime: taken without checking its residuals, which would cost a projection per
-    // camera, and the last. The RMS kept is the one before it, larger by ~10⁻⁶ px at most.
+    // camera, and the last. The RMS kept is the one before it, larger by less than 10⁻³ px.
     if (step.dot(at_x.jtj * step) < 1e-6 * static_cast<double>(cameras.size())) {
       x -= step;
       break;

@@ -8,5 +8,6 @@ chutelab_add_test(core_tests
     image_io_test.cpp
     outputs_test.cpp
     progress_test.cpp
+    triangulation_test.cpp
   DEPS chutelab::core opencv_core opencv_imgcodecs TIFF::TIFF PNG::PNG JPEG::JPEG ZLIB::ZLIB
 )
