@@ -1,8 +1,10 @@
 # The commit is stamped at build time, not configure time: files record the commit that wrote
 # them (hdf5.hpp's common attributes), also after a pull without re-running cmake.
+find_package(Git QUIET)
 set(CHUTELAB_VERSION_CPP ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
 set(CHUTELAB_WRITE_VERSION
-    ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DIN=${CMAKE_CURRENT_SOURCE_DIR}/src/version.cpp.in
+    ${CMAKE_COMMAND} -DGIT_EXECUTABLE=${GIT_EXECUTABLE} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+    -DIN=${CMAKE_CURRENT_SOURCE_DIR}/src/version.cpp.in
     -DOUT=${CHUTELAB_VERSION_CPP} -DPROJECT_VERSION=${PROJECT_VERSION}
     -DCMAKE_BUILD_TYPE=${CMAKE_BUILD_TYPE} -P ${PROJECT_SOURCE_DIR}/cmake/WriteVersion.cmake)
 execute_process(COMMAND ${CHUTELAB_WRITE_VERSION})  # so the source exists before the first build

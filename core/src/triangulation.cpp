@@ -42,14 +42,17 @@ bool normal_equations(std::span<const CameraModel* const> cameras,
 // sight nearly parallel, or a NaN).
 Eigen::Vector3d solve_normal_equations(const NormalEquations& n) {
   const Eigen::Matrix3d& a = n.jtj;
+  // Every pivot must stand clear of rounding at the matrix's scale: one positive by rounding
+  // alone would give a step along the near-null direction (the rig's height).
+  const double floor = 1e-12 * a.diagonal().maxCoeff();
   const double l00 = a(0, 0);
-  if (l00 > 0.0) {
+  if (l00 > floor) {
     const double r0 = std::sqrt(l00), l10 = a(1, 0) / r0, l20 = a(2, 0) / r0;
     const double d1 = a(1, 1) - l10 * l10;
-    if (d1 > 0.0) {
+    if (d1 > floor) {
       const double r1 = std::sqrt(d1), l21 = (a(2, 1) - l20 * l10) / r1;
       const double d2 = a(2, 2) - l20 * l20 - l21 * l21;
-      if (d2 > 1e-12 * a.diagonal().maxCoeff()) {
+      if (d2 > floor) {
         const double r2 = std::sqrt(d2);
         // L·y = b, then Lᵀ·x = y.
         const double y0 = n.jtr[0] / r0, y1 = (n.jtr[1] - l10 * y0) / r1,

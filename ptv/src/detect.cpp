@@ -120,8 +120,8 @@ bool fit_mixture(const Image& signal, int x0, int y0, int x1, int y1, MixtureFit
   };
   Vec grad, trial_grad;
   Mat jtj, trial_jtj;
-  // The cost at q, and with `normal` JᵀJ and Jᵀr at q into g and a.
-  const auto evaluate = [&](const Vec& q, bool normal, Vec& g, Mat& a) {
+  // The cost at q, and with `normal` Jᵀr and JᵀJ at q into g_out and jtj_out.
+  const auto evaluate = [&](const Vec& q, bool normal, Vec& g_out, Mat& jtj_out) {
     const double s = q[np - 1], inv = 1.0 / (s * s);
     for (int j = 0; j < K; ++j) {
       gaussian_profile(q[3 * j] - x0, s, bw, ex.data() + j * bw);
@@ -156,8 +156,8 @@ bool fit_mixture(const Image& signal, int x0, int y0, int x1, int y1, MixtureFit
     if (normal) {
       const Eigen::Map<const Eigen::VectorXd> r(res.data(), m);
       for (int v = 0; v < np; ++v) {
-        g[v] = row(v).dot(r);
-        for (int u = v; u < np; ++u) a(u, v) = a(v, u) = row(u).dot(row(v));
+        g_out[v] = row(v).dot(r);
+        for (int u = v; u < np; ++u) jtj_out(u, v) = jtj_out(v, u) = row(u).dot(row(v));
       }
     }
     return cost;
@@ -178,7 +178,8 @@ bool fit_mixture(const Image& signal, int x0, int y0, int x1, int y1, MixtureFit
     // Converged once no centre moves by a hundredth of a pixel, a fifth of the centre error
     // aimed at: a thousandth took 17 % more detection time and moved no score. A step that
     // will not be the last is evaluated with its normal equations at once (they are the next
-    // iteration's if it is taken), which saves a pass over the box per step taken.
+    // iteration's if it is taken), which saves a pass over the box per step taken; a step
+    // refused pays for them in vain, which is rare once the damping has settled.
     double moved = 0.0;
     for (int j = 0; j < K; ++j) moved = std::max(moved, step.template segment<2>(3 * j).norm());
     const bool last = moved < 1e-2;
@@ -284,7 +285,10 @@ Particles2D detect_particles(const Image& signal, const DetectionOptions& o, Det
     ~Unpaint() { p(true); }
   } unpaint{paint};
   // Sums over a blob and the ring of pixels around it that no other blob owns: the weights
-  // clipped at `clip` and their first moments (the centroid), and the unclipped flux.
+  // (the signal clipped to [0, clip]) and their first moments, for the centroid, and the flux
+  // (clipped at 0 only). The ring's noise adds about 0.4σ a pixel to the flux, proportionally
+  // more to a faint image; the signed sum, without that, dropped more partly seen tracers at
+  // --min-seen 0.5 and broke more tracks (the 400-frame run's 96.1 % of true tracks to 94.9 %).
   struct RingMoments {
     double sum = 0.0, sx = 0.0, sy = 0.0, flux = 0.0;
   };

@@ -17,9 +17,10 @@ namespace {
 
 constexpr std::size_t kBlock = 64;  // frames read and matched together
 
-// A whole tracer image's flux: this quantile of a block's unsplit images (visibility.hpp). On
-// the dense DEM bed, whose images are mostly of partly hidden tracers, the median would take a
-// partial image for a whole one; above 0.75 merged images start to set it.
+// A whole tracer image's flux: this quantile of a block's unsplit images (visibility.hpp).
+// Measured with --min-seen 0.5: the median left 9 % ghosts on the DEM bed, whose images are
+// mostly of partly hidden tracers (3.8 % at 0.75); 0.9 dropped whole tracers there, 3 of its
+// 156 true tracks lost against 0.75.
 constexpr double kWholeFluxQuantile = 0.75;
 
 // A median needs frames enough that a frame is not most of its own background: below this the
@@ -181,6 +182,8 @@ TrackSet track_sequence(std::span<const Camera> cameras, std::size_t frames,
     k.dstats.resize(kBlock * nc);
     k.cameras_done = std::make_unique<std::atomic<int>[]>(kBlock);
   }
+  // A whole tracer image's flux per camera, carried from block to block (visibility.hpp).
+  std::vector<double> whole_flux(nc, 0.0);
   const double recover_radius =
       std::max(o.tracking.min_search_m, o.tracking.max_acceleration_m_s2 / (o.fps * o.fps));
   // Images to particles: called by every thread of a team, the work shared out by `omp for`.
@@ -210,8 +213,9 @@ TrackSet track_sequence(std::span<const Camera> cameras, std::size_t frames,
   };
   // Particles to tracks, frame by frame.
   const auto track = [&](Block& k) {
-    const std::vector<double> whole_flux = whole_tracer_flux(
-        std::span<const Particles2D>(k.detections).first(k.n * nc), nc, kWholeFluxQuantile);
+    if (o.correspondence.min_seen_fraction > 0.0)
+      update_whole_tracer_flux(std::span<const Particles2D>(k.detections).first(k.n * nc), nc,
+                               kWholeFluxQuantile, whole_flux);
     for (std::size_t f = 0; f < k.n; ++f) {
       const std::span<const Particles2D> images =
           std::span<const Particles2D>(k.detections).subspan(f * nc, nc);

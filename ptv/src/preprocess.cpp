@@ -264,10 +264,6 @@ void subtract_bilinear(const cv::Mat& coarse, int w, int h, std::span<float> s) 
   }
 }
 
-}  // namespace
-
-namespace {
-
 // s −= background (none if null), and the means of s over block × block tiles into `coarse`, in
 // one pass, for frames that are a whole number of blocks each way, where the means are what
 // OpenCV's INTER_AREA gives. Column sums over a row of tiles vectorise; each tile's sum is

@@ -7,12 +7,11 @@
 
 namespace chutelab::ptv {
 
-std::vector<double> whole_tracer_flux(std::span<const Particles2D> detections, std::size_t cameras,
-                                      double quantile) {
-  CHUTELAB_ASSERT(cameras > 0 && detections.size() % cameras == 0);
+void update_whole_tracer_flux(std::span<const Particles2D> detections, std::size_t cameras,
+                              double quantile, std::vector<double>& whole) {
+  CHUTELAB_ASSERT(cameras > 0 && detections.size() % cameras == 0 && whole.size() == cameras);
   CHUTELAB_ASSERT(quantile >= 0.0 && quantile <= 1.0);
-  std::vector<double> out(cameras, 0.0);
-  std::vector<float> flux;
+  thread_local std::vector<float> flux;
   for (std::size_t c = 0; c < cameras; ++c) {
     flux.clear();
     for (std::size_t f = c; f < detections.size(); f += cameras) {
@@ -24,13 +23,12 @@ std::vector<double> whole_tracer_flux(std::span<const Particles2D> detections, s
         if (!shared) flux.push_back(d.flux[i]);
       }
     }
-    if (flux.empty()) continue;
+    if (flux.size() < kMinWholeImages) continue;
     const auto k =
-        static_cast<std::size_t>(std::lround(quantile * static_cast<double>(flux.size() - 1)));
-    std::nth_element(flux.begin(), flux.begin() + static_cast<std::ptrdiff_t>(k), flux.end());
-    out[c] = flux[k];
+        static_cast<std::ptrdiff_t>(std::lround(quantile * static_cast<double>(flux.size() - 1)));
+    std::nth_element(flux.begin(), flux.begin() + k, flux.end());
+    whole[c] = flux[static_cast<std::size_t>(k)];
   }
-  return out;
 }
 
 double seen_fraction(const Particles3D& particles, std::size_t particle,

@@ -817,6 +817,8 @@ TEST_F(Battery, PtvInputs) {
       {"--band 0", ok + " --band 0", "--band"},
       {"--max-residual inf", ok + " --max-residual inf", "--max-residual"},
       {"--ambiguity 0.5", ok + " --ambiguity 0.5", "--ambiguity"},
+      {"--min-seen 1.5", ok + " --min-seen 1.5", "--min-seen"},
+      {"--min-seen nan", ok + " --min-seen nan", "--min-seen"},
       {"--threshold nan", ok + " --threshold nan", "--threshold"},
       {"--highpass -1", ok + " --highpass -1", "--highpass"},
       {"--min-length 1", ok + " --min-length 1", "--min-length"},

@@ -145,10 +145,13 @@ TEST(Detect, FluxIsTheImagesIntegral) {
     for (int x = 31; x < w; ++x) half[static_cast<std::size_t>(y) * w + x] = 0.0f;
   // The edge x = 30.5 is 0.2 px from the centre: the part left of it holds Φ(0.2/σ) of the flux.
   const double left = 0.5 * std::erfc(-(30.5 - 30.3) / (std::sqrt(2.0) * sigma));
-  for (CentreKind centre : {CentreKind::centroid, CentreKind::gaussian3}) {
+  // The flux sums the blob and its ring, about 25 px of noise σ = 2, clipped at 0: a bias of
+  // about 0.4σ a ring pixel, 1.5–2 % of the integral, and a spread of about 1.4 %; 5 % holds
+  // both with room. The silhouette centre clips its weights, but not the flux.
+  for (CentreKind centre : {CentreKind::centroid, CentreKind::gaussian3, CentreKind::silhouette}) {
     const Particles2D a = detect_particles(with_noise(whole), plain_detection(centre));
     ASSERT_EQ(a.size(), 1u);
-    EXPECT_NEAR(a.flux[0], integral, 0.03 * integral) << enum_to_string(centre);
+    EXPECT_NEAR(a.flux[0], integral, 0.05 * integral) << enum_to_string(centre);
     const Particles2D b = detect_particles(with_noise(half), plain_detection(centre));
     ASSERT_EQ(b.size(), 1u);
     EXPECT_NEAR(b.flux[0], left * integral, 0.05 * integral) << enum_to_string(centre);
@@ -225,31 +228,37 @@ TEST(Preprocess, MedianBackgroundRemovesWhatDoesNotMove) {
 TEST(Preprocess, HighPassIsTheImageMinusItsInterpolatedBlockMeans) {
   std::mt19937 rng(8);
   std::uniform_real_distribution<float> u(-50.0f, 50.0f);
+  // Whole blocks (one pass) and not (OpenCV's resize), each with and without a background.
   const struct {
     int w, h, block;
-  } cases[] = {{1024, 128, 16}, {1000, 130, 16}, {37, 11, 8}, {20, 9, 64}, {64, 64, 7}};
+  } cases[] = {{1024, 128, 16}, {1000, 130, 16}, {37, 11, 8},
+               {20, 9, 64},     {64, 64, 7},     {64, 32, 8}};
   for (const auto& c : cases) {
-    Image im(c.w, c.h, 1, PixelType::f32);
-    for (int y = 0; y < c.h; ++y)
-      for (int x = 0; x < c.w; ++x) im.at<float>(x, y) = 100.0f + 0.3f * x - 0.7f * y + u(rng);
-    // A background is subtracted first: flatten_signal(im + bg, bg) must be im's high-pass.
-    Image bg(c.w, c.h, 1, PixelType::f32), ours = im;
-    for (float& v : bg.samples<float>()) v = u(rng);
-    for (std::size_t i = 0; i < bg.samples<float>().size(); ++i)
-      ours.samples<float>()[i] += bg.samples<float>()[i];
-    flatten_signal(ours, bg, c.block);
-    cv::Mat m(c.h, c.w, CV_32F, im.samples<float>().data()), coarse, mean;
-    const int bw = std::max(1, (c.w + c.block / 2) / c.block);
-    const int bh = std::max(1, (c.h + c.block / 2) / c.block);
-    cv::resize(m, coarse, cv::Size(bw, bh), 0, 0, cv::INTER_AREA);
-    cv::resize(coarse, mean, m.size(), 0, 0, cv::INTER_LINEAR);
-    double worst = 0.0;
-    for (int y = 0; y < c.h; ++y)
-      for (int x = 0; x < c.w; ++x)
-        worst = std::max(worst, std::abs(static_cast<double>(ours.at<float>(x, y)) -
-                                         (im.at<float>(x, y) - mean.at<float>(y, x))));
-    // Values up to 400: float rounding is a few 10⁻⁵; a wrong weight or stretch is far more.
-    EXPECT_LT(worst, 1e-3) << c.w << "x" << c.h << " / " << c.block;
+    for (const bool with_background : {false, true}) {
+      Image im(c.w, c.h, 1, PixelType::f32);
+      for (int y = 0; y < c.h; ++y)
+        for (int x = 0; x < c.w; ++x) im.at<float>(x, y) = 100.0f + 0.3f * x - 0.7f * y + u(rng);
+      // A background is subtracted first: flatten_signal(im + bg, bg) must be im's high-pass.
+      Image bg(c.w, c.h, 1, PixelType::f32), ours = im;
+      if (with_background) {
+        for (float& v : bg.samples<float>()) v = u(rng);
+        for (std::size_t i = 0; i < bg.samples<float>().size(); ++i)
+          ours.samples<float>()[i] += bg.samples<float>()[i];
+      }
+      flatten_signal(ours, with_background ? bg : Image(), c.block);
+      cv::Mat m(c.h, c.w, CV_32F, im.samples<float>().data()), coarse, mean;
+      const int bw = std::max(1, (c.w + c.block / 2) / c.block);
+      const int bh = std::max(1, (c.h + c.block / 2) / c.block);
+      cv::resize(m, coarse, cv::Size(bw, bh), 0, 0, cv::INTER_AREA);
+      cv::resize(coarse, mean, m.size(), 0, 0, cv::INTER_LINEAR);
+      double worst = 0.0;
+      for (int y = 0; y < c.h; ++y)
+        for (int x = 0; x < c.w; ++x)
+          worst = std::max(worst, std::abs(static_cast<double>(ours.at<float>(x, y)) -
+                                           (im.at<float>(x, y) - mean.at<float>(y, x))));
+      // Values up to 400: float rounding is a few 10⁻⁵; a wrong weight or stretch is far more.
+      EXPECT_LT(worst, 1e-3) << c.w << "x" << c.h << " / " << c.block << " " << with_background;
+    }
   }
   Image ramp(256, 64, 1, PixelType::f32);
   for (int y = 0; y < 64; ++y)

@@ -1,16 +1,19 @@
 // How much of a tracer the cameras see (ptv/visibility.hpp): a whole tracer image's flux from
-// the unsplit images, and the particles some camera sees too little of dropped.
+// the unsplit images, carried from block to block, and the particles some camera sees too
+// little of dropped.
 #include "chutelab/ptv/visibility.hpp"
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <random>
 
 namespace chutelab::ptv {
 namespace {
 
-// 64 frames of two cameras. Camera 0: unsplit images of flux uniform in [900, 1100], and split
-// pairs of flux 100 that must not count; camera 1: no images at all.
+// 64 frames of two cameras. Camera 0: in each frame 20 unsplit images of flux uniform in
+// [900, 1100], and 15 split pairs of flux 100 that must not count (they would pull the
+// quantiles below 900); camera 1: no images, so its value stays unknown.
 TEST(Visibility, WholeFluxIsAQuantileOfTheUnsplitImages) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<float> whole(900.0f, 1100.0f);
@@ -19,18 +22,35 @@ TEST(Visibility, WholeFluxIsAQuantileOfTheUnsplitImages) {
     Particles2D& d = detections[f * 2];
     std::int32_t blob = 0;
     for (int i = 0; i < 20; ++i) d.push_back(i, 0, 100.0f, whole(rng), blob++);
-    for (int i = 0; i < 15; ++i) {  // three times as many split images as whole ones below
+    for (int i = 0; i < 15; ++i) {
       d.push_back(i, 5, 50.0f, 100.0f, blob);
       d.push_back(i, 6, 50.0f, 100.0f, blob++);
     }
   }
   for (const double q : {0.25, 0.5, 0.75}) {
-    const std::vector<double> w = whole_tracer_flux(detections, 2, q);
-    ASSERT_EQ(w.size(), 2u);
-    // 1280 samples: the sample quantile is within 3 standard errors (≈ 8) of 900 + 200 q.
-    EXPECT_NEAR(w[0], 900.0 + 200.0 * q, 25.0) << q;
+    std::vector<double> w(2, 0.0);
+    update_whole_tracer_flux(detections, 2, q, w);
+    // 1280 samples: the sample quantile's standard error is at most 200·√(q(1 − q)/1280) ≈ 2.8.
+    EXPECT_NEAR(w[0], 900.0 + 200.0 * q, 10.0) << q;
     EXPECT_EQ(w[1], 0.0);
   }
+}
+
+// A block with too few unsplit images in a camera (a sequence's last frame or two) keeps what
+// the blocks before found; a camera that never had enough stays unknown.
+TEST(Visibility, AThinBlockKeepsTheEarlierFlux) {
+  std::vector<Particles2D> full(40), thin(1);
+  for (Particles2D& d : full)
+    for (int i = 0; i < 4; ++i) d.push_back(10.0 + i, 10.0, 100.0f, 1000.0f, i);
+  thin[0].push_back(12.0, 10.0, 100.0f, 300.0f, 0);  // one dim image: no whole tracer's flux
+  std::vector<double> w(1, 0.0);
+  update_whole_tracer_flux(full, 1, 0.75, w);
+  EXPECT_EQ(w[0], 1000.0);
+  update_whole_tracer_flux(thin, 1, 0.75, w);
+  EXPECT_EQ(w[0], 1000.0);
+  std::vector<double> never(1, 0.0);
+  update_whole_tracer_flux(thin, 1, 0.75, never);
+  EXPECT_EQ(never[0], 0.0);
 }
 
 // Three cameras whose whole image has flux 1000 (the third's unknown). A particle goes when its

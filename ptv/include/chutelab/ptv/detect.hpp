@@ -19,10 +19,10 @@ namespace chutelab::ptv {
 
 // The particle images of one frame of one camera, structure of arrays.
 struct Particles2D {
-  std::vector<float> x, y;         // px, image coordinates (DESIGN.md)
-  std::vector<float> peak;         // signal at the peak
-  // Signal summed over the image: over its blob and the ring around it, a split blob's shared
-  // out by the fitted amplitudes. How much of a tracer a camera sees (visibility.hpp).
+  std::vector<float> x, y;  // px, image coordinates (DESIGN.md)
+  std::vector<float> peak;  // signal at the peak
+  // Positive signal summed over the image: over its blob and the ring around it, a split blob's
+  // shared out by the fitted amplitudes. How much of a tracer a camera sees (visibility.hpp).
   std::vector<float> flux;
   std::vector<std::int32_t> blob;  // index of the blob it came from (shared: it was split)
   std::size_t size() const { return x.size(); }

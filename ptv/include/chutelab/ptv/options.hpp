@@ -52,6 +52,7 @@ struct CorrespondenceOptions {
   // A particle whose image in some camera has less than this fraction of a whole tracer
   // image's flux is dropped: its position is that of a visible patch of the tracer's surface
   // (visibility.hpp). One half, as the scorer counts a tracer seen (docs/ptv.md). 0: none.
+  // Applied by track_sequence between matching and tracking, not by Correspondence::match.
   double min_seen_fraction = 0.5;
 };
 

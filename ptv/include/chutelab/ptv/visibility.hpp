@@ -18,12 +18,16 @@
 
 namespace chutelab::ptv {
 
-// A whole tracer image's flux in each camera: the `quantile` of the fluxes of the images that
-// had a blob to themselves (split ones share theirs by a fit). `detections` is [frame × cameras];
-// 0 for a camera without such images. A high quantile, because in a dense bed most images are
-// of partly hidden tracers.
-std::vector<double> whole_tracer_flux(std::span<const Particles2D> detections, std::size_t cameras,
-                                      double quantile);
+// A whole tracer image's flux in each camera, carried from block to block of frames. A camera
+// with at least kMinWholeImages images that had a blob to themselves (split ones share theirs
+// by a fit) in this block, `detections` [frame × cameras], takes their `quantile`; another
+// keeps its value from the blocks before (a sequence's last block may be a frame or two), 0 if
+// none. A high quantile, because in a dense bed most images are of partly hidden tracers. One
+// value for the whole field: cells of 64 px, for lighting that varies across it, scored worse
+// on the DEM bed (4.6–6.0 % ghosts against 3.8 %), whose tracers cover a tenth of the field.
+constexpr std::size_t kMinWholeImages = 30;
+void update_whole_tracer_flux(std::span<const Particles2D> detections, std::size_t cameras,
+                              double quantile, std::vector<double>& whole);
 
 // The smallest fraction of a whole tracer's flux among a particle's images (1 where a camera's
 // whole flux is unknown).
