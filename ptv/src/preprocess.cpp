@@ -311,7 +311,7 @@ void flatten_signal(Image& signal, const Image& background, int highpass_block_p
   // a Gaussian blur of that width (a 33-tap σ = 4 px Gaussian takes 1 ms per rig frame, this
   // 0.05 ms).
   thread_local cv::Mat coarse;
-  if (block > 0 && w % block == 0 && h % block == 0) {
+  if (block > 0 && w >= block && h >= block && w % block == 0 && h % block == 0) {
     subtract_and_block_means(s, b, w, h, block, coarse);
   } else {
     if (b) {
